@@ -1,0 +1,81 @@
+"""Live ManiSkill env -> scene graph.
+
+Task-agnostic: the caller names which env attributes are objects (``obj``, ``cubeA`` ...) and which
+fixed reference poses exist; nothing here knows about PushCube. ManiSkill itself is never imported
+here: the env is read through its public attributes only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from grounding.errors import GroundingError
+from grounding.scene import POSE_TYPE, ObjectState, RobotState, SceneGraph, Vec3
+
+
+@dataclass(frozen=True)
+class ObjectBinding:
+    """Which env actor (attribute of ``env.unwrapped``) stands for a named scene object."""
+
+    name: str
+    type: str
+    actor: str
+    size: Vec3
+
+
+@dataclass(frozen=True)
+class PoseBinding:
+    """A named reference pose: fixed coordinates and a tolerance radius (0: the predicate's own)."""
+
+    name: str
+    position: Vec3
+    radius: float = 0.0
+
+
+def _first_row(tensor: Any) -> list[float]:
+    values = tensor.detach().cpu().numpy() if hasattr(tensor, "detach") else tensor
+    values = values.reshape(-1, values.shape[-1])[0]
+    return [float(v) for v in values]
+
+
+def actor_pose(env: Any, attribute: str) -> tuple[Vec3, tuple[float, float, float, float]]:
+    """Return position and wxyz quaternion of the actor ``env.unwrapped.<attribute>``."""
+    unwrapped = env.unwrapped
+    actor = getattr(unwrapped, attribute, None)
+    if actor is None or not hasattr(actor, "pose"):
+        raise GroundingError(f"env {type(unwrapped).__name__} has no actor attribute {attribute!r}")
+    p = _first_row(actor.pose.p)
+    q = _first_row(actor.pose.q)
+    return (p[0], p[1], p[2]), (q[0], q[1], q[2], q[3])
+
+
+def robot_state(env: Any) -> RobotState:
+    """Read TCP pose and finger distance (sum of the two finger joints, as on the Panda)."""
+    agent = env.unwrapped.agent
+    p = _first_row(agent.tcp.pose.p)
+    q = _first_row(agent.tcp.pose.q)
+    qpos = _first_row(agent.robot.get_qpos())
+    return RobotState(
+        tcp_position=(p[0], p[1], p[2]),
+        tcp_orientation=(q[0], q[1], q[2], q[3]),
+        gripper_width=float(qpos[-1] + qpos[-2]),
+    )
+
+
+def scene_from_env(
+    env: Any,
+    objects: Sequence[ObjectBinding],
+    poses: Sequence[PoseBinding],
+    meta: Mapping[str, Any] | None = None,
+) -> SceneGraph:
+    """Snapshot the env's named actors, the robot and the given reference poses."""
+    states = []
+    for binding in objects:
+        position, orientation = actor_pose(env, binding.actor)
+        states.append(ObjectState(binding.name, binding.type, position, orientation, binding.size))
+    for pose in poses:
+        diameter = 2.0 * pose.radius
+        states.append(ObjectState(pose.name, POSE_TYPE, pose.position, size=(diameter, diameter, 0.0)))
+    return SceneGraph(objects=tuple(states), robot=robot_state(env), meta=dict(meta or {}))

@@ -1,0 +1,1 @@
+"""ManiSkill3 side: env factory, TCP controller, primitives, forward skills, executor, handoffs."""

@@ -1,0 +1,137 @@
+"""Scripted primitives on the real simulator: each ends on its own condition or a step limit.
+
+Every primitive reads the world's scene graph, drives the arm (``invman.sim.arm``) and reports a
+PrimitiveResult; success is judged with the task's own soft predicates, so "picked" means
+``holding(o)`` holds, and "placed" means ``at_pose(o, p)`` and ``gripper_open()`` hold.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from grounding.atoms import score_atom
+from invman.sim.arm import CLOSED, OPEN, Arm, Motion
+from invman.sim.world import World
+
+
+@dataclass(frozen=True)
+class PrimitiveResult:
+    """What one primitive call did."""
+
+    name: str
+    args: tuple[str, ...]
+    success: bool
+    steps: int
+    reason: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return a JSON-ready dict."""
+        return {"name": self.name, "args": list(self.args), "success": self.success, "steps": self.steps, "reason": self.reason}
+
+
+class Primitives:
+    """The pick / place / push controllers of one world, sharing one arm."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.arm = Arm(world.env, world.config.primitives, base_mode=world.config.control_mode)
+        self._grasp_offset: np.ndarray | None = None  # TCP minus object position, measured at grasp
+        # The wrist pitch at grasp time: the object is level in the hand only at this pitch, so it is
+        # carried and released at it (releasing at another pitch drops it tilted: 7-11 mm errors).
+        self._grasp_pitch = 0.0
+
+    def holds(self, atom: str) -> bool:
+        """Whether a ground atom holds (margin > 0) now."""
+        return score_atom(self.world.scene(), self.world.config.predicates, atom).margin > 0
+
+    def _result(self, name: str, args: tuple[str, ...], start: int, success: bool, reason: str) -> PrimitiveResult:
+        return PrimitiveResult(name, args, success, self.arm.steps - start, reason)
+
+    def _size(self, obj: str) -> np.ndarray:
+        return np.asarray(self.world.scene().get(obj).size)
+
+    def pick(self, obj: str, pose: str | None = None) -> PrimitiveResult:
+        """Grasp ``obj`` where it lies (``pose`` names the symbolic source; the live position is used)."""
+        start = self.arm.steps
+        s = self.world.config.primitives
+        args = (obj,) if pose is None else (obj, pose)
+        target = self.world.position(obj)
+        above = target + [0.0, 0.0, s.approach_height]
+        self.arm.move_to(above, gripper=OPEN, pitch=self.arm.pitch_for(float(target[0])), tolerance=0.01)
+        target = self.world.position(obj)
+        self._grasp_pitch = self.arm.pitch_for(float(target[0]))
+        motion = self.arm.move_to(target, gripper=OPEN, pitch=self._grasp_pitch, speed=s.speed * 0.6)
+        self.arm.hold(s.settle_steps * 2, gripper=CLOSED, pitch=self._grasp_pitch)
+        self._grasp_offset = self.arm.tcp() - self.world.position(obj)
+        lifted = self.world.position(obj) + [0.0, 0.0, s.lift_height]
+        self.arm.move_to(lifted, gripper=CLOSED, pitch=self._grasp_pitch, tolerance=0.01)
+        ok = self.holds(f"holding({obj})")
+        reason = "holding" if ok else f"not holding after grasp ({motion.reason})"
+        return self._result("pick", args, start, ok, reason)
+
+    def place(self, obj: str, pose: str) -> PrimitiveResult:
+        """Carry the held ``obj`` over ``pose``, lower it, open the fingers, retreat upright."""
+        start = self.arm.steps
+        s = self.world.config.primitives
+        goal = self.world.position(pose)
+        offset = self._grasp_offset if self._grasp_offset is not None else np.zeros(3)
+        carry = goal + offset + [0.0, 0.0, s.lift_height]
+        pitch = self._grasp_pitch
+        self.arm.move_to(carry, gripper=CLOSED, pitch=pitch, tolerance=0.006)
+        # correct the remaining in-hand offset from the live object position, then lower
+        for _ in range(2):
+            offset = self.arm.tcp() - self.world.position(obj)
+            lowered = goal + offset + [0.0, 0.0, 0.003]
+            self.arm.move_to(lowered, gripper=CLOSED, pitch=pitch, speed=s.speed * 0.4, tolerance=0.002)
+        self.arm.hold(s.settle_steps * 2, gripper=OPEN, pitch=pitch)
+        retreat = self.arm.tcp() + [0.0, 0.0, s.approach_height]
+        self.arm.move_to(retreat, gripper=OPEN, pitch=0.0, tolerance=0.01, speed=s.speed * 0.6)
+        self._grasp_offset = None
+        ok = self.holds(f"at_pose({obj},{pose})") and self.holds("gripper_open()")
+        return self._result("place", (obj, pose), start, ok, "placed" if ok else "object not at pose after release")
+
+    def push(self, obj: str, source: str, goal: str) -> PrimitiveResult:
+        """Push ``obj`` along +x with closed fingertips until it is ``stop_short`` before the goal's x."""
+        start = self.arm.steps
+        s = self.world.config.primitives
+        settings = self.world.config.forward.get("push", {})
+        stop_short = float(settings.get("stop_short", 0.05))
+        gap = float(settings.get("contact_gap", 0.012))
+        push_steps = int(settings.get("push_steps", 300))
+        half = float(self._size(obj)[0]) / 2
+        cube = self.world.position(obj)
+        target_x = float(self.world.position(goal)[0]) - stop_short
+        staging = cube + [-(half + gap + 0.04), 0.0, 0.0]
+        self.arm.move_to(staging + [0.0, 0.0, s.approach_height], gripper=CLOSED, tolerance=0.01)
+        self.arm.move_to(staging, gripper=CLOSED, speed=s.speed * 0.6)
+        motion = Motion(False, 0, "not started")
+        for _ in range(push_steps):
+            cube = self.world.position(obj)
+            if cube[0] >= target_x - 0.002:
+                motion = Motion(True, 0, "reached")
+                break
+            contact = np.array([min(cube[0], target_x) - half - gap, cube[1], cube[2]])
+            lead = np.array([0.015, 0.0, 0.0])  # aim a little ahead so the fingertips keep contact
+            error = contact + lead - self.arm.tcp()
+            translation = np.clip(s.gain * error / 0.1, -0.25, 0.25)
+            pitch = self.arm.pitch_for(float(contact[0]))
+            self.arm.step(translation, self.arm._rotation_action(self.arm._rotation_error(pitch)), CLOSED)
+        else:
+            motion = Motion(False, push_steps, "step limit")
+        self.arm.hold(s.settle_steps, gripper=OPEN)
+        self.arm.hold(s.settle_steps)
+        ok = self.holds(f"at_pose({obj},{goal})") and motion.reached
+        return self._result("push", (obj, source, goal), start, ok, "pushed" if ok else f"push ended: {motion.reason}")
+
+    def upright(self) -> None:
+        """Return the wrist upright where it stands and give control back to the base mode."""
+        self.arm.move_to(self.arm.tcp(), pitch=0.0, tolerance=0.01, max_steps=40)
+        self.arm.release_control()
+
+    def registry(self) -> Mapping[str, Callable[..., PrimitiveResult]]:
+        """PDDL action name -> primitive, for the executor."""
+        return {"pick": self.pick, "place": self.place, "push": self.push}

@@ -1,0 +1,101 @@
+"""A task's live ManiSkill env plus what it must remember: the reference poses of this episode."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from grounding import SceneGraph
+from grounding.maniskill import PoseBinding, actor_pose, scene_from_env
+from invman.config import TaskConfig
+from invman.errors import ConfigError
+
+
+def make_env(
+    config: TaskConfig,
+    *,
+    render: bool = False,
+    sim_backend: str = "cpu",
+    num_envs: int = 1,
+    max_episode_steps: int | None = None,
+) -> Any:
+    """Create the task's ManiSkill env (CPU sim and renderer by default; GPU via ``sim_backend``)."""
+    import gymnasium as gym
+    import mani_skill.envs  # noqa: F401  (registers the envs)
+
+    try:
+        return gym.make(
+            config.env_id,
+            obs_mode="state",
+            control_mode=config.control_mode,
+            sim_backend=sim_backend,
+            render_backend="cpu" if sim_backend == "cpu" else "gpu",
+            num_envs=num_envs,
+            render_mode="rgb_array" if render else None,
+            max_episode_steps=max_episode_steps or config.max_episode_steps,
+        )
+    except gym.error.Error as exc:
+        raise ConfigError(f"cannot make env {config.env_id!r}: {exc}") from exc
+
+
+class World:
+    """One env of one task: reset by seed, read as a scene graph, snapshot and restore."""
+
+    def __init__(self, config: TaskConfig, env: Any | None = None, render: bool = False) -> None:
+        self.config = config
+        self.env = env if env is not None else make_env(config, render=render)
+        self.pose_positions: dict[str, tuple[float, float, float]] = {}
+        self.seed: int | None = None
+
+    @property
+    def unwrapped(self) -> Any:
+        """The ManiSkill env under the gym wrappers."""
+        return self.env.unwrapped
+
+    def reset(self, seed: int) -> SceneGraph:
+        """Reset the env with ``seed``, record the reference poses, return the start scene."""
+        self.env.reset(seed=seed)
+        self.seed = seed
+        self.pose_positions = {}
+        for pose in self.config.poses:
+            source = pose.actor if pose.actor is not None else self._object(pose.from_object).actor
+            position, _ = actor_pose(self.env, source)
+            z = pose.z if pose.z is not None else position[2]
+            self.pose_positions[pose.name] = (position[0], position[1], z)
+        return self.scene()
+
+    def _object(self, name: str | None) -> Any:
+        for obj in self.config.objects:
+            if obj.name == name:
+                return obj
+        raise ConfigError(f"pose refers to unknown object {name!r}; objects are {[o.name for o in self.config.objects]}")
+
+    def scene(self) -> SceneGraph:
+        """Snapshot the current state as a scene graph."""
+        poses = [PoseBinding(p.name, self.pose_positions[p.name], p.radius) for p in self.config.poses]
+        return scene_from_env(self.env, self.config.objects, poses, meta={"task": self.config.name, "seed": self.seed})
+
+    def position(self, name: str) -> np.ndarray:
+        """Current position of an object, or the recorded position of a reference pose."""
+        if name in self.pose_positions:
+            return np.asarray(self.pose_positions[name])
+        return np.asarray(actor_pose(self.env, self._object(name).actor)[0])
+
+    def success(self) -> bool:
+        """ManiSkill's own success flag for the current state."""
+        info = self.unwrapped.evaluate()
+        return bool(np.asarray(info["success"]).reshape(-1)[0])
+
+    def state(self) -> dict[str, Any]:
+        """ManiSkill's state dict of the whole scene (for snapshots)."""
+        return self.unwrapped.get_state_dict()  # type: ignore[no-any-return]
+
+    def restore(self, state: dict[str, Any], pose_positions: dict[str, tuple[float, float, float]]) -> None:
+        """Restore a snapshot taken with ``state()`` and the episode's reference poses."""
+        self.unwrapped.set_state_dict(state)
+        self.pose_positions = dict(pose_positions)
+
+    def close(self) -> None:
+        """Close the env."""
+        self.env.close()
