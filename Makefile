@@ -1,0 +1,40 @@
+# invman: every target does its own set-up on a fresh machine (venv, torch first, Vulkan driver).
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: setup test test-fast demo bench lint type clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml scripts/setup_vulkan.sh
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q -e '.[dev,fast-downward]'
+	bash scripts/setup_vulkan.sh $(PY)
+	touch $(STAMP)
+
+test: setup
+	$(PY) -m pytest -q
+
+test-fast: setup
+	$(PY) -m pytest -q -m "not sim"
+
+demo: setup
+	bash scripts/demo.sh
+
+bench: setup
+	$(PY) bench/bench_primitives.py --seeds 0:100
+	$(PY) bench/bench_prefix.py --seeds 0:100
+	$(PY) bench/bench_planners.py
+
+lint: setup
+	$(VENV)/bin/ruff check invman grounding tests bench
+
+type: setup
+	$(VENV)/bin/mypy
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache

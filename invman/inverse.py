@@ -1,0 +1,103 @@
+"""Operator -> inverse target I(o) = Pre u Del u not Add (Eq. 2); handoff -> fence and active sets."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from grounding import SceneGraph, SoftPredicate
+from grounding.predicates import SceneArrays
+from invman.errors import OperatorError
+from invman.structs import Atom, InverseTarget, Literal, Operator, TargetLiteral
+
+
+def inverse_target(
+    operator: Operator, binding: Mapping[str, str], predicates: Mapping[str, SoftPredicate]
+) -> InverseTarget:
+    """Ground I(o) with the demo binding (parameter name without '?' -> object)."""
+    mapping = {f"?{k}": v for k, v in binding.items()}
+    missing = [v for v, _ in operator.parameters if v not in mapping]
+    if missing:
+        raise OperatorError(f"binding {dict(binding)} leaves parameter(s) {missing} of {operator.name} unbound")
+    literals: list[Literal] = []
+    for atom in sorted(operator.pre | operator.delete):
+        literals.append(Literal(atom.substitute(mapping), True))
+    for atom in sorted(operator.add):
+        literals.append(Literal(atom.substitute(mapping), False))
+    unique = list(dict.fromkeys(literals))
+    for lit in unique:
+        if lit.atom.predicate not in predicates:
+            raise OperatorError(f"literal {lit} uses unknown predicate; known are {sorted(predicates)}")
+    terms = tuple(TargetLiteral(lit, predicates[lit.atom.predicate].scale) for lit in unique)
+    return InverseTarget(operator.name, terms)
+
+
+@dataclass(frozen=True)
+class LiteralStatus:
+    """One target literal at a state: its margin (signed so > 0 means satisfied) and score."""
+
+    literal: Literal
+    margin: float  # sigma_p * m_p
+    score: float  # V of the literal: V_p, or 1 - V_p for a negation
+
+    def to_dict(self) -> dict[str, float | bool]:
+        """Return a JSON-ready dict."""
+        return {"margin": round(self.margin, 6), "score": round(self.score, 4), "holds": self.margin > 0}
+
+
+def literal_status(
+    target: InverseTarget, state: SceneGraph, predicates: Mapping[str, SoftPredicate]
+) -> list[LiteralStatus]:
+    """Evaluate every literal of I(o) at ``state``."""
+    arrays = SceneArrays.from_scene(state)
+    statuses = []
+    for term in target.literals:
+        lit = term.literal
+        predicate = predicates[lit.atom.predicate]
+        margin = float(predicate.margin(arrays, lit.atom.args))
+        score = float(predicate.score(arrays, lit.atom.args))
+        statuses.append(LiteralStatus(lit, lit.sign * margin, score if lit.positive else 1.0 - score))
+    return statuses
+
+
+@dataclass(frozen=True)
+class Handoff:
+    """The fence set F (restored by the plan, to keep) and the active set A (left for RL)."""
+
+    fence: tuple[Literal, ...]
+    active: tuple[Literal, ...]
+    valid: bool
+    failed_checks: tuple[str, ...]
+    statuses: tuple[LiteralStatus, ...]
+
+
+def split_handoff(
+    target: InverseTarget,
+    state: SceneGraph,
+    predicates: Mapping[str, SoftPredicate],
+    theta: float,
+    check: tuple[str, ...] = (),
+) -> Handoff:
+    """F = {p : V_p(s_h) >= theta}, A = I \\ F; valid when every checked literal is within eps_p.
+
+    A checked literal passes when it holds or misses by less than its predicate's tolerance
+    (sigma_p * m_p > -eps_p), so a coarse restoration counts and a grossly wrong one does not.
+    """
+    statuses = literal_status(target, state, predicates)
+    by_text = {str(s.literal): s for s in statuses}
+    failed = []
+    for text in check:
+        literal = Literal.parse(text)
+        if str(literal) not in by_text:
+            raise OperatorError(f"handoff check {text!r} is not a literal of I(o) = {sorted(by_text)}")
+        status = by_text[str(literal)]
+        if status.margin <= -predicates[literal.atom.predicate].tolerance:
+            failed.append(str(literal))
+    fence = tuple(s.literal for s in statuses if s.score >= theta)
+    active = tuple(s.literal for s in statuses if s.score < theta)
+    return Handoff(fence, active, not failed, tuple(failed), tuple(statuses))
+
+
+def atoms_above(state_atoms: list[tuple[Atom, float]], theta: float) -> set[Atom]:
+    """The atoms whose score reaches theta: a state's symbolic abstraction."""
+    return {atom for atom, score in state_atoms if score >= theta}

@@ -1,0 +1,1 @@
+"""PDDL: the planning task as data, negation compilation, and files written and read through unified-planning."""

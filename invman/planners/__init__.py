@@ -1,0 +1,1 @@
+"""Planners chosen by name: bfs, pyperplan[:SEARCH], up:ENGINE, cmd:TEMPLATE (see ``registry``)."""

@@ -1,0 +1,41 @@
+"""Built-in breadth-first search over grounded STRIPS states: shortest plans."""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+
+from invman.errors import PlannerError
+from invman.planners.grounded import GroundTask
+
+
+def breadth_first_search(task: GroundTask, timeout_s: float = 60.0, max_states: int = 2_000_000) -> list[str] | None:
+    """Return a shortest plan as step strings, or None when the goal cannot be reached."""
+    start = time.monotonic()
+    if task.satisfied(task.init):
+        return []
+    parents: dict[frozenset, tuple[frozenset, str] | None] = {task.init: None}
+    frontier = deque([task.init])
+    while frontier:
+        state = frontier.popleft()
+        for action in task.actions:
+            if not action.applicable(state):
+                continue
+            successor = action.apply(state)
+            if successor in parents:
+                continue
+            parents[successor] = (state, action.name)
+            if task.satisfied(successor):
+                plan = []
+                node: frozenset = successor
+                while parents[node] is not None:
+                    previous, name = parents[node]  # type: ignore[misc]
+                    plan.append(name)
+                    node = previous
+                return plan[::-1]
+            frontier.append(successor)
+        if len(parents) > max_states:
+            raise PlannerError(f"bfs gave up after {max_states} states; try pyperplan:gbf or up:fast-downward")
+        if time.monotonic() - start > timeout_s:
+            raise PlannerError(f"bfs timed out after {timeout_s:.0f} s ({len(parents)} states)")
+    return None

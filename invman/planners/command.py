@@ -1,0 +1,68 @@
+"""An external planner command: ``cmd:TEMPLATE`` with {domain}, {problem} and {plan} placeholders.
+
+The command reads the (negation-compiled) files and writes a plan file: one ``(action arg ...)`` per
+line; lines starting with ';' are comments (the IPC format Fast Downward and others write).
+"""
+
+from __future__ import annotations
+
+import shlex
+import subprocess
+from pathlib import Path
+
+from invman.errors import PlannerError
+from invman.pddl.task import PlanningTask
+from invman.planners.base import Planner
+from invman.planners.grounded import GroundTask
+
+PLACEHOLDERS = ("{domain}", "{problem}", "{plan}")
+
+
+def read_plan_file(path: Path) -> list[str]:
+    """Parse a plan file into step strings."""
+    steps = []
+    for line in path.read_text().splitlines():
+        line = line.strip()
+        if not line or line.startswith(";"):
+            continue
+        if not (line.startswith("(") and line.endswith(")")):
+            raise PlannerError(f"plan file {path} has a malformed line {line!r}; expected (action arg ...)")
+        steps.append(line)
+    return steps
+
+
+class CommandPlanner(Planner):
+    """Runs a shell command template; a missing plan file means no plan was found."""
+
+    needs_files = True
+    supports_negations = False
+
+    def __init__(self, template: str) -> None:
+        missing = [p for p in PLACEHOLDERS if p not in template]
+        if missing:
+            raise PlannerError(f"planner command {template!r} lacks placeholder(s) {missing}; it needs {list(PLACEHOLDERS)}")
+        self.template = template
+        self.name = f"cmd:{template}"
+
+    def available(self) -> tuple[bool, str]:
+        return True, "external command (checked when run)"
+
+    def search(self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float) -> list[str] | None:
+        assert files is not None
+        plan_path = files[0].parent / "plan.txt"
+        command = self.template.format(
+            domain=shlex.quote(str(files[0])), problem=shlex.quote(str(files[1])), plan=shlex.quote(str(plan_path))
+        )
+        try:
+            completed = subprocess.run(command, shell=True, capture_output=True, text=True, timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            raise PlannerError(f"planner command timed out after {timeout_s:.0f} s: {command}") from None
+        if completed.returncode == 127:
+            raise PlannerError(f"planner command not found: {command} ({completed.stderr.strip()[:200]})")
+        if not plan_path.is_file():
+            if completed.returncode != 0:
+                raise PlannerError(
+                    f"planner command exited {completed.returncode} without a plan: {completed.stderr.strip()[-300:]}"
+                )
+            return None
+        return read_plan_file(plan_path)

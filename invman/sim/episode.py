@@ -1,0 +1,127 @@
+"""One plan-then-refine episode: reset, forward skill, emit, plan, execute, hand off (and refine)."""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from grounding import SceneGraph
+from invman.config import TaskConfig
+from invman.demos import load_demos, save_demos
+from invman.extraction import Extraction, extract_operator
+from invman.inverse import Handoff, inverse_target, split_handoff
+from invman.pddl.emit import emit, inverse_task, load_bindings
+from invman.planners.base import PlanResult, PlanStatus
+from invman.planners.registry import get_planner
+from invman.sim.executor import ExecutedStep, execute_plan
+from invman.sim.forward import record_demos, run_skill
+from invman.sim.primitives import Primitives
+from invman.sim.world import World
+from invman.structs import InverseTarget
+
+DEMO_SEEDS = (10_000, 3)  # first seed, count: never used for training or evaluation
+RETRY_SEED_STRIDE = 100_003
+
+
+def demos_path(config: TaskConfig) -> Path:
+    """Where the task's committed forward demos live."""
+    return config.directory / "generated" / "demos.json"
+
+
+def forward_operator(config: TaskConfig, demos_file: str | Path | None = None) -> Extraction:
+    """Extract the forward operator from the task's demos (recorded once, then read from disk)."""
+    path = Path(demos_file) if demos_file else demos_path(config)
+    if not path.is_file():
+        save_demos(path, config.name, record_demos(config, DEMO_SEEDS[1], DEMO_SEEDS[0], progress=False))
+    _, demos = load_demos(path)
+    order = [p.name for p in config.skill(config.forward_skill)]
+    return extract_operator(demos, config.predicates, config.forward_skill, config.extraction_theta, order)
+
+
+@dataclass
+class Prefix:
+    """What the symbolic prefix did in one episode."""
+
+    seed: int
+    start: SceneGraph
+    after_forward: SceneGraph
+    plan: PlanResult
+    executed: list[ExecutedStep]
+    handoff: Handoff
+    handoff_scene: SceneGraph
+    retries: int
+    forward_ok: bool
+    files: dict[str, Path] = field(default_factory=dict)
+
+
+def final_distance_mm(world: World, obj: str = "cube", pose: str = "src") -> float:
+    """xy distance from an object to a reference pose, in mm."""
+    return float(np.linalg.norm((world.position(obj) - world.position(pose))[:2]) * 1000.0)
+
+
+def run_prefix(
+    config: TaskConfig,
+    world: World,
+    seed: int,
+    planner: str,
+    extraction: Extraction,
+    target: InverseTarget,
+    workdir: str | Path | None = None,
+    on_forward: Callable[[World], None] | None = None,
+) -> Prefix:
+    """Reset, run the forward skill, emit the inverse files, plan, execute; retry invalid handoffs."""
+    planner_impl = get_planner(planner)
+    retries = 0
+    while True:
+        episode_seed = seed + retries * RETRY_SEED_STRIDE
+        start = world.reset(episode_seed)
+        primitives = Primitives(world)
+        forward = run_skill(primitives, config, config.forward_skill)
+        after = world.scene()
+        if on_forward:
+            on_forward(world)
+        with tempfile.TemporaryDirectory(prefix="invman-run-") as tmp:
+            directory = Path(workdir) if workdir else Path(tmp)
+            task = inverse_task(config, extraction.operator, dict(extraction.binding), after, target, config.handoff.theta)
+            files = emit(task, after, directory)
+            plan = planner_impl.solve(files["domain"], files["problem"])
+            bindings = load_bindings(files["bindings"])
+        executed = execute_plan(list(plan.plan), bindings, primitives) if plan.status is PlanStatus.SOLVED else []
+        primitives.upright()
+        scene = world.scene()
+        handoff = split_handoff(target, scene, config.predicates, config.handoff.theta, config.handoff.check)
+        if handoff.valid or retries >= config.handoff.max_retries:
+            return Prefix(episode_seed, start, after, plan, executed, handoff, scene, retries, forward.success, files if workdir else {})
+        retries += 1
+
+
+def target_for(config: TaskConfig, extraction: Extraction) -> InverseTarget:
+    """I(o) of the task's forward operator, ground with its demo binding."""
+    return inverse_target(extraction.operator, dict(extraction.binding), config.predicates)
+
+
+def prefix_summary(config: TaskConfig, world: World, prefix: Prefix) -> dict[str, Any]:
+    """The ``invman run --json`` shape."""
+    status = {str(s.literal): s.to_dict() for s in prefix.handoff.statuses}
+    distance = final_distance_mm(world)
+    return {
+        "seed": prefix.seed,
+        "plan": list(prefix.plan.plan),
+        "planner": prefix.plan.planner,
+        "unreachable": [str(u) for u in prefix.plan.unreachable],
+        "steps": [s.to_dict() for s in prefix.executed],
+        "fence": [str(lit) for lit in prefix.handoff.fence],
+        "active": [str(lit) for lit in prefix.handoff.active],
+        "valid": prefix.handoff.valid,
+        "failed_checks": list(prefix.handoff.failed_checks),
+        "retries": prefix.retries,
+        "forward_success": prefix.forward_ok,
+        "final_distance_mm": round(distance, 3),
+        "success": bool(all(v["holds"] for v in status.values())),  # every literal of I(o) holds
+        "literals": status,
+    }

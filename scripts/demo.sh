@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The main job end to end: demos -> operator -> PDDL -> every planner -> plan executed in ManiSkill.
+set -euo pipefail
+INV=.venv/bin/invman
+OUT=runs/demo
+mkdir -p "$OUT"
+echo "== 1. forward demonstrations (ManiSkill PushCube-v1, CPU)"
+$INV demos --task pushcube -n 3 --seed 10000 --out "$OUT/demos.json"
+echo "== 2. extracted operator"
+$INV extract "$OUT/demos.json" --skill push
+echo "== 3. inverse planning problem"
+$INV emit --task pushcube --demos "$OUT/demos.json" --out "$OUT/pddl"
+echo "== 4. planners"
+$INV planners
+for planner in bfs pyperplan up:fast-downward; do
+  $INV plan "$OUT/pddl/domain.pddl" "$OUT/pddl/problem.pddl" --planner "$planner"
+done
+echo "== 5. plan-then-refine episode (symbolic prefix; the residual policy is not built yet)"
+$INV run --task pushcube --seed 123 --planner bfs --out "$OUT/run"
