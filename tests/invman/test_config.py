@@ -1,0 +1,38 @@
+import pytest
+
+from invman.config import load_task
+from invman.errors import ConfigError
+
+
+def test_pushcube_loads(pushcube):
+    assert pushcube.env_id == "PushCube-v1"
+    assert [p.name for p in pushcube.skill("push")] == ["o", "from", "to"]
+    assert pushcube.predicates["at_pose"].params["tau"] == 0.01
+
+
+def test_unknown_task_lists_valid():
+    with pytest.raises(ConfigError, match=r"unknown task 'nope'.*pushcube"):
+        load_task("nope")
+
+
+def test_malformed_and_incomplete_toml(tmp_path):
+    bad = tmp_path / "task.toml"
+    bad.write_text("[task\nname=1")
+    with pytest.raises(ConfigError, match="malformed TOML"):
+        load_task(bad)
+    bad.write_text("[task]\nname='x'\n")
+    with pytest.raises(ConfigError):
+        load_task(bad)
+
+
+def test_unknown_predicate_in_toml(tmp_path, pushcube):
+    text = (pushcube.directory / "task.toml").read_text().replace("[predicates.holding]", "[predicates.grasped]")
+    path = tmp_path / "task.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match="unknown predicate 'grasped'"):
+        load_task(path)
+
+
+def test_unknown_skill(pushcube):
+    with pytest.raises(ConfigError, match="no skill 'fly'"):
+        pushcube.skill("fly")

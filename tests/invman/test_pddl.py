@@ -1,0 +1,57 @@
+import json
+
+import pytest
+from pyperplan.pddl.parser import Parser
+
+from invman.cli import main
+from invman.errors import PddlError
+from invman.pddl.negation import compile_negations
+from invman.pddl.reader import read_task
+from invman.planners.grounded import ground, simulate
+from tests.conftest import PDDL
+
+GENERATED = "domains/pushcube/generated"
+
+
+def test_generated_files_regenerate_identically(tmp_path, pushcube):
+    assert main(["emit", "--task", "pushcube", "--out", str(tmp_path)]) == 0
+    for name in ("domain.pddl", "problem.pddl", "bindings.json"):
+        committed = (pushcube.directory / "generated" / name).read_text()
+        assert (tmp_path / name).read_text() == committed, f"{name} differs: run invman emit --task pushcube --out {GENERATED}"
+
+
+def test_generated_files_parse_with_up_and_pyperplan(pushcube):
+    directory = pushcube.directory / "generated"
+    task = read_task(directory / "domain.pddl", directory / "problem.pddl")
+    assert {name for name, _ in task.operators and [(o.name, 0) for o in task.operators]} == {"pick", "place", "push"}
+    parser = Parser(str(directory / "domain.pddl"), str(directory / "problem.pddl"))
+    domain = parser.parse_domain()
+    problem = parser.parse_problem(domain)
+    assert set(domain.actions) == {"pick", "place", "push"}
+    assert "cube" in problem.objects
+    bindings = json.loads((directory / "bindings.json").read_text())
+    assert bindings["objects"]["goal_"]["scene"] == "goal"
+
+
+def test_keep_negations_writes_native_negative_goal(tmp_path):
+    assert main(["emit", "--task", "pushcube", "--out", str(tmp_path), "--negations", "keep"]) == 0
+    text = (tmp_path / "problem.pddl").read_text()
+    assert "(not (at_pose cube goal_))" in text and "not_at_pose" not in text
+
+
+def test_negation_compilation_preserves_plans():
+    task = read_task(PDDL / "blocksworld-domain.pddl", PDDL / "blocksworld-negative.pddl")
+    compiled = compile_negations(task)
+    assert not compiled.has_negations
+    plan = ["(unstack a b)", "(put-down a)", "(unstack b c)", "(put-down b)", "(unstack c d)", "(put-down c)"]
+    for t in (task, compiled):
+        g = ground(t)
+        assert g.satisfied(simulate(g, plan))
+    assert not ground(compiled).satisfied(simulate(ground(compiled), plan[:4]))
+
+
+def test_malformed_pddl_names_the_file():
+    with pytest.raises(PddlError, match="malformed.pddl"):
+        read_task(PDDL / "blocksworld-domain.pddl", PDDL / "malformed.pddl")
+    with pytest.raises(PddlError, match="does not exist"):
+        read_task(PDDL / "nope.pddl", PDDL / "malformed.pddl")

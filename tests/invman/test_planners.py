@@ -1,0 +1,83 @@
+import sys
+from pathlib import Path
+
+import pytest
+
+from invman.errors import PlannerError
+from invman.planners.base import PlanStatus, validate_with_up
+from invman.planners.registry import get_planner, list_planners
+from invman.pddl.reader import read_task
+from tests.conftest import PDDL
+
+BENCHMARKS = [
+    ("blocksworld-domain.pddl", "blocksworld-sussman.pddl", 6),
+    ("blocksworld-domain.pddl", "blocksworld-negative.pddl", 6),
+    ("gripper-domain.pddl", "gripper-3balls.pddl", 9),
+    ("hanoi-domain.pddl", "hanoi-3.pddl", 7),
+    ("grid-domain.pddl", "grid-visit.pddl", 4),
+]
+
+
+@pytest.mark.parametrize("planner", ["bfs", "pyperplan"])
+@pytest.mark.parametrize(("domain", "problem", "length"), BENCHMARKS)
+def test_classic_benchmarks(planner, domain, problem, length):
+    result = get_planner(planner).solve(PDDL / domain, PDDL / problem)
+    assert result.status is PlanStatus.SOLVED
+    assert len(result.plan) == length  # both searches are breadth-first: optimal length
+    validate_with_up(read_task(PDDL / domain, PDDL / problem), list(result.plan))
+
+
+def test_unreachable_goals_are_reported_and_the_rest_planned():
+    result = get_planner("bfs").solve(PDDL / "grid-domain.pddl", PDDL / "grid-unreachable.pddl")
+    assert result.status is PlanStatus.SOLVED
+    assert [str(u) for u in result.unreachable] == ["visited(c12)"]
+    assert result.plan == ("(move c11 c21)",)
+
+
+def test_every_available_planner_solves_pushcube_alike(pushcube):
+    directory = pushcube.directory / "generated"
+    lengths = {}
+    for row in list_planners():
+        name = str(row["name"])
+        if not row["available"] or name.startswith("cmd:") or name == "pyperplan:sat":
+            continue
+        lengths[name] = get_planner(name).solve(directory / "domain.pddl", directory / "problem.pddl").plan
+    assert len(lengths) >= 4
+    assert {len(p) for p in lengths.values()} == {2}
+    assert lengths["bfs"] == ("(pick cube goal_)", "(place cube src)")
+
+
+def test_command_planner_reads_plan_file(pushcube):
+    pyperplan = Path(sys.executable).with_name("pyperplan")
+    planner = get_planner(f"cmd:{pyperplan} {{domain}} {{problem}} >/dev/null && mv {{problem}}.soln {{plan}}")
+    directory = pushcube.directory / "generated"
+    assert planner.solve(directory / "domain.pddl", directory / "problem.pddl").plan == ("(pick cube goal_)", "(place cube src)")
+
+
+def test_command_planner_errors(pushcube):
+    directory = pushcube.directory / "generated"
+    with pytest.raises(PlannerError, match="lacks placeholder"):
+        get_planner("cmd:echo {domain}")
+    with pytest.raises(PlannerError, match="timed out"):
+        get_planner("cmd:sleep 5; echo {domain} {problem} {plan}").solve(directory / "domain.pddl", directory / "problem.pddl", timeout_s=0.5)
+    with pytest.raises(PlannerError, match="not an action"):
+        get_planner("cmd:echo '(fly cube)' > {plan}; true {domain} {problem}").solve(directory / "domain.pddl", directory / "problem.pddl")
+
+
+def test_unknown_and_unavailable_planners():
+    with pytest.raises(PlannerError, match="valid names"):
+        get_planner("dijkstra")
+    with pytest.raises(PlannerError, match="valid are"):
+        get_planner("pyperplan:magic")
+    with pytest.raises(PlannerError, match="not available"):
+        get_planner("up:no-such-engine").solve(PDDL / "hanoi-domain.pddl", PDDL / "hanoi-3.pddl")
+
+
+def test_unsolvable_problem(tmp_path):
+    problem = tmp_path / "p.pddl"
+    problem.write_text(
+        "(define (problem stuck) (:domain grid) (:objects a b - cell)"
+        " (:init (at a) (adj a b) (blocked b)) (:goal (and (not (at a)))))"
+    )
+    result = get_planner("bfs").solve(PDDL / "grid-domain.pddl", problem)
+    assert result.status is PlanStatus.UNSOLVABLE or [str(u) for u in result.unreachable] == ["not at(a)"]
