@@ -13,11 +13,17 @@ from grounding.predicates import Array, MarginFn, SceneArrays, SoftPredicate, mi
 
 
 def at_pose_margin(state: SceneArrays, args: tuple[str, ...], params: Mapping[str, float]) -> Array:
-    """``tau - ||x_o - p||``; a pose with a size uses its own radius (size_x / 2) as tau."""
+    """``tau - ||x_o - p||`` for a point pose.
+
+    A pose with a size is a region (PushCube's goal disc): the object must lie within its radius
+    (size_x / 2) in xy and within ``tau`` of its height, so a cube lifted above it is not "at" it.
+    """
     obj, pose = args
+    offset = state.position(obj) - state.position(pose)
     radius = state.sizes[pose][..., 0] / 2 if pose in state.sizes else 0.0
-    tau = radius if float(_max(radius)) > 0 else params["tau"]
-    return tau - norm(state.position(obj) - state.position(pose))
+    if float(_max(radius)) > 0:
+        return minimum(radius - norm(offset[..., :2]), params["tau"] - (offset[..., 2] * offset[..., 2]) ** 0.5)
+    return params["tau"] - norm(offset)
 
 
 def gripper_open_margin(state: SceneArrays, args: tuple[str, ...], params: Mapping[str, float]) -> Array:

@@ -101,7 +101,9 @@ class SceneGraph:
             robot_data = data["robot"]
             robot = RobotState(
                 tcp_position=_vec(robot_data["tcp_position"], 3, "robot.tcp_position"),
-                tcp_orientation=_vec(robot_data.get("tcp_orientation", [1.0, 0.0, 0.0, 0.0]), 4, "robot.tcp_orientation"),
+                tcp_orientation=_vec(
+                    robot_data.get("tcp_orientation", [1.0, 0.0, 0.0, 0.0]), 4, "robot.tcp_orientation"
+                ),
                 gripper_width=float(robot_data["gripper_width"]),
             )
         except (KeyError, TypeError) as exc:

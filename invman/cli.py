@@ -6,7 +6,6 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 from invman.errors import USER_ERRORS, ConfigError
@@ -94,7 +93,10 @@ def cmd_emit(args: argparse.Namespace) -> int:
     target = inverse_target(extraction.operator, dict(extraction.binding), config.predicates)
     task = inverse_task(config, extraction.operator, dict(extraction.binding), state, target, config.handoff.theta)
     files = emit(
-        task, state, args.out, negations=args.negations,
+        task,
+        state,
+        args.out,
+        negations=args.negations,
         extra={"task": config.name, "operator": extraction.to_dict(), "inverse_target": target.strs()},
     )
     for kind, path in files.items():
@@ -106,7 +108,10 @@ def cmd_planners(args: argparse.Namespace) -> int:
     from invman.planners.registry import list_planners
 
     rows = list_planners()
-    table = _aligned([[str(r["name"]), "yes" if r["available"] else "no", str(r["why"])] for r in rows], ["planner", "available", "why"])
+    table = _aligned(
+        [[str(r["name"]), "yes" if r["available"] else "no", str(r["why"])] for r in rows],
+        ["planner", "available", "why"],
+    )
     _print({"planners": rows}, args.json, table)
     return 0
 
@@ -119,7 +124,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
     table = "\n".join(
         [f"planner {data['planner']}: {data['status']} in {data['time_s']:.3f} s"]
         + [f"  {i + 1}. {s}" for i, s in enumerate(data["plan"])]
-        + ([f"unreachable (left for the residual learner): {', '.join(data['unreachable'])}"] if data["unreachable"] else [])
+        + (
+            [f"unreachable (left for the residual learner): {', '.join(data['unreachable'])}"]
+            if data["unreachable"]
+            else []
+        )
     )
     _print(data, args.json, table)
     return 0 if result.status.value == "solved" else 1
@@ -142,7 +151,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     rows = [[s["step"], "ok" if s["success"] else "FAILED", str(s["steps"]), s["reason"]] for s in summary["steps"]]
     table = "\n".join(
         [_aligned(rows, ["step", "result", "sim steps", "why it stopped"]), ""]
-        + [f"{k:22s} {'holds' if v['holds'] else 'FAILS'}  margin {v['margin']:+.4f}" for k, v in summary["literals"].items()]
+        + [
+            f"{k:22s} {'holds' if v['holds'] else 'FAILS'}  margin {v['margin']:+.4f}"
+            for k, v in summary["literals"].items()
+        ]
         + [
             f"fence  {summary['fence']}",
             f"active {summary['active']}",

@@ -184,7 +184,9 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
     residual = raw.get("residual")
     forward_skill = str(task["forward_skill"])
     if forward_skill not in skills:
-        raise ConfigError(f"forward_skill {forward_skill!r} has no [skills.{forward_skill}]; skills are {sorted(skills)}")
+        raise ConfigError(
+            f"forward_skill {forward_skill!r} has no [skills.{forward_skill}]; skills are {sorted(skills)}"
+        )
     return TaskConfig(
         name=str(task["name"]),
         directory=directory,

@@ -90,7 +90,9 @@ class Operator:
         def join(atoms: Iterable[Atom]) -> str:
             return " & ".join(str(a) for a in sorted(atoms)) or "(none)"
 
-        return f"{self.name.upper()}({args})\n  Pre: {join(self.pre)}\n  Add: {join(self.add)}\n  Del: {join(self.delete)}"
+        return (
+            f"{self.name.upper()}({args})\n  Pre: {join(self.pre)}\n  Add: {join(self.add)}\n  Del: {join(self.delete)}"
+        )
 
 
 @dataclass(frozen=True)

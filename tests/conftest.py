@@ -18,7 +18,9 @@ def pushcube() -> TaskConfig:
     return load_task("pushcube")
 
 
-def make_scene(cube=(0.0, 0.0, 0.02), tcp=(0.0, 0.0, 0.1), width=0.08, src=(0.0, 0.0, 0.02), goal=(0.2, 0.0, 0.02)) -> SceneGraph:
+def make_scene(
+    cube=(0.0, 0.0, 0.02), tcp=(0.0, 0.0, 0.1), width=0.08, src=(0.0, 0.0, 0.02), goal=(0.2, 0.0, 0.02)
+) -> SceneGraph:
     return SceneGraph(
         objects=(
             ObjectState("cube", "block", cube, size=(0.04, 0.04, 0.04)),

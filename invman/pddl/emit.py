@@ -51,7 +51,11 @@ def inverse_task(
         types.setdefault(obj.type, None)
     objects = tuple((o.name, o.type) for o in state.objects)
     used = set(predicates)
-    init = {Atom(a.predicate, a.args) for a in ground_atoms(state, config.predicates) if a.score >= theta and a.predicate in used}
+    init = {
+        Atom(a.predicate, a.args)
+        for a in ground_atoms(state, config.predicates)
+        if a.score >= theta and a.predicate in used
+    }
     init.add(Atom(guard.predicate, tuple(binding[v[1:]] for v, _ in forward.parameters)))
     return PlanningTask(
         domain_name=f"{config.name}_inverse",
@@ -65,7 +69,13 @@ def inverse_task(
     )
 
 
-def emit(task: PlanningTask, state: SceneGraph, directory: str | Path, negations: str = "compile", extra: dict[str, Any] | None = None) -> dict[str, Path]:
+def emit(
+    task: PlanningTask,
+    state: SceneGraph,
+    directory: str | Path,
+    negations: str = "compile",
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Path]:
     """Write domain.pddl, problem.pddl and bindings.json (PDDL object -> scene object and coordinates)."""
     if negations not in NEGATION_MODES:
         raise ConfigError(f"unknown negation mode {negations!r}; valid are {list(NEGATION_MODES)}")

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from invman.pddl.task import PlanningTask
-from invman.structs import Atom, Literal, Operator
+from invman.structs import Atom, Literal
 
 PREFIX = "not_"
 

@@ -59,8 +59,8 @@ def normalise_step(step: str) -> str:
 
 def validate_with_up(task: PlanningTask, plan: list[str]) -> None:
     """Check the plan with unified-planning's sequential plan validator; raise when it rejects."""
-    from unified_planning.shortcuts import PlanValidator
     from unified_planning.plans import ActionInstance, SequentialPlan
+    from unified_planning.shortcuts import PlanValidator
 
     problem = to_up_problem(task)
     actions = []
@@ -71,7 +71,9 @@ def validate_with_up(task: PlanningTask, plan: list[str]) -> None:
     with PlanValidator(name="sequential_plan_validator") as validator:
         result = validator.validate(problem, SequentialPlan(actions))
     if result.status.name != "VALID":
-        raise PlannerError(f"plan {plan} fails validation: {result.reason if hasattr(result, 'reason') else result.status}")
+        raise PlannerError(
+            f"plan {plan} fails validation: {result.reason if hasattr(result, 'reason') else result.status}"
+        )
 
 
 class Planner:
@@ -85,7 +87,9 @@ class Planner:
         """Whether the planner can run here, and why not."""
         return True, "built in"
 
-    def search(self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float) -> list[str] | None:
+    def search(
+        self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float
+    ) -> list[str] | None:
         """Return a plan for ``task`` (None when there is none)."""
         raise NotImplementedError
 
@@ -113,4 +117,11 @@ class Planner:
         if not check.satisfied(simulate(check, plan)):
             raise PlannerError(f"plan {plan} from {self.name} does not reach the goal")
         validate_with_up(reduced, plan)
-        return PlanResult(self.name, PlanStatus.SOLVED, tuple(plan), tuple(unreachable), elapsed, ("invman", "up:sequential_plan_validator"))
+        return PlanResult(
+            self.name,
+            PlanStatus.SOLVED,
+            tuple(plan),
+            tuple(unreachable),
+            elapsed,
+            ("invman", "up:sequential_plan_validator"),
+        )

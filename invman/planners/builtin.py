@@ -15,5 +15,7 @@ class BfsPlanner(Planner):
 
     name = "bfs"
 
-    def search(self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float) -> list[str] | None:
+    def search(
+        self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float
+    ) -> list[str] | None:
         return breadth_first_search(grounded, timeout_s=timeout_s)

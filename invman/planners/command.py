@@ -40,14 +40,18 @@ class CommandPlanner(Planner):
     def __init__(self, template: str) -> None:
         missing = [p for p in PLACEHOLDERS if p not in template]
         if missing:
-            raise PlannerError(f"planner command {template!r} lacks placeholder(s) {missing}; it needs {list(PLACEHOLDERS)}")
+            raise PlannerError(
+                f"planner command {template!r} lacks placeholder(s) {missing}; it needs {list(PLACEHOLDERS)}"
+            )
         self.template = template
         self.name = f"cmd:{template}"
 
     def available(self) -> tuple[bool, str]:
         return True, "external command (checked when run)"
 
-    def search(self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float) -> list[str] | None:
+    def search(
+        self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float
+    ) -> list[str] | None:
         assert files is not None
         plan_path = files[0].parent / "plan.txt"
         command = self.template.format(

@@ -37,7 +37,9 @@ class PyperplanPlanner(Planner):
         if self.search_name not in SEARCHES:
             raise PlannerError(f"unknown pyperplan search {self.search_name!r}; valid are {sorted(SEARCHES)}")
 
-    def search(self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float) -> list[str] | None:
+    def search(
+        self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float
+    ) -> list[str] | None:
         from pyperplan.planner import HEURISTICS, SEARCHES, search_plan
 
         self.validate_name()

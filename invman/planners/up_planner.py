@@ -43,7 +43,9 @@ class UpPlanner(Planner):
             return False, f"engine {self.engine!r} is not installed{hint}; installed: {engines}"
         return True, "installed"
 
-    def search(self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float) -> list[str] | None:
+    def search(
+        self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float
+    ) -> list[str] | None:
         from unified_planning.engines import PlanGenerationResultStatus as Status
         from unified_planning.shortcuts import OneshotPlanner, get_environment
 
@@ -58,6 +60,5 @@ class UpPlanner(Planner):
                 return None
             raise PlannerError(f"{self.name} returned no plan (status {result.status.name})")
         return [
-            "(" + " ".join((a.action.name, *(str(p) for p in a.actual_parameters))) + ")"
-            for a in result.plan.actions
+            "(" + " ".join((a.action.name, *(str(p) for p in a.actual_parameters))) + ")" for a in result.plan.actions
         ]

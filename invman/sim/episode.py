@@ -87,7 +87,9 @@ def run_prefix(
             on_forward(world)
         with tempfile.TemporaryDirectory(prefix="invman-run-") as tmp:
             directory = Path(workdir) if workdir else Path(tmp)
-            task = inverse_task(config, extraction.operator, dict(extraction.binding), after, target, config.handoff.theta)
+            task = inverse_task(
+                config, extraction.operator, dict(extraction.binding), after, target, config.handoff.theta
+            )
             files = emit(task, after, directory)
             plan = planner_impl.solve(files["domain"], files["problem"])
             bindings = load_bindings(files["bindings"])
@@ -96,7 +98,18 @@ def run_prefix(
         scene = world.scene()
         handoff = split_handoff(target, scene, config.predicates, config.handoff.theta, config.handoff.check)
         if handoff.valid or retries >= config.handoff.max_retries:
-            return Prefix(episode_seed, start, after, plan, executed, handoff, scene, retries, forward.success, files if workdir else {})
+            return Prefix(
+                episode_seed,
+                start,
+                after,
+                plan,
+                executed,
+                handoff,
+                scene,
+                retries,
+                forward.success,
+                files if workdir else {},
+            )
         retries += 1
 
 

@@ -43,7 +43,9 @@ def execute_plan(plan: list[str], bindings: dict[str, Any], primitives: Primitiv
     for step in plan:
         name, args = resolve(step, bindings)
         if name not in registry:
-            raise ExecutionError(f"plan step {step} uses action {name!r}, which has no primitive; primitives are {sorted(registry)}")
+            raise ExecutionError(
+                f"plan step {step} uses action {name!r}, which has no primitive; primitives are {sorted(registry)}"
+            )
         result = registry[name](*args)
         executed.append(ExecutedStep(step, result))
         if not result.success:

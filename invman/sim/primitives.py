@@ -30,7 +30,13 @@ class PrimitiveResult:
 
     def to_dict(self) -> dict[str, Any]:
         """Return a JSON-ready dict."""
-        return {"name": self.name, "args": list(self.args), "success": self.success, "steps": self.steps, "reason": self.reason}
+        return {
+            "name": self.name,
+            "args": list(self.args),
+            "success": self.success,
+            "steps": self.steps,
+            "reason": self.reason,
+        }
 
 
 class Primitives:

@@ -69,7 +69,9 @@ class World:
         for obj in self.config.objects:
             if obj.name == name:
                 return obj
-        raise ConfigError(f"pose refers to unknown object {name!r}; objects are {[o.name for o in self.config.objects]}")
+        raise ConfigError(
+            f"pose refers to unknown object {name!r}; objects are {[o.name for o in self.config.objects]}"
+        )
 
     def scene(self) -> SceneGraph:
         """Snapshot the current state as a scene graph."""

@@ -27,7 +27,9 @@ def test_at_pose_by_hand(preds):
     assert preds["at_pose"].margin(scene, ("cube", "src")) == pytest.approx(0.005)
     assert preds["at_pose"].score(scene, ("cube", "src")) == pytest.approx(1 / (1 + math.exp(-0.005 / 0.002)))
     # the goal pose has a 0.1 m radius of its own (size 0.2): 0.197 m away -> margin -0.097
-    assert preds["at_pose"].margin(scene, ("cube", "goal")) == pytest.approx(0.1 - math.dist((0.003, 0.004, 0.02), (0.2, 0, 0.02)))
+    assert preds["at_pose"].margin(scene, ("cube", "goal")) == pytest.approx(
+        0.1 - math.dist((0.003, 0.004, 0.02), (0.2, 0, 0.02))
+    )
 
 
 def test_gripper_open_and_tcp_near_by_hand(preds):
@@ -82,5 +84,9 @@ def test_unknown_predicate_wrong_arity_missing_threshold(preds):
 def test_ground_atoms_cover_typed_objects(preds):
     atoms = {a.atom for a in ground_atoms(make_scene(), preds)}
     assert atoms == {
-        "at_pose(cube,src)", "at_pose(cube,goal)", "gripper_open()", "tcp_near(cube)", "holding(cube)",
+        "at_pose(cube,src)",
+        "at_pose(cube,goal)",
+        "gripper_open()",
+        "tcp_near(cube)",
+        "holding(cube)",
     }  # on(a,b) needs two distinct blocks

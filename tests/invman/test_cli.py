@@ -6,7 +6,10 @@ from tests.conftest import PDDL
 
 def test_plan_json_shape(capsys, pushcube):
     directory = pushcube.directory / "generated"
-    assert main(["plan", str(directory / "domain.pddl"), str(directory / "problem.pddl"), "--planner", "bfs", "--json"]) == 0
+    assert (
+        main(["plan", str(directory / "domain.pddl"), str(directory / "problem.pddl"), "--planner", "bfs", "--json"])
+        == 0
+    )
     data = json.loads(capsys.readouterr().out)
     assert set(data) >= {"planner", "status", "plan", "unreachable", "time_s"}
     assert data["plan"] == ["(pick cube goal_)", "(place cube src)"]

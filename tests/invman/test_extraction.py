@@ -1,10 +1,9 @@
 import pytest
 
 from invman.demos import Demo, load_demos, save_demos
-from invman.errors import DemoError
+from invman.errors import DemoError, OperatorError
 from invman.extraction import extract_operator
 from invman.inverse import inverse_target, split_handoff
-from invman.errors import OperatorError
 from invman.sim.episode import demos_path
 from invman.structs import Atom, InverseTarget, Literal, Operator, TargetLiteral
 from tests.conftest import make_scene
@@ -28,7 +27,9 @@ def test_three_pushcube_demos_give_the_papers_push(pushcube):
 def test_inverse_target_is_pre_del_not_add(pushcube):
     extraction = paper_push(pushcube)
     target = inverse_target(extraction.operator, dict(extraction.binding), pushcube.predicates)
-    assert sorted(target.strs()) == sorted(["at_pose(cube,src)", "tcp_near(cube)", "gripper_open()", "not at_pose(cube,goal)"])
+    assert sorted(target.strs()) == sorted(
+        ["at_pose(cube,src)", "tcp_near(cube)", "gripper_open()", "not at_pose(cube,goal)"]
+    )
     signs = {str(t.literal.atom): t.literal.sign for t in target.literals}
     assert signs["at_pose(cube,goal)"] == -1 and signs["at_pose(cube,src)"] == 1
 

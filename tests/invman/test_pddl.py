@@ -17,7 +17,9 @@ def test_generated_files_regenerate_identically(tmp_path, pushcube):
     assert main(["emit", "--task", "pushcube", "--out", str(tmp_path)]) == 0
     for name in ("domain.pddl", "problem.pddl", "bindings.json"):
         committed = (pushcube.directory / "generated" / name).read_text()
-        assert (tmp_path / name).read_text() == committed, f"{name} differs: run invman emit --task pushcube --out {GENERATED}"
+        assert (tmp_path / name).read_text() == committed, (
+            f"{name} differs: run invman emit --task pushcube --out {GENERATED}"
+        )
 
 
 def test_generated_files_parse_with_up_and_pyperplan(pushcube):

@@ -4,9 +4,9 @@ from pathlib import Path
 import pytest
 
 from invman.errors import PlannerError
+from invman.pddl.reader import read_task
 from invman.planners.base import PlanStatus, validate_with_up
 from invman.planners.registry import get_planner, list_planners
-from invman.pddl.reader import read_task
 from tests.conftest import PDDL
 
 BENCHMARKS = [
@@ -51,7 +51,10 @@ def test_command_planner_reads_plan_file(pushcube):
     pyperplan = Path(sys.executable).with_name("pyperplan")
     planner = get_planner(f"cmd:{pyperplan} {{domain}} {{problem}} >/dev/null && mv {{problem}}.soln {{plan}}")
     directory = pushcube.directory / "generated"
-    assert planner.solve(directory / "domain.pddl", directory / "problem.pddl").plan == ("(pick cube goal_)", "(place cube src)")
+    assert planner.solve(directory / "domain.pddl", directory / "problem.pddl").plan == (
+        "(pick cube goal_)",
+        "(place cube src)",
+    )
 
 
 def test_command_planner_errors(pushcube):
@@ -59,9 +62,13 @@ def test_command_planner_errors(pushcube):
     with pytest.raises(PlannerError, match="lacks placeholder"):
         get_planner("cmd:echo {domain}")
     with pytest.raises(PlannerError, match="timed out"):
-        get_planner("cmd:sleep 5; echo {domain} {problem} {plan}").solve(directory / "domain.pddl", directory / "problem.pddl", timeout_s=0.5)
+        get_planner("cmd:sleep 5; echo {domain} {problem} {plan}").solve(
+            directory / "domain.pddl", directory / "problem.pddl", timeout_s=0.5
+        )
     with pytest.raises(PlannerError, match="not an action"):
-        get_planner("cmd:echo '(fly cube)' > {plan}; true {domain} {problem}").solve(directory / "domain.pddl", directory / "problem.pddl")
+        get_planner("cmd:echo '(fly cube)' > {plan}; true {domain} {problem}").solve(
+            directory / "domain.pddl", directory / "problem.pddl"
+        )
 
 
 def test_unknown_and_unavailable_planners():
