@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from invman.errors import USER_ERRORS, ConfigError
@@ -134,18 +135,50 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return 0 if result.status.value == "solved" else 1
 
 
+def _refine(config: Any, world: Any, target: Any, policy: str, seed: int, radius: float) -> dict[str, Any]:
+    """Perturb the handoff by the episode's offset, run the residual policy, report the end."""
+    from invman.evaluation.methods import episode_offset, load_policy
+    from invman.residual.env import ResidualEnv
+    from invman.residual.handoffs import settle_posture, snapshot
+
+    settle_posture(world, config.residual.handoff_height)
+    env = ResidualEnv(config, world, [snapshot(world)], target)
+    model = load_policy(policy, env)
+    offset = episode_offset(seed, radius)
+    obs, info = env.reset(options={"handoff": 0, "offset": offset})
+    start_mm = info["distance_mm"]
+    for _ in range(config.residual.episode_steps):
+        action, _ = model.predict(obs, deterministic=True)
+        obs, _, _, _, info = env.step(action)
+    literals = {str(t.literal): bool(h) for t, h in zip(target.literals, info["literals_hold"], strict=True)}
+    return {
+        "residual_steps": config.residual.episode_steps,
+        "perturbation_mm": [round(float(v) * 1000, 2) for v in offset],
+        "handoff_distance_mm": round(start_mm, 3),
+        "final_distance_mm": round(info["distance_mm"], 3),
+        "success": info["success"],
+        "fence_violations": info["fence_violations"],
+        "final_literals": literals,
+    }
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from invman.config import load_task
     from invman.sim.episode import forward_operator, prefix_summary, run_prefix, target_for
     from invman.sim.world import World
 
     config = load_task(args.task)
+    if args.policy and config.residual is None:
+        raise ConfigError(f"task {config.name} has no [residual] section: --policy cannot be used")
     extraction = forward_operator(config)
     target = target_for(config, extraction)
     world = World(config)
     try:
         prefix = run_prefix(config, world, args.seed, args.planner, extraction, target, workdir=args.out)
         summary = prefix_summary(config, world, prefix)
+        if args.policy:
+            radius = config.residual.perturbation if args.perturbation is None else args.perturbation
+            summary.update(_refine(config, world, target, args.policy, args.seed, radius))
     finally:
         world.close()
     rows = [[s["step"], "ok" if s["success"] else "FAILED", str(s["steps"]), s["reason"]] for s in summary["steps"]]
@@ -161,6 +194,57 @@ def cmd_run(args: argparse.Namespace) -> int:
             f"valid {summary['valid']} after {summary['retries']} retries; "
             f"cube {summary['final_distance_mm']:.2f} mm from src; success {summary['success']}",
         ]
+        + (
+            [
+                f"residual: handoff perturbed by {summary['perturbation_mm']} mm "
+                f"({summary['handoff_distance_mm']:.1f} mm from src), {summary['residual_steps']} policy steps"
+            ]
+            if "residual_steps" in summary
+            else []
+        )
+    )
+    _print(summary, args.json, table)
+    return 0
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from invman.config import load_task
+    from invman.residual.train import train
+
+    config = load_task(args.task)
+    summary = train(
+        config, args.steps, args.seed, args.out, reward=args.reward, resume=args.resume, prefix=not args.no_prefix
+    )
+    print(
+        json.dumps(summary, indent=2)
+        if args.json
+        else f"trained {summary['steps']} steps in {summary['wall_s']} s -> {Path(args.out) / 'policy.zip'}"
+    )
+    return 0
+
+
+def _seed_range(text: str) -> range:
+    first, sep, last = text.partition(":")
+    if not sep or not first.isdigit() or not last.isdigit() or int(last) <= int(first):
+        raise ConfigError(f"seeds must be A:B with 0 <= A < B (A, A+1, ..., B-1), got {text!r}")
+    return range(int(first), int(last))
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    from invman.config import load_task
+    from invman.evaluation.methods import evaluate, summarise
+
+    config = load_task(args.task)
+    results = evaluate(config, args.method, _seed_range(args.seeds), policy=args.policy, planner=args.planner)
+    summary = summarise(args.method, results)
+    if args.out:
+        from invman.atomic import write_json
+
+        write_json(args.out, {**summary, "episodes": [r.__dict__ for r in results]})
+    table = (
+        f"{summary['method']}: n={summary['n']}  distance {summary['distance_mm_mean']:.2f} ± {summary['distance_mm_std']:.2f} mm  "
+        f"success@1cm {summary['success_at_1cm'] * 100:.1f} %  fence violations {summary['fence_violations'] * 100:.1f} %  "
+        f"wall {summary['wall_s']:.0f} s"
     )
     _print(summary, args.json, table)
     return 0
@@ -217,8 +301,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, required=True)
     p.add_argument("--planner", default="bfs")
     p.add_argument("--out", help="keep the emitted PDDL files here")
+    p.add_argument("--policy", help="residual policy (.zip) to run after the plan")
+    p.add_argument("--perturbation", type=float, help="handoff perturbation radius in m (default: the task's)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("train", help="train the residual SAC policy")
+    p.add_argument("--task", required=True)
+    p.add_argument("--steps", type=int, required=True)
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--reward", default="ours", choices=["ours", "two_sided", "unbounded"])
+    p.add_argument("--resume", action="store_true")
+    p.add_argument("--no-prefix", action="store_true", help="rl_only baseline: start from the post-forward state")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("eval", help="evaluate a method on held-out seeds")
+    p.add_argument("--task", required=True)
+    p.add_argument("--method", required=True, choices=["prefix", "random", "ours"])
+    p.add_argument("--seeds", required=True, help="A:B means A, A+1, ..., B-1")
+    p.add_argument("--policy")
+    p.add_argument("--planner", default="bfs")
+    p.add_argument("--out", help="also write per-episode results as JSON here")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_eval)
     return parser
 
 

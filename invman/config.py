@@ -70,7 +70,10 @@ class ResidualSettings:
     curriculum_start: float = 0.005
     curriculum_fraction: float = 0.5
     handoff_pool: int = 32
-    success_steps: int = 1
+    handoff_height: float = 0.05  # TCP above the cube centre when the residual policy takes over
+    eval_episodes: int = 20
+    eval_every: int = 2500
+    checkpoint_every: int = 5000
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,1 @@
+"""Evaluation: methods and baselines, metrics, figures, the report."""

@@ -1,0 +1,77 @@
+"""PNG figures written by the project: learning curves, reward shape, distance histograms, screenshots."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from invman.atomic import write_bytes_via
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def learning_curve_png(curves: Mapping[str, Sequence[Mapping[str, float]]], path: str | Path) -> Path:
+    """Success rate (periodic evaluation) against env steps, one line per run."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 3.6), dpi=120)
+    for label, curve in curves.items():
+        if curve:
+            ax.plot([c["steps"] for c in curve], [100 * c["success"] for c in curve], marker="o", ms=3, label=label)
+    ax.axhline(98, color="grey", ls="--", lw=0.8)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("success @ 1 cm (%)")
+    ax.set_ylim(-2, 102)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
+    plt.close(fig)
+    return written
+
+
+def reward_shape_png(scale: float, path: str | Path) -> Path:
+    """Paper Fig. 2: the active term tanh(m/c) and the one-sided fence term min(0, tanh(m/c))."""
+    plt = _pyplot()
+    margin = np.linspace(-4 * scale, 4 * scale, 400)
+    fig, ax = plt.subplots(figsize=(6, 3.6), dpi=120)
+    ax.plot(margin * 1000, np.tanh(margin / scale), label="active: tanh(m / c)")
+    ax.plot(margin * 1000, np.minimum(0, np.tanh(margin / scale)), label="fence: min(0, tanh(m / c))", ls="--")
+    ax.plot(margin * 1000, np.tanh(margin / scale) * 0 + margin / scale, label="unbounded: m / c", ls=":", alpha=0.6)
+    ax.set_ylim(-1.5, 1.5)
+    ax.axvline(0, color="grey", lw=0.6)
+    ax.set_xlabel(f"margin m (mm), c = {scale * 1000:.0f} mm")
+    ax.set_ylabel("reward term")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
+    plt.close(fig)
+    return written
+
+
+def distance_histogram_png(distances: Mapping[str, Sequence[float]], path: str | Path) -> Path:
+    """Final distance to src per method."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 3.6), dpi=120)
+    top = max((max(v) for v in distances.values() if len(v)), default=30.0)
+    bins = np.linspace(0, min(top, 60.0), 40)
+    for label, values in distances.items():
+        ax.hist(np.clip(values, 0, bins[-1]), bins=bins, alpha=0.5, label=label)
+    ax.axvline(10, color="grey", ls="--", lw=0.8)
+    ax.set_xlabel("final distance to src (mm; 10 mm = success)")
+    ax.set_ylabel("episodes")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
+    plt.close(fig)
+    return written

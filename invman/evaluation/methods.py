@@ -1,0 +1,143 @@
+"""Evaluation methods on held-out seeds: the prefix alone, prefix + random, prefix + SAC (ours), baselines.
+
+Every method sees the same episodes: seed S runs the real forward skill and the real plan, then the
+cube is displaced by an offset drawn from ``numpy.random.default_rng(S)`` (uniform +-r in x and y),
+and the method has the residual step budget. Seeds at or above TRAIN_SEED_BASE are refused: they are
+where training handoffs come from.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from invman.config import TaskConfig
+from invman.errors import ConfigError, PolicyError
+from invman.residual.env import ResidualEnv
+from invman.residual.handoffs import TRAIN_SEED_BASE, settle_posture, snapshot
+from invman.sim.episode import forward_operator, run_prefix, target_for
+from invman.sim.world import World
+
+METHODS = ("prefix", "random", "ours")
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """One evaluation episode's end state."""
+
+    seed: int
+    distance_mm: float
+    success: bool
+    fence_violations: int
+    steps: int
+    wall_s: float
+
+
+def load_policy(path: str | Path, env: ResidualEnv) -> Any:
+    """Load a SAC policy and check it fits the env's observation and action spaces."""
+    from stable_baselines3 import SAC
+
+    path = Path(path)
+    if not path.is_file():
+        raise PolicyError(f"policy file {str(path)!r} does not exist; train one with invman train")
+    try:
+        model = SAC.load(path, device="cpu")
+    except Exception as exc:  # SB3 raises zipfile, pickle and value errors
+        raise PolicyError(f"cannot load policy {str(path)!r}: {exc}") from exc
+    if model.observation_space.shape != env.observation_space.shape:
+        raise PolicyError(
+            f"policy {path} expects observations of shape {model.observation_space.shape}, "
+            f"the env gives {env.observation_space.shape}"
+        )
+    if model.action_space.shape != env.action_space.shape:
+        raise PolicyError(
+            f"policy {path} acts in shape {model.action_space.shape}, the env takes {env.action_space.shape}"
+        )
+    return model
+
+
+def check_seeds(seeds: Sequence[int]) -> None:
+    """Refuse empty ranges and seeds from the training range."""
+    if not seeds:
+        raise ConfigError("no evaluation seeds: give A:B with A < B")
+    leaked = [s for s in seeds if s >= TRAIN_SEED_BASE]
+    if leaked:
+        raise ConfigError(
+            f"seeds {leaked[:3]}... are training seeds (>= {TRAIN_SEED_BASE}); evaluate on seeds below it"
+        )
+
+
+def episode_offset(seed: int, radius: float) -> np.ndarray:
+    """The held-out perturbation of episode ``seed``."""
+    return np.random.default_rng(seed).uniform(-radius, radius, 2)
+
+
+def evaluate(
+    config: TaskConfig,
+    method: str,
+    seeds: Sequence[int],
+    policy: str | Path | None = None,
+    planner: str = "bfs",
+    progress: bool = True,
+    on_episode: Callable[[EpisodeResult], None] | None = None,
+) -> list[EpisodeResult]:
+    """Run ``method`` on every seed and return one result per episode."""
+    if method not in METHODS:
+        raise ConfigError(f"unknown method {method!r}; valid are {list(METHODS)}")
+    if config.residual is None:
+        raise ConfigError(f"task {config.name} has no [residual] section in task.toml")
+    if method == "ours" and policy is None:
+        raise ConfigError("method 'ours' needs --policy (e.g. domains/pushcube/policy.zip)")
+    check_seeds(seeds)
+    world = World(config)
+    extraction = forward_operator(config)
+    target = target_for(config, extraction)
+    results = []
+    model = None
+    try:
+        for seed in tqdm(list(seeds), desc=f"eval {method}", disable=not progress):
+            started = time.monotonic()
+            run_prefix(config, world, seed, planner, extraction, target)
+            settle_posture(world, config.residual.handoff_height)
+            env = ResidualEnv(config, world, [snapshot(world)], target)
+            if method == "ours" and model is None:
+                model = load_policy(policy, env)  # type: ignore[arg-type]
+            obs, info = env.reset(options={"handoff": 0, "offset": episode_offset(seed, config.residual.perturbation)})
+            rng = np.random.default_rng(seed)
+            steps = 0 if method == "prefix" else config.residual.episode_steps
+            for _ in range(steps):
+                if method == "random":
+                    action = rng.uniform(-1.0, 1.0, 4)
+                else:
+                    action, _ = model.predict(obs, deterministic=True)
+                obs, _, _, _, info = env.step(action)
+            result = EpisodeResult(
+                seed, info["distance_mm"], info["success"], info["fence_violations"], steps, time.monotonic() - started
+            )
+            results.append(result)
+            if on_episode:
+                on_episode(result)
+    finally:
+        world.close()
+    return results
+
+
+def summarise(method: str, results: Sequence[EpisodeResult]) -> dict[str, Any]:
+    """The ``invman eval --json`` shape."""
+    distances = np.array([r.distance_mm for r in results])
+    return {
+        "method": method,
+        "n": len(results),
+        "distance_mm_mean": round(float(distances.mean()), 3),
+        "distance_mm_std": round(float(distances.std()), 3),
+        "success_at_1cm": round(float(np.mean([r.success for r in results])), 4),
+        "fence_violations": round(float(np.mean([r.fence_violations > 0 for r in results])), 4),
+        "steps_mean": round(float(np.mean([r.steps for r in results])), 1),
+        "wall_s": round(float(sum(r.wall_s for r in results)), 2),
+    }

@@ -1,0 +1,1 @@
+"""Residual operator learning: predicate-derived reward, handoff snapshots, residual env, SAC training."""

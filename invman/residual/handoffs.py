@@ -1,0 +1,105 @@
+"""Valid handoff states, made once by running the real prefix, then restored in microseconds.
+
+A snapshot is ManiSkill's state dict of the whole scene plus the episode's reference poses, taken
+after the plan ran and the arm settled in the residual's starting posture.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from invman.atomic import write_bytes_via
+from invman.config import TaskConfig
+from invman.sim.episode import forward_operator, run_prefix, target_for
+from invman.sim.primitives import Primitives
+from invman.sim.world import World
+
+TRAIN_SEED_BASE = 1_000_000  # training handoffs come from seeds >= this; evaluation seeds stay below
+
+
+@dataclass(frozen=True)
+class HandoffSnapshot:
+    """One valid handoff: the scene state, the reference poses, the seed it came from."""
+
+    seed: int
+    state: dict[str, Any]
+    pose_positions: dict[str, tuple[float, float, float]]
+
+
+def settle_posture(world: World, height: float) -> None:
+    """Put the TCP ``height`` above the cube, upright, open, and hand control to the base mode."""
+    primitives = Primitives(world)
+    cube = world.position("cube")
+    primitives.arm.move_to(cube + [0.0, 0.0, height], gripper=1.0, pitch=0.0, tolerance=0.003)
+    primitives.arm.release_control()
+
+
+def snapshot(world: World) -> HandoffSnapshot:
+    """Capture the current scene as a handoff snapshot."""
+    return HandoffSnapshot(int(world.seed or 0), world.state(), dict(world.pose_positions))
+
+
+def restore(world: World, snap: HandoffSnapshot, base_mode: str) -> None:
+    """Restore a snapshot and put the arm under the base control mode with a fresh controller."""
+    world.restore(snap.state, snap.pose_positions)
+    world.seed = snap.seed
+    agent = world.unwrapped.agent
+    if agent.control_mode != base_mode:
+        agent.set_control_mode(base_mode)
+    agent.controller.reset()
+
+
+def make_handoffs(
+    config: TaskConfig, world: World, seeds: Iterable[int], planner: str = "bfs", progress: bool = True
+) -> list[HandoffSnapshot]:
+    """Run the prefix on each seed (retrying invalid handoffs) and snapshot the valid ones."""
+    assert config.residual is not None
+    extraction = forward_operator(config)
+    target = target_for(config, extraction)
+    snaps = []
+    seeds = list(seeds)
+    for seed in tqdm(seeds, desc="handoffs", disable=not progress):
+        prefix = run_prefix(config, world, seed, planner, extraction, target)
+        if not prefix.handoff.valid:
+            continue
+        settle_posture(world, config.residual.handoff_height)
+        snaps.append(snapshot(world))
+    return snaps
+
+
+def training_handoffs(
+    config: TaskConfig, world: World, cache: Path | None, progress: bool = True
+) -> list[HandoffSnapshot]:
+    """The training pool (seeds from TRAIN_SEED_BASE), cached in ``cache`` when given."""
+    import torch
+
+    assert config.residual is not None
+    if cache is not None and cache.is_file():
+        return list(torch.load(cache, weights_only=False))
+    seeds = range(TRAIN_SEED_BASE, TRAIN_SEED_BASE + config.residual.handoff_pool)
+    snaps = make_handoffs(config, world, seeds, progress=progress)
+    if cache is not None:
+        write_bytes_via(cache, lambda tmp: torch.save(snaps, tmp))
+    return snaps
+
+
+def perturb(world: World, obj_actor: str, offset_xy: np.ndarray) -> None:
+    """Displace an object by ``offset_xy`` on the table and zero its velocities."""
+    import torch
+
+    actor = getattr(world.unwrapped, obj_actor)
+    pose = actor.pose
+    p = pose.p.clone()
+    p[..., 0] += float(offset_xy[0])
+    p[..., 1] += float(offset_xy[1])
+    from mani_skill.utils.structs.pose import Pose
+
+    actor.set_pose(Pose.create_from_pq(p, pose.q))
+    actor.set_linear_velocity(torch.zeros_like(p))
+    actor.set_angular_velocity(torch.zeros_like(p))

@@ -1,0 +1,57 @@
+"""The residual reward (paper Eq. 3-4) and its ablation variants, vectorised over literals and states.
+
+``ours``:      R = sum_A sigma tanh(m / c) + sum_F min(0, sigma tanh(m / c))
+``two_sided``: R = sum_A sigma tanh(m / c) + sum_F sigma tanh(m / c)      (fences saturate: do-nothing pays)
+``unbounded``: R = sum_A sigma m / c      + sum_F min(0, sigma m / c)     (no tanh: unbounded active term)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from invman.errors import ConfigError
+
+
+def _ours(active: np.ndarray, fence: np.ndarray) -> np.ndarray:
+    return np.tanh(active).sum(-1) + np.minimum(0.0, np.tanh(fence)).sum(-1)
+
+
+def _two_sided(active: np.ndarray, fence: np.ndarray) -> np.ndarray:
+    return np.tanh(active).sum(-1) + np.tanh(fence).sum(-1)
+
+
+def _unbounded(active: np.ndarray, fence: np.ndarray) -> np.ndarray:
+    return active.sum(-1) + np.minimum(0.0, fence).sum(-1)
+
+
+REWARDS: dict[str, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
+    "ours": _ours,
+    "two_sided": _two_sided,
+    "unbounded": _unbounded,
+}
+
+
+@dataclass(frozen=True)
+class ResidualReward:
+    """R(s) for one fence/active split: signs and scales per literal, a variant by name."""
+
+    variant: str
+    signs: np.ndarray  # (n,) +1 / -1
+    scales: np.ndarray  # (n,) c_p
+    active_mask: np.ndarray  # (n,) True where the literal is in A
+
+    def __post_init__(self) -> None:
+        if self.variant not in REWARDS:
+            raise ConfigError(f"unknown reward {self.variant!r}; valid are {sorted(REWARDS)}")
+
+    def __call__(self, margins: np.ndarray) -> np.ndarray:
+        """Reward for raw margins m_p of shape (..., n)."""
+        signed = self.signs * np.asarray(margins, dtype=np.float64) / self.scales
+        zero = np.zeros_like(signed)
+        active = np.where(self.active_mask, signed, zero)
+        fence = np.where(self.active_mask, zero, signed)
+        # masked entries contribute tanh(0) = 0 and min(0, 0) = 0 in every variant
+        return REWARDS[self.variant](active, fence)

@@ -1,0 +1,218 @@
+"""SAC on the residual env: curriculum, progress bar, TensorBoard, periodic evaluation, checkpoints, resume.
+
+Run folder layout:
+  handoffs.pt          the training handoff snapshots (made once)
+  checkpoint/          model.zip + replay_buffer.pkl + state.json, replaced atomically; survives Ctrl-C
+  tb/                  TensorBoard logs
+  curve.json           periodic evaluation: steps, success rate, mean distance
+  policy.zip           the final policy (no replay buffer)
+  train.json           summary: settings, steps, wall time, first steps reaching 90 % / 98 %
+  learning_curve.png
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import shutil
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from invman.atomic import write_json
+from invman.config import TaskConfig
+from invman.errors import ConfigError, PolicyError
+from invman.residual.env import ResidualEnv
+from invman.residual.handoffs import training_handoffs
+from invman.sim.episode import forward_operator, target_for
+from invman.sim.world import World
+
+SAC_SETTINGS: dict[str, Any] = {
+    "learning_rate": 3e-4,
+    "buffer_size": 100_000,
+    "learning_starts": 1_000,
+    "batch_size": 256,
+    "tau": 0.005,
+    "gamma": 0.95,
+    "train_freq": 1,
+    "gradient_steps": 1,
+    "policy_kwargs": {"net_arch": [256, 256]},
+}
+EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
+
+
+def curriculum_radius(config: TaskConfig, step: int, total: int) -> float:
+    """Perturbation radius at ``step``: linear from curriculum_start to the full radius."""
+    s = config.residual
+    assert s is not None
+    ramp = max(1, int(total * s.curriculum_fraction))
+    fraction = min(1.0, step / ramp)
+    return float(s.curriculum_start + fraction * (s.perturbation - s.curriculum_start))
+
+
+def evaluate_policy_on(env: ResidualEnv, model: Any, episodes: int, seed: int) -> dict[str, float]:
+    """Deterministic episodes on fixed (handoff, offset) pairs at the full radius."""
+    rng = np.random.default_rng(seed)
+    successes, distances, violations = [], [], []
+    radius = env.settings.perturbation
+    for _ in range(episodes):
+        options = {"handoff": int(rng.integers(len(env.handoffs))), "offset": rng.uniform(-radius, radius, 2)}
+        obs, info = env.reset(options=options)
+        done = False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+        successes.append(info["success"])
+        distances.append(info["distance_mm"])
+        violations.append(info["fence_violations"] > 0)
+    return {
+        "success": float(np.mean(successes)),
+        "distance_mm": float(np.mean(distances)),
+        "fence_violation_rate": float(np.mean(violations)),
+    }
+
+
+def _save_checkpoint(model: Any, directory: Path, state: dict[str, Any]) -> None:
+    """Write model, replay buffer and state into a fresh folder, then swap it in."""
+    tmp = directory.with_name(directory.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    model.save(tmp / "model.zip")
+    model.save_replay_buffer(tmp / "replay_buffer.pkl")
+    (tmp / "state.json").write_text(json.dumps(state))
+    old = directory.with_name(directory.name + ".old")
+    shutil.rmtree(old, ignore_errors=True)
+    if directory.exists():
+        directory.rename(old)
+    tmp.rename(directory)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def train(
+    config: TaskConfig,
+    steps: int,
+    seed: int,
+    out: str | Path,
+    reward: str = "ours",
+    resume: bool = False,
+    progress: bool = True,
+    prefix: bool = True,
+) -> dict[str, Any]:
+    """Train SAC for ``steps`` env steps; ``prefix=False`` starts from the post-forward state (rl_only)."""
+    import torch
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm import tqdm
+
+    if config.residual is None:
+        raise ConfigError(f"task {config.name} has no [residual] section in task.toml")
+    if steps <= 0:
+        raise ConfigError(f"--steps must be > 0, got {steps}")
+    out = Path(out)
+    checkpoint = out / "checkpoint"
+    if resume and not (checkpoint / "model.zip").is_file():
+        raise PolicyError(f"--resume: no checkpoint in {checkpoint}; train without --resume first")
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(1)
+    settings = config.residual
+    world, eval_world = World(config), World(config)
+    cache = out / ("handoffs.pt" if prefix else "post_forward.pt")
+    if prefix:
+        handoffs = training_handoffs(config, world, cache, progress=progress)
+    else:
+        from invman.residual.handoffs import post_forward_states
+
+        handoffs = post_forward_states(config, world, cache, progress=progress)
+    extraction = forward_operator(config)
+    target = target_for(config, extraction)
+    env = ResidualEnv(config, world, handoffs, target, reward=reward, radius=settings.curriculum_start)
+    eval_env = ResidualEnv(config, eval_world, handoffs, target, reward=reward)
+    state: dict[str, Any] = {"steps": 0, "curve": [], "wall_s": 0.0}
+    if resume:
+        state = json.loads((checkpoint / "state.json").read_text())
+        model = SAC.load(checkpoint / "model.zip", env=env, device="cpu")
+        model.load_replay_buffer(checkpoint / "replay_buffer.pkl")
+    else:
+        model = SAC(
+            "MlpPolicy",
+            env,
+            seed=seed,
+            device="cpu",
+            tensorboard_log=str(out / "tb"),
+            verbose=0,
+            **copy.deepcopy(SAC_SETTINGS),
+        )
+    started = time.monotonic() - float(state["wall_s"])
+
+    class Loop(BaseCallback):
+        """Curriculum, evaluation, checkpoints and the progress bar, in one pass per step."""
+
+        def _on_training_start(self) -> None:
+            self.bar = tqdm(total=steps, initial=int(state["steps"]), desc=f"train {reward}", disable=not progress)
+
+        def _on_step(self) -> bool:
+            done = int(self.num_timesteps)
+            env.radius = curriculum_radius(config, done, steps)
+            self.bar.update(1)
+            if done % settings.eval_every == 0 or done == steps:
+                result = evaluate_policy_on(eval_env, self.model, settings.eval_episodes, EVAL_SEED)
+                state["curve"].append({"steps": done, "radius": env.radius, **result})
+                self.logger.record("eval/success", result["success"])
+                self.logger.record("eval/distance_mm", result["distance_mm"])
+                self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")
+                write_json(out / "curve.json", state["curve"])
+            if done % settings.checkpoint_every == 0:
+                state.update(steps=done, wall_s=time.monotonic() - started)
+                _save_checkpoint(self.model, checkpoint, state)
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    remaining = steps - int(state["steps"])
+    interrupted = False
+    try:
+        if remaining > 0:
+            model.learn(remaining, callback=Loop(), reset_num_timesteps=not resume, tb_log_name="sac")
+    except KeyboardInterrupt:
+        interrupted = True
+    wall = time.monotonic() - started
+    state.update(steps=int(model.num_timesteps), wall_s=wall)
+    _save_checkpoint(model, checkpoint, state)
+    if interrupted:
+        world.close()
+        eval_world.close()
+        raise KeyboardInterrupt
+    from invman.atomic import write_bytes_via
+
+    write_bytes_via(out / "policy.zip", lambda tmp: model.save(tmp))
+    curve = state["curve"]
+
+    def first(level: float) -> int | None:
+        return next((c["steps"] for c in curve if c["success"] >= level), None)
+
+    summary = {
+        "task": config.name,
+        "reward": reward,
+        "prefix": prefix,
+        "seed": seed,
+        "steps": int(model.num_timesteps),
+        "wall_s": round(wall, 1),
+        "first_steps_90": first(0.9),
+        "first_steps_98": first(0.98),
+        "final_eval": curve[-1] if curve else None,
+        "residual": asdict(settings),
+        "sac": SAC_SETTINGS,
+        "handoffs": len(handoffs),
+    }
+    write_json(out / "train.json", summary)
+    from invman.evaluation.figures import learning_curve_png
+
+    learning_curve_png({reward if prefix else "rl_only": curve}, out / "learning_curve.png")
+    world.close()
+    eval_world.close()
+    return summary
