@@ -57,6 +57,9 @@ class ResidualEnv(gym.Env):
         self.obj_actor = next(o.actor for o in config.objects if o.name == obj)
         self.source_pose = source_pose
         self.radius = self.settings.perturbation if radius is None else radius
+        # 1.0: start from the real handoff posture; below 1 the arm first moves part of the way toward
+        # a pushing posture behind the object (the reverse curriculum of ``curriculum_start_blend``)
+        self.start_blend = 1.0
         self.reward_name = reward
         predicates = config.predicates
         self._terms = [(predicates[t.literal.atom.predicate], t.literal.atom.args) for t in target.literals]
@@ -118,6 +121,9 @@ class ResidualEnv(gym.Env):
         )
         restore(self.world, self.handoffs[self.handoff_index], self.config.control_mode)
         perturb(self.world, self.obj_actor, self.offset)
+        blend = float(options.get("start_blend", self.start_blend))
+        if blend < 1.0:
+            self._approach(blend)
         arrays = self._arrays()
         margins = self.margins(arrays)
         signed = self._signs * margins
@@ -126,6 +132,34 @@ class ResidualEnv(gym.Env):
         self._reward = ResidualReward(self.reward_name, self._signs, self._scales, self.active_mask)
         self._steps = 0
         return self._observe(margins, arrays), self._info(margins, arrays)
+
+    def _approach(self, blend: float) -> None:
+        """Move the TCP part of the way from the hover posture to behind the object (seen from the source).
+
+        blend 0: TCP at pushing height right behind the object, fingers closed into a compact pusher;
+        0.5: above that point at a safe height; 1: the hover posture itself. Moves go up, sideways,
+        then down, so they never touch the object.
+        """
+        from invman.sim.arm import CLOSED, OPEN, Arm
+
+        arm = Arm(self.world.env, self.config.primitives, base_mode=self.config.control_mode)
+        obj = self.world.position(self.obj)
+        away = (obj - self.world.position(self.source_pose))[:2]
+        if np.linalg.norm(away) < 1e-3:
+            return
+        half = float(next(o.size for o in self.config.objects if o.name == self.obj)[0]) / 2
+        hover = arm.tcp()
+        contact_xy = obj[:2] + away / np.linalg.norm(away) * (half + 0.025)
+        lateral = min(1.0, 2.0 * (1.0 - blend))
+        drop = max(0.0, 1.0 - 2.0 * blend)
+        safe_z = max(hover[2], obj[2] + 0.05)
+        gripper = CLOSED if drop > 0 else OPEN
+        target = np.array([*(hover[:2] + lateral * (contact_xy - hover[:2])), safe_z])
+        arm.move_to(target, gripper=gripper, pitch=0.0, tolerance=0.004, max_steps=40)
+        if drop > 0:
+            target[2] = safe_z + drop * (obj[2] - safe_z)
+            arm.move_to(target, gripper=gripper, pitch=0.0, tolerance=0.004, max_steps=40)
+        arm.release_control()
 
     def _temperatures(self) -> np.ndarray:
         return np.array([p.temperature for p, _ in self._terms])

@@ -53,6 +53,15 @@ def curriculum_radius(config: TaskConfig, step: int, total: int) -> float:
     return float(s.curriculum_start + fraction * (s.perturbation - s.curriculum_start))
 
 
+def curriculum_blend(config: TaskConfig, step: int, total: int) -> float:
+    """Start-posture blend at ``step``: from ``curriculum_start_blend`` up to 1 (the real handoff)."""
+    s = config.residual
+    assert s is not None
+    ramp = max(1, int(total * s.curriculum_fraction))
+    fraction = min(1.0, step / ramp)
+    return float(s.curriculum_start_blend + fraction * (1.0 - s.curriculum_start_blend))
+
+
 def evaluate_policy_on(env: ResidualEnv, model: Any, episodes: int, seed: int) -> dict[str, float]:
     """Deterministic episodes on fixed (handoff, offset) pairs at the full radius."""
     rng = np.random.default_rng(seed)
@@ -130,6 +139,7 @@ def train(
     extraction = forward_operator(config)
     target = target_for(config, extraction)
     env = ResidualEnv(config, world, handoffs, target, reward=reward, radius=settings.curriculum_start)
+    env.start_blend = settings.curriculum_start_blend
     eval_env = ResidualEnv(config, eval_world, handoffs, target, reward=reward)
     state: dict[str, Any] = {"steps": 0, "curve": [], "wall_s": 0.0}
     if resume:
@@ -157,10 +167,11 @@ def train(
         def _on_step(self) -> bool:
             done = int(self.num_timesteps)
             env.radius = curriculum_radius(config, done, steps)
+            env.start_blend = curriculum_blend(config, done, steps)
             self.bar.update(1)
             if done % settings.eval_every == 0 or done == steps:
                 result = evaluate_policy_on(eval_env, self.model, settings.eval_episodes, EVAL_SEED)
-                state["curve"].append({"steps": done, "radius": env.radius, **result})
+                state["curve"].append({"steps": done, "radius": env.radius, "blend": env.start_blend, **result})
                 self.logger.record("eval/success", result["success"])
                 self.logger.record("eval/distance_mm", result["distance_mm"])
                 self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")

@@ -1,0 +1,50 @@
+"""The residual env on the real simulator: SB3's env checker, snapshot resets, determinism of SAC."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from invman.residual.env import ResidualEnv
+from invman.residual.handoffs import make_handoffs
+from invman.sim.episode import forward_operator, target_for
+from invman.sim.world import World
+
+pytestmark = pytest.mark.sim
+
+
+@pytest.fixture(scope="module")
+def setup(pushcube):
+    world = World(pushcube)
+    handoffs = make_handoffs(pushcube, world, range(1_000_000, 1_000_002), progress=False)
+    target = target_for(pushcube, forward_operator(pushcube))
+    yield world, handoffs, target
+    world.close()
+
+
+def test_check_env_and_fast_snapshot_reset(pushcube, setup):
+    from stable_baselines3.common.env_checker import check_env
+
+    world, handoffs, target = setup
+    env = ResidualEnv(pushcube, world, handoffs, target)
+    check_env(env, skip_render_check=True)
+    assert env.observation_space.shape == (12,)
+    obs, info = env.reset(options={"handoff": 0, "offset": [0.015, -0.01]})
+    assert info["distance_mm"] == pytest.approx(np.hypot(15, 10), abs=3.0)
+    assert list(env.active_mask) == [True, False, False, False]  # only at_pose(cube,src) is active
+
+
+def test_sac_is_deterministic_for_a_seed(pushcube, setup):
+    import torch
+    from stable_baselines3 import SAC
+
+    world, handoffs, target = setup
+    torch.set_num_threads(1)
+    actions = []
+    for _ in range(2):
+        env = ResidualEnv(pushcube, world, handoffs, target)
+        model = SAC("MlpPolicy", env, seed=3, learning_starts=100, batch_size=64, device="cpu")
+        model.learn(250)
+        obs, _ = env.reset(options={"handoff": 1, "offset": [0.01, 0.01]})
+        actions.append(model.predict(obs, deterministic=True)[0])
+    np.testing.assert_allclose(actions[0], actions[1], atol=1e-6)
