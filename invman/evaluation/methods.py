@@ -1,8 +1,11 @@
 """Evaluation methods on held-out seeds: the prefix alone, prefix + random, prefix + SAC (ours), baselines.
 
-Every method sees the same episodes: seed S runs the real forward skill and the real plan, then the
-cube is displaced by an offset drawn from ``numpy.random.default_rng(S)`` (uniform +-r in x and y),
-and the method has the residual step budget. Seeds at or above TRAIN_SEED_BASE are refused: they are
+Every method sees the same episodes: seed S runs the real forward skill and (for prefix, random and
+ours) the real plan, then the cube is displaced by an offset drawn from ``numpy.random.default_rng(S)``
+(uniform +-r in x and y), and the method has the residual step budget. ``rl_only`` starts from the
+post-forward state (perturbed the same way) with the same budget; ``rewind`` replays the forward
+skill's recorded actions reversed and negated from the post-forward state (its budget is the length of
+the forward skill). Seeds at or above TRAIN_SEED_BASE are refused: they are
 where training handoffs come from.
 """
 
@@ -22,9 +25,12 @@ from invman.errors import ConfigError, PolicyError
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import TRAIN_SEED_BASE, settle_posture, snapshot
 from invman.sim.episode import forward_operator, run_prefix, target_for
+from invman.sim.forward import run_skill
+from invman.sim.primitives import Primitives
 from invman.sim.world import World
 
-METHODS = ("prefix", "random", "ours")
+METHODS = ("prefix", "random", "ours", "rewind", "rl_only")
+POLICY_METHODS = ("ours", "rl_only")
 
 
 @dataclass(frozen=True)
@@ -92,8 +98,8 @@ def evaluate(
         raise ConfigError(f"unknown method {method!r}; valid are {list(METHODS)}")
     if config.residual is None:
         raise ConfigError(f"task {config.name} has no [residual] section in task.toml")
-    if method == "ours" and policy is None:
-        raise ConfigError("method 'ours' needs --policy (e.g. domains/pushcube/policy.zip)")
+    if method in POLICY_METHODS and policy is None:
+        raise ConfigError(f"method {method!r} needs --policy (e.g. domains/pushcube/policy.zip)")
     check_seeds(seeds)
     world = World(config)
     extraction = forward_operator(config)
@@ -103,20 +109,39 @@ def evaluate(
     try:
         for seed in tqdm(list(seeds), desc=f"eval {method}", disable=not progress):
             started = time.monotonic()
-            run_prefix(config, world, seed, planner, extraction, target)
-            settle_posture(world, config.residual.handoff_height)
-            env = ResidualEnv(config, world, [snapshot(world)], target)
-            if method == "ours" and model is None:
-                model = load_policy(policy, env)  # type: ignore[arg-type]
-            obs, info = env.reset(options={"handoff": 0, "offset": episode_offset(seed, config.residual.perturbation)})
-            rng = np.random.default_rng(seed)
-            steps = 0 if method == "prefix" else config.residual.episode_steps
-            for _ in range(steps):
-                if method == "random":
-                    action = rng.uniform(-1.0, 1.0, 4)
+            offset = episode_offset(seed, config.residual.perturbation)
+            forward_actions: list[np.ndarray] = []
+            if method in ("rewind", "rl_only"):
+                world.reset(seed)
+                primitives = Primitives(world)
+                primitives.arm.log = forward_actions
+                run_skill(primitives, config, config.forward_skill)
+                if method == "rewind":
+                    offset = np.zeros(2)  # nothing was handed off: rewind starts where the push ended
                 else:
-                    action, _ = model.predict(obs, deterministic=True)
-                obs, _, _, _, info = env.step(action)
+                    primitives.upright()
+            else:
+                run_prefix(config, world, seed, planner, extraction, target)
+                settle_posture(world, config.residual.handoff_height)
+            env = ResidualEnv(config, world, [snapshot(world)], target)
+            if method in POLICY_METHODS and model is None:
+                model = load_policy(policy, env)  # type: ignore[arg-type]
+            obs, info = env.reset(options={"handoff": 0, "offset": offset})
+            rng = np.random.default_rng(seed)
+            if method == "rewind":
+                held = np.asarray(info["literals_hold"])
+                steps = Primitives(world).arm.rewind(forward_actions)
+                arrays = env._arrays()
+                info = env._info(env.margins(arrays), arrays)
+                info["fence_violations"] = int((held & ~np.asarray(info["literals_hold"])).sum())
+            else:
+                steps = 0 if method == "prefix" else config.residual.episode_steps
+                for _ in range(steps):
+                    if method == "random":
+                        action = rng.uniform(-1.0, 1.0, 4)
+                    else:
+                        action, _ = model.predict(obs, deterministic=True)
+                    obs, _, _, _, info = env.step(action)
             result = EpisodeResult(
                 seed, info["distance_mm"], info["success"], info["fence_violations"], steps, time.monotonic() - started
             )

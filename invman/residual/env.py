@@ -121,15 +121,17 @@ class ResidualEnv(gym.Env):
         )
         restore(self.world, self.handoffs[self.handoff_index], self.config.control_mode)
         perturb(self.world, self.obj_actor, self.offset)
+        # F and A are split at the perturbed handoff, before any scripted curriculum approach
+        arrays = self._arrays()
+        margins = self.margins(arrays)
+        scores = 1.0 / (1.0 + np.exp(-np.clip(self._signs * margins / self._temperatures(), -50, 50)))
+        self.active_mask = scores < self.config.handoff.theta
+        self._reward = ResidualReward(self.reward_name, self._signs, self._scales, self.active_mask)
         blend = float(options.get("start_blend", self.start_blend))
         if blend < 1.0:
             self._approach(blend)
-        arrays = self._arrays()
-        margins = self.margins(arrays)
-        signed = self._signs * margins
-        scores = 1.0 / (1.0 + np.exp(-np.clip(signed / self._temperatures(), -50, 50)))
-        self.active_mask = scores < self.config.handoff.theta
-        self._reward = ResidualReward(self.reward_name, self._signs, self._scales, self.active_mask)
+            arrays = self._arrays()
+            margins = self.margins(arrays)
         self._steps = 0
         return self._observe(margins, arrays), self._info(margins, arrays)
 

@@ -89,6 +89,33 @@ def training_handoffs(
     return snaps
 
 
+def post_forward_states(
+    config: TaskConfig, world: World, cache: Path | None, progress: bool = True
+) -> list[HandoffSnapshot]:
+    """Training starts for the rl_only baseline: the scene right after the forward skill, no plan."""
+    import torch
+
+    from invman.sim.forward import run_skill
+
+    assert config.residual is not None
+    if cache is not None and cache.is_file():
+        return list(torch.load(cache, weights_only=False))
+    snaps = []
+    for seed in tqdm(
+        range(TRAIN_SEED_BASE, TRAIN_SEED_BASE + config.residual.handoff_pool),
+        desc="post-forward",
+        disable=not progress,
+    ):
+        world.reset(seed)
+        primitives = Primitives(world)
+        run_skill(primitives, config, config.forward_skill)
+        primitives.upright()
+        snaps.append(snapshot(world))
+    if cache is not None:
+        write_bytes_via(cache, lambda tmp: torch.save(snaps, tmp))
+    return snaps
+
+
 def perturb(world: World, obj_actor: str, offset_xy: np.ndarray) -> None:
     """Displace an object by ``offset_xy`` on the table and zero its velocities."""
     import torch

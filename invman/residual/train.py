@@ -158,6 +158,8 @@ def train(
         )
     started = time.monotonic() - float(state["wall_s"])
 
+    recent: list[tuple[bool, float]] = []  # the last 50 training episodes: success, final distance
+
     class Loop(BaseCallback):
         """Curriculum, evaluation, checkpoints and the progress bar, in one pass per step."""
 
@@ -166,12 +168,20 @@ def train(
 
         def _on_step(self) -> bool:
             done = int(self.num_timesteps)
+            for info, finished in zip(self.locals.get("infos", []), self.locals.get("dones", []), strict=False):
+                if finished:
+                    recent.append((bool(info.get("success")), float(info.get("distance_mm", 0.0))))
+                    del recent[:-50]
             env.radius = curriculum_radius(config, done, steps)
             env.start_blend = curriculum_blend(config, done, steps)
             self.bar.update(1)
             if done % settings.eval_every == 0 or done == steps:
                 result = evaluate_policy_on(eval_env, self.model, settings.eval_episodes, EVAL_SEED)
-                state["curve"].append({"steps": done, "radius": env.radius, "blend": env.start_blend, **result})
+                training = {
+                    "train_success": float(np.mean([r[0] for r in recent])) if recent else None,
+                    "train_distance_mm": float(np.mean([r[1] for r in recent])) if recent else None,
+                }
+                state["curve"].append({"steps": done, "radius": env.radius, "blend": env.start_blend, **result, **training})
                 self.logger.record("eval/success", result["success"])
                 self.logger.record("eval/distance_mm", result["distance_mm"])
                 self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")

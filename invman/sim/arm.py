@@ -48,6 +48,7 @@ class Arm:
         self.base_mode = base_mode
         self.steps = 0
         self.gripper = OPEN
+        self.log: list[np.ndarray] | None = None  # set to [] to record every action (trajectory rewind)
 
     @property
     def agent(self) -> Any:
@@ -82,6 +83,8 @@ class Arm:
         import torch
 
         action = np.concatenate([translation, rotation, [gripper]]).astype(np.float32)[None]
+        if self.log is not None:
+            self.log.append(action[0].copy())
         self.env.step({"control_mode": POSE_MODE, "action": torch.from_numpy(action)})
         self.steps += 1
         self.gripper = gripper
@@ -128,6 +131,17 @@ class Arm:
             error = here - self.tcp()
             translation = np.clip(self.settings.gain * error / 0.1, -1.0, 1.0)
             self.step(translation, self._rotation_action(self._rotation_error(pitch)), gripper)
+
+    def rewind(self, actions: list[np.ndarray], budget: int | None = None) -> int:
+        """Replay recorded pose-mode actions reversed, deltas negated, the gripper as recorded; return steps."""
+        import torch
+
+        replay = actions[::-1][:budget] if budget is not None else actions[::-1]
+        for action in replay:
+            reverse = np.concatenate([-action[:6], action[6:]]).astype(np.float32)[None]
+            self.env.step({"control_mode": POSE_MODE, "action": torch.from_numpy(reverse)})
+            self.steps += 1
+        return len(replay)
 
     def release_control(self) -> None:
         """Switch the env back to its base control mode (what the residual policy acts in)."""

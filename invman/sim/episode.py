@@ -73,6 +73,7 @@ def run_prefix(
     target: InverseTarget,
     workdir: str | Path | None = None,
     on_forward: Callable[[World], None] | None = None,
+    on_start: Callable[[World], None] | None = None,
 ) -> Prefix:
     """Reset, run the forward skill, emit the inverse files, plan, execute; retry invalid handoffs."""
     planner_impl = get_planner(planner)
@@ -80,6 +81,8 @@ def run_prefix(
     while True:
         episode_seed = seed + retries * RETRY_SEED_STRIDE
         start = world.reset(episode_seed)
+        if on_start:
+            on_start(world)
         primitives = Primitives(world)
         forward = run_skill(primitives, config, config.forward_skill)
         after = world.scene()
