@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test test-fast demo bench lint type clean
+.PHONY: setup test test-fast demo bench train report lint type clean
 
 setup: $(STAMP)
 
@@ -29,6 +29,15 @@ bench: setup
 	$(PY) bench/bench_primitives.py --seeds 0:100
 	$(PY) bench/bench_prefix.py --seeds 0:100
 	$(PY) bench/bench_planners.py
+	$(PY) bench/reproduce.py --run results --train-seeds 0:3 --eval-seeds 0:100 --steps 50000
+
+# the shipped policy: this command and seed made domains/pushcube/policy.zip
+train: setup
+	$(VENV)/bin/invman train --task pushcube --steps 50000 --seed 0 --out runs/train-ours
+	cp runs/train-ours/policy.zip domains/pushcube/policy.zip
+
+report: setup
+	$(VENV)/bin/invman report results
 
 lint: setup
 	$(VENV)/bin/ruff check invman grounding tests bench

@@ -250,6 +250,13 @@ def cmd_eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    from invman.evaluation.report import write_report
+
+    print(f"wrote {write_report(args.run_dir)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse tree of every subcommand."""
     parser = argparse.ArgumentParser(prog="invman", description="Learn to undo robot skills.")
@@ -326,6 +333,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="also write per-episode results as JSON here")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_eval)
+
+    p = sub.add_parser("report", help="RUN_DIR/REPORT.md + PNG figures from a run folder")
+    p.add_argument("run_dir")
+    p.set_defaults(func=cmd_report)
     return parser
 
 

@@ -100,6 +100,8 @@ def evaluate(
         raise ConfigError(f"task {config.name} has no [residual] section in task.toml")
     if method in POLICY_METHODS and policy is None:
         raise ConfigError(f"method {method!r} needs --policy (e.g. domains/pushcube/policy.zip)")
+    if method in POLICY_METHODS and not Path(policy).is_file():  # type: ignore[arg-type]
+        raise PolicyError(f"policy file {str(policy)!r} does not exist; train one with invman train")
     check_seeds(seeds)
     world = World(config)
     extraction = forward_operator(config)

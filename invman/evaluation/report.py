@@ -1,0 +1,136 @@
+"""One command writes the report of a run folder: Markdown tables beside PNG figures.
+
+A run folder holds ``eval/<label>.json`` files written by ``invman eval --out`` (label ``METHOD`` or
+``METHOD-seedK`` for a trained method's training seed K) and ``train/<label>/`` folders written by
+``invman train`` (train.json, curve.json). Everything in the report is read from those files.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from invman.atomic import write_text
+from invman.errors import ConfigError
+from invman.evaluation.figures import distance_histogram_png, learning_curve_png, reward_shape_png
+
+PAPER_TABLE1 = {"prefix": ("16.6 ± 6.6", "10 %"), "random": ("18.8 ± 17.2", "50 %"), "ours": ("1.4 ± 3.2", "90 %")}
+PAPER_TABLE2 = {"two_sided": "10 %", "unbounded": "0 %", "ours": "90 %"}
+NAMES = {
+    "prefix": "Symbolic prefix (no RL)",
+    "random": "Symbolic + random action",
+    "ours": "**Symbolic + RL (ours)**",
+    "rewind": "Trajectory rewind",
+    "rl_only": "RL only (no prefix)",
+    "two_sided": "Fences with tanh (two-sided)",
+    "unbounded": "Unbounded margin (no tanh)",
+}
+
+
+def _load_evals(run: Path) -> dict[str, list[dict[str, Any]]]:
+    grouped: dict[str, list[dict[str, Any]]] = defaultdict(list)
+    for path in sorted((run / "eval").glob("*.json")):
+        data = json.loads(path.read_text())
+        grouped[path.stem.split("-seed")[0]].append(data)
+    return grouped
+
+
+def _cell(values: list[float], scale: float = 1.0, unit: str = "") -> str:
+    arr = np.asarray(values, dtype=float) * scale
+    if len(arr) == 1:
+        return f"{arr[0]:.1f}{unit}"
+    return f"{arr.mean():.1f} ± {arr.std():.1f}{unit}"
+
+
+def _row(label: str, runs: list[dict[str, Any]]) -> str:
+    distance = (
+        f"{runs[0]['distance_mm_mean']:.1f} ± {runs[0]['distance_mm_std']:.1f}"
+        if len(runs) == 1
+        else f"{_cell([r['distance_mm_mean'] for r in runs])} (per-seed means)"
+    )
+    success = _cell([r["success_at_1cm"] for r in runs], 100, " %")
+    fences = _cell([r["fence_violations"] for r in runs], 100, " %")
+    n = f"{runs[0]['n']} × {len(runs)}" if len(runs) > 1 else str(runs[0]["n"])
+    return f"| {NAMES.get(label, label)} | {distance} | {success} | {fences} | {n} |"
+
+
+def write_report(run: str | Path) -> Path:
+    """Write RUN/REPORT.md and RUN/figures/*.png from the run folder's eval and train files."""
+    run = Path(run)
+    if not (run / "eval").is_dir():
+        raise ConfigError(
+            f"{run} has no eval/ folder; write evaluations there with invman eval --out {run}/eval/METHOD.json"
+        )
+    evals = _load_evals(run)
+    figures = run / "figures"
+    lines = ["# invman on PushCube-v1: results", ""]
+    meta_path = run / "meta.json"
+    meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    lines += [
+        f"Machine: {platform.machine()}, {platform.processor() or 'CPU'}; {meta.get('machine', '')}".rstrip("; "),
+        f"Evaluation seeds: {meta.get('eval_seeds', 'see eval/*.json')}; training seeds: {meta.get('train_seeds', 'see train/*/train.json')}.",
+        "",
+        "## Table 1 — methods (±2 cm handoff perturbation, held-out seeds)",
+        "",
+        "| Method | Distance (mm, mean ± std) | Success @ 1 cm | Fence violations | episodes | paper: distance | paper: success |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for label in ("prefix", "random", "ours", "rewind", "rl_only"):
+        if label in evals:
+            paper = PAPER_TABLE1.get(label, ("not reported" if label == "rl_only" else "inapplicable", "—"))
+            lines.append(_row(label, evals[label])[:-1] + f"| {paper[0]} | {paper[1]} |")
+    lines += [
+        "",
+        "## Table 2 — reward ablations",
+        "",
+        "| Reward | Distance (mm) | Success @ 1 cm | Fence violations | episodes | paper: success |",
+        "|---|---|---|---|---|---|",
+    ]
+    for label in ("two_sided", "unbounded", "ours"):
+        if label in evals:
+            lines.append(_row(label, evals[label])[:-1] + f"| {PAPER_TABLE2[label]} |")
+    curves = {}
+    trains = []
+    for train_json in sorted((run / "train").glob("*/train.json")):
+        summary = json.loads(train_json.read_text())
+        trains.append((train_json.parent.name, summary))
+        curve_path = train_json.parent / "curve.json"
+        if curve_path.is_file():
+            curves[train_json.parent.name] = json.loads(curve_path.read_text())
+    if trains:
+        lines += [
+            "",
+            "## Training runs",
+            "",
+            "| run | steps | wall (s) | first 90 % | first 98 % | final periodic eval |",
+            "|---|---|---|---|---|---|",
+        ]
+        for name, s in trains:
+            final = s.get("final_eval") or {}
+            lines.append(
+                f"| {name} | {s['steps']} | {s['wall_s']} | {s.get('first_steps_90')} | {s.get('first_steps_98')} | "
+                f"{100 * final.get('success', float('nan')):.0f} %, {final.get('distance_mm', float('nan')):.1f} mm |"
+            )
+    reward_shape_png(0.02, figures / "reward_shape.png")
+    lines += ["", "## Figures", "", "![reward shape](figures/reward_shape.png)"]
+    if curves:
+        learning_curve_png(curves, figures / "learning_curves.png")
+        lines.append("![learning curves](figures/learning_curves.png)")
+    distances = {k: [e["distance_mm"] for r in v for e in r.get("episodes", [])] for k, v in evals.items()}
+    if any(distances.values()):
+        distance_histogram_png({k: v for k, v in distances.items() if v}, figures / "distances.png")
+        lines.append("![final distances](figures/distances.png)")
+    if (figures / "fig3_run.png").is_file():
+        lines.append("![four moments of one episode](figures/fig3_run.png)")
+    commands = meta.get("commands", [])
+    if commands:
+        lines += ["", "## Commands", "", "```", *commands, "```"]
+    notes = run / "NOTES.md"
+    if notes.is_file():
+        lines += ["", notes.read_text().strip()]
+    return write_text(run / "REPORT.md", "\n".join(lines) + "\n")

@@ -1,0 +1,65 @@
+import json
+
+import pytest
+
+from invman.cli import main
+from invman.errors import ConfigError
+from invman.evaluation.report import write_report
+
+
+def _eval(method, success, distances):
+    return {
+        "method": method, "n": len(distances), "distance_mm_mean": sum(distances) / len(distances),
+        "distance_mm_std": 1.0, "success_at_1cm": success, "fence_violations": 0.0, "wall_s": 1.0,
+        "episodes": [{"distance_mm": d} for d in distances],
+    }
+
+
+def test_report_from_a_run_folder(tmp_path):
+    (tmp_path / "eval").mkdir()
+    (tmp_path / "eval" / "prefix.json").write_text(json.dumps(_eval("prefix", 0.2, [15.0, 12.0])))
+    for seed, success in ((0, 1.0), (1, 0.5)):
+        (tmp_path / "eval" / f"ours-seed{seed}.json").write_text(json.dumps(_eval("ours", success, [1.0, 2.0])))
+    train = tmp_path / "train" / "ours-seed0"
+    train.mkdir(parents=True)
+    (train / "train.json").write_text(json.dumps({"steps": 100, "wall_s": 5, "final_eval": {"success": 1.0, "distance_mm": 1.0}}))
+    (train / "curve.json").write_text(json.dumps([{"steps": 50, "success": 0.5}, {"steps": 100, "success": 1.0}]))
+    report = write_report(tmp_path).read_text()
+    assert "| Symbolic prefix (no RL) | 13.5 ± 1.0 | 20.0 % |" in report
+    assert "75.0 ± 25.0 %" in report  # two training seeds: mean ± std of their success rates
+    assert "16.6 ± 6.6" in report  # the paper's number beside ours
+    for png in ("reward_shape.png", "learning_curves.png", "distances.png"):
+        assert (tmp_path / "figures" / png).stat().st_size > 1000
+
+
+def test_report_needs_an_eval_folder(tmp_path):
+    with pytest.raises(ConfigError, match="no eval/"):
+        write_report(tmp_path)
+    assert main(["report", str(tmp_path)]) == 2
+
+
+def test_eval_and_train_bad_input(capsys, tmp_path):
+    cases = [
+        ["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:10"],  # no policy
+        ["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "1000000:1000010"],  # training seeds
+        ["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "5:5"],
+        ["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:2", "--policy", str(tmp_path / "none.zip")],
+        ["train", "--task", "pushcube", "--steps", "0", "--seed", "0", "--out", str(tmp_path / "t")],
+        ["train", "--task", "pushcube", "--steps", "10", "--seed", "0", "--out", str(tmp_path / "t"), "--resume"],
+    ]
+    for argv in cases:
+        assert main(argv) == 2, argv
+        assert "error:" in capsys.readouterr().err
+
+
+def test_task_without_residual_section(pushcube):
+    import dataclasses
+
+    from invman.evaluation.methods import evaluate
+    from invman.residual.train import train
+
+    bare = dataclasses.replace(pushcube, residual=None)
+    with pytest.raises(ConfigError, match=r"no \[residual\]"):
+        train(bare, 10, 0, "/nonexistent")
+    with pytest.raises(ConfigError, match=r"no \[residual\]"):
+        evaluate(bare, "prefix", range(0, 2))
