@@ -7,7 +7,6 @@ Resumable: a training run whose policy.zip exists and an evaluation whose JSON e
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
