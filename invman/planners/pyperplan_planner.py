@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import logging
+import shutil
 from pathlib import Path
 
 from invman.errors import PlannerError
@@ -28,6 +29,8 @@ class PyperplanPlanner(Planner):
     def available(self) -> tuple[bool, str]:
         if importlib.util.find_spec("pyperplan") is None:
             return False, "pip install pyperplan"
+        if self.search_name == "sat" and shutil.which("minisat") is None:
+            return False, "pyperplan's sat search needs the minisat executable on PATH (apt-get install minisat)"
         return True, "installed"
 
     def validate_name(self) -> None:

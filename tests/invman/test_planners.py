@@ -39,7 +39,7 @@ def test_every_available_planner_solves_pushcube_alike(pushcube):
     lengths = {}
     for row in list_planners():
         name = str(row["name"])
-        if not row["available"] or name.startswith("cmd:") or name == "pyperplan:sat":
+        if not row["available"] or name.startswith("cmd:"):
             continue
         lengths[name] = get_planner(name).solve(directory / "domain.pddl", directory / "problem.pddl").plan
     assert len(lengths) >= 4
