@@ -6,7 +6,7 @@ after the plan ran and the arm settled in the residual's starting posture.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -73,47 +73,47 @@ def make_handoffs(
     return snaps
 
 
+def _cached(cache: Path | None, make: Callable[[], list[HandoffSnapshot]]) -> list[HandoffSnapshot]:
+    """Load snapshots from ``cache`` if it exists, else make and store them (atomically)."""
+    import torch
+
+    if cache is not None and cache.is_file():
+        return list(torch.load(cache, weights_only=False))
+    snaps = make()
+    if cache is not None:
+        write_bytes_via(cache, lambda tmp: torch.save(snaps, tmp))
+    return snaps
+
+
+def _training_seeds(config: TaskConfig) -> range:
+    assert config.residual is not None
+    return range(TRAIN_SEED_BASE, TRAIN_SEED_BASE + config.residual.handoff_pool)
+
+
 def training_handoffs(
     config: TaskConfig, world: World, cache: Path | None, progress: bool = True
 ) -> list[HandoffSnapshot]:
     """The training pool (seeds from TRAIN_SEED_BASE), cached in ``cache`` when given."""
-    import torch
-
-    assert config.residual is not None
-    if cache is not None and cache.is_file():
-        return list(torch.load(cache, weights_only=False))
-    seeds = range(TRAIN_SEED_BASE, TRAIN_SEED_BASE + config.residual.handoff_pool)
-    snaps = make_handoffs(config, world, seeds, progress=progress)
-    if cache is not None:
-        write_bytes_via(cache, lambda tmp: torch.save(snaps, tmp))
-    return snaps
+    return _cached(cache, lambda: make_handoffs(config, world, _training_seeds(config), progress=progress))
 
 
 def post_forward_states(
     config: TaskConfig, world: World, cache: Path | None, progress: bool = True
 ) -> list[HandoffSnapshot]:
     """Training starts for the rl_only baseline: the scene right after the forward skill, no plan."""
-    import torch
-
     from invman.sim.forward import run_skill
 
-    assert config.residual is not None
-    if cache is not None and cache.is_file():
-        return list(torch.load(cache, weights_only=False))
-    snaps = []
-    for seed in tqdm(
-        range(TRAIN_SEED_BASE, TRAIN_SEED_BASE + config.residual.handoff_pool),
-        desc="post-forward",
-        disable=not progress,
-    ):
-        world.reset(seed)
-        primitives = Primitives(world)
-        run_skill(primitives, config, config.forward_skill)
-        primitives.upright()
-        snaps.append(snapshot(world))
-    if cache is not None:
-        write_bytes_via(cache, lambda tmp: torch.save(snaps, tmp))
-    return snaps
+    def make() -> list[HandoffSnapshot]:
+        snaps = []
+        for seed in tqdm(_training_seeds(config), desc="post-forward", disable=not progress):
+            world.reset(seed)
+            primitives = Primitives(world)
+            run_skill(primitives, config, config.forward_skill)
+            primitives.upright()
+            snaps.append(snapshot(world))
+        return snaps
+
+    return _cached(cache, make)
 
 
 def perturb(world: World, obj_actor: str, offset_xy: np.ndarray) -> None:
