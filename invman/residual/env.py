@@ -1,11 +1,14 @@
 """The residual env: each episode starts at a snapshotted valid handoff, perturbed, and ends after a fixed budget.
 
-Observation (12 numbers for PushCube; 8 + |I(o)| in general), all predicate-grounded:
-  0-1   (x_obj - x_src)_xy / 0.05      where the active at_pose literal wants the object
-  2-4   (x_tcp - x_obj) / 0.05         the tool relative to the object
-  5     gripper width / 0.08           the gripper_open literal's quantity
-  6-7   object xy velocity / 0.1
-  8-..  sigma_p tanh(m_p / c_p) for every literal of I(o), in I(o) order (Eq. 3)
+Observation (14 numbers for PushCube; 10 + |I(o)| in general), all predicate-grounded:
+  0-1   (x_obj - x_src)_xy / 0.05      where the at_pose(obj, src) literal wants the object
+  2-3   unit xy direction of (x_obj - x_src): minus the gradient of that literal's margin, i.e. the
+        side a pusher must stand on (0 when the object is on src)
+  4-6   (x_tcp - x_obj) / 0.05         the tool relative to the object
+  7     gripper width / 0.08           the gripper_open literal's quantity
+  8-9   object xy velocity / 0.1
+  10-.. sigma_p tanh(m_p / c_p) for every literal of I(o), in I(o) order (Eq. 3)
+The paper used 12 dimensions; the two gradient dimensions are ours (see the README).
 Action: the 4-D pd_ee_delta_pos action in [-1, 1], unchanged.
 Reward: ``ResidualReward`` with F and A split at the perturbed handoff (Eq. 4).
 """
@@ -66,7 +69,7 @@ class ResidualEnv(gym.Env):
         self._signs = np.array([t.literal.sign for t in target.literals], dtype=np.float64)
         self._scales = np.array([t.scale for t in target.literals], dtype=np.float64)
         ResidualReward(reward, self._signs, self._scales, np.zeros(len(self._signs), bool))  # validate the name
-        n = 8 + len(target.literals)
+        n = 10 + len(target.literals)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self._reward: ResidualReward | None = None
@@ -97,8 +100,11 @@ class ResidualEnv(gym.Env):
     def _observe(self, margins: np.ndarray, arrays: SceneArrays) -> np.ndarray:
         obj = arrays.positions[self.obj]
         velocity = getattr(self.world.unwrapped, self.obj_actor).linear_velocity[0].numpy()
+        away = (obj - arrays.positions[self.source_pose])[:2]
+        norm = float(np.linalg.norm(away))
         parts = [
-            (obj - arrays.positions[self.source_pose])[:2] / 0.05,
+            away / 0.05,
+            away / norm if norm > 1e-4 else np.zeros(2),
             (arrays.tcp_position - obj) / 0.05,
             [float(arrays.gripper_width) / 0.08],
             velocity[:2] / 0.1,

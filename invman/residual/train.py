@@ -36,9 +36,10 @@ SAC_SETTINGS: dict[str, Any] = {
     "learning_starts": 1_000,
     "batch_size": 256,
     "tau": 0.005,
-    "gamma": 0.95,
+    "gamma": 0.98,
     "train_freq": 1,
     "gradient_steps": 1,
+    "ent_coef": "auto_0.05",  # start with little entropy: a random 10 cm jump knocks the cube away
     "policy_kwargs": {"net_arch": [256, 256]},
 }
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation

@@ -28,7 +28,7 @@ def test_check_env_and_fast_snapshot_reset(pushcube, setup):
     world, handoffs, target = setup
     env = ResidualEnv(pushcube, world, handoffs, target)
     check_env(env, skip_render_check=True)
-    assert env.observation_space.shape == (12,)
+    assert env.observation_space.shape == (14,)
     obs, info = env.reset(options={"handoff": 0, "offset": [0.015, -0.01]})
     assert info["distance_mm"] == pytest.approx(np.hypot(15, 10), abs=3.0)
     assert list(env.active_mask) == [True, False, False, False]  # only at_pose(cube,src) is active
