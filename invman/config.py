@@ -69,7 +69,8 @@ class ResidualSettings:
     perturbation: float = 0.02
     curriculum_start: float = 0.005
     curriculum_fraction: float = 0.5
-    curriculum_start_blend: float = 1.0  # < 1: training episodes start part of the way to a pushing posture
+    curriculum_start_blend: float = 1.0  # < 1: training episodes start part of the way to a contact posture
+    curriculum_posture: str = "push"  # that posture: "push" (behind the object) or "grasp" (around it)
     handoff_pool: int = 32
     handoff_height: float = 0.05  # TCP above the cube centre when the residual policy takes over
     eval_episodes: int = 20

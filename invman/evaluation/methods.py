@@ -5,7 +5,8 @@ ours) the real plan, then the cube is displaced by an offset drawn from ``numpy.
 (uniform +-r in x and y), and the method has the residual step budget. ``rl_only`` starts from the
 post-forward state (perturbed the same way) with the same budget; ``rewind`` replays the forward
 skill's recorded actions reversed and negated from the post-forward state (its budget is the length of
-the forward skill). Seeds at or above TRAIN_SEED_BASE are refused: they are
+the forward skill). ``replan`` (ours, beyond the paper) plans I(o) again from the perturbed handoff,
+with the cube's current place as a new pose object, and executes it on the primitives. Seeds at or above TRAIN_SEED_BASE are refused: they are
 where training handoffs come from.
 """
 
@@ -29,7 +30,7 @@ from invman.sim.forward import run_skill
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
 
-METHODS = ("prefix", "random", "ours", "rewind", "rl_only")
+METHODS = ("prefix", "random", "ours", "rewind", "rl_only", "replan")
 POLICY_METHODS = ("ours", "rl_only")
 
 
@@ -130,7 +131,11 @@ def evaluate(
                 model = load_policy(policy, env)  # type: ignore[arg-type]
             obs, info = env.reset(options={"handoff": 0, "offset": offset})
             rng = np.random.default_rng(seed)
-            if method == "rewind":
+            if method == "replan":
+                steps = replan(config, world, planner, extraction, target)
+                arrays = env._arrays()
+                info = env._info(env.margins(arrays), arrays)
+            elif method == "rewind":
                 held = np.asarray(info["literals_hold"])
                 steps = Primitives(world).arm.rewind(forward_actions)
                 arrays = env._arrays()
@@ -153,6 +158,32 @@ def evaluate(
     finally:
         world.close()
     return results
+
+
+def replan(config: TaskConfig, world: World, planner: str, extraction: Any, target: Any) -> int:
+    """Close the loop symbolically: name the object's current place as a pose, plan I(o) again, execute.
+
+    Returns the simulator steps the second plan took. The residual step budget does not bind it.
+    """
+    import tempfile
+
+    from grounding import ObjectState, SceneGraph
+    from invman.pddl.emit import emit, inverse_task, load_bindings
+    from invman.planners.registry import get_planner
+    from invman.sim.executor import execute_plan
+
+    scene = world.scene()
+    cube = scene.get("cube")
+    here = ObjectState("here", "pose", cube.position)
+    state = SceneGraph(objects=(*scene.objects, here), robot=scene.robot, meta=scene.meta)
+    task = inverse_task(config, extraction.operator, dict(extraction.binding), state, target, config.handoff.theta)
+    primitives = Primitives(world)
+    with tempfile.TemporaryDirectory(prefix="invman-replan-") as tmp:
+        files = emit(task, state, tmp)
+        plan = get_planner(planner).solve(files["domain"], files["problem"])
+        execute_plan(list(plan.plan), load_bindings(files["bindings"]), primitives)
+    primitives.upright()
+    return primitives.arm.steps
 
 
 def summarise(method: str, results: Sequence[EpisodeResult]) -> dict[str, Any]:

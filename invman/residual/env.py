@@ -157,11 +157,13 @@ class ResidualEnv(gym.Env):
             return
         half = float(next(o.size for o in self.config.objects if o.name == self.obj)[0]) / 2
         hover = arm.tcp()
-        contact_xy = obj[:2] + away / np.linalg.norm(away) * (half + 0.025)
+        grasp = self.settings.curriculum_posture == "grasp"
+        # "push": behind the object, seen from the source; "grasp": around it, fingers open
+        contact_xy = obj[:2] if grasp else obj[:2] + away / np.linalg.norm(away) * (half + 0.025)
         lateral = min(1.0, 2.0 * (1.0 - blend))
         drop = max(0.0, 1.0 - 2.0 * blend)
         safe_z = max(hover[2], obj[2] + 0.05)
-        gripper = CLOSED if drop > 0 else OPEN
+        gripper = CLOSED if drop > 0 and not grasp else OPEN
         target = np.array([*(hover[:2] + lateral * (contact_xy - hover[:2])), safe_z])
         arm.move_to(target, gripper=gripper, pitch=0.0, tolerance=0.004, max_steps=40)
         if drop > 0:

@@ -71,3 +71,14 @@ def test_one_episode_hands_off(world, pushcube):
     assert summary["valid"]
     assert set(summary["fence"]) | set(summary["active"]) == set(summary["literals"])
     assert world.unwrapped.agent.control_mode == "pd_ee_delta_pos"  # handed back to the residual's mode
+
+
+def test_evaluation_methods_on_one_held_out_seed(pushcube):
+    from invman.evaluation.methods import evaluate, summarise
+
+    prefix = evaluate(pushcube, "prefix", range(3, 4), progress=False)[0]
+    assert prefix.steps == 0 and prefix.distance_mm > 5.0  # seed 3's perturbation moves the cube ~2 cm
+    replan = evaluate(pushcube, "replan", range(3, 4), progress=False)[0]
+    assert replan.success and replan.distance_mm < 5.0
+    rewind = summarise("rewind", evaluate(pushcube, "rewind", range(3, 4), progress=False))
+    assert rewind["success_at_1cm"] == 0.0  # reversing a non-prehensile push does not pull the cube back
