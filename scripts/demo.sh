@@ -15,5 +15,11 @@ $INV planners
 for planner in bfs pyperplan up:fast-downward; do
   $INV plan "$OUT/pddl/domain.pddl" "$OUT/pddl/problem.pddl" --planner "$planner"
 done
-echo "== 5. plan-then-refine episode (symbolic prefix; the residual policy is not built yet)"
-$INV run --task pushcube --seed 123 --planner bfs --out "$OUT/run"
+echo "== 5. plan then refine: the prefix, the +-2 cm handoff perturbation, the shipped residual policy"
+if [ -f domains/pushcube/policy.zip ]; then
+  $INV run --task pushcube --seed 123 --planner bfs --out "$OUT/run" --policy domains/pushcube/policy.zip
+else
+  $INV run --task pushcube --seed 123 --planner bfs --out "$OUT/run"
+fi
+echo "== 6. the same perturbed handoff restored by planning again (invman's symbolic closed loop)"
+$INV eval --task pushcube --method replan --seeds 123:124
