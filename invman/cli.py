@@ -176,7 +176,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         prefix = run_prefix(config, world, args.seed, args.planner, extraction, target, workdir=args.out)
         summary = prefix_summary(config, world, prefix)
-        if args.policy:
+        if args.policy and config.residual is not None:
             radius = config.residual.perturbation if args.perturbation is None else args.perturbation
             summary.update(_refine(config, world, target, args.policy, args.seed, radius))
     finally:

@@ -147,6 +147,7 @@ def evaluate(
                     if method == "random":
                         action = rng.uniform(-1.0, 1.0, 4)
                     else:
+                        assert model is not None
                         action, _ = model.predict(obs, deterministic=True)
                     obs, _, _, _, info = env.step(action)
             result = EpisodeResult(

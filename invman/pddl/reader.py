@@ -67,7 +67,8 @@ def from_up_problem(problem: Any, domain_name: str = "domain") -> PlanningTask:
         if not isinstance(action, InstantaneousAction):
             raise PddlError(f"{where}: only instantaneous STRIPS actions are supported")
         pre_literals = [lit for node in action.preconditions for lit in _literals(node, where)]
-        add, delete = set(), set()
+        add: set[Atom] = set()
+        delete: set[Atom] = set()
         for effect in action.effects:
             if effect.is_conditional() or not effect.value.is_bool_constant() or effect.is_forall():
                 raise PddlError(f"{where}: unsupported effect {effect} (conditional, forall or numeric)")

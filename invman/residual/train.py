@@ -122,15 +122,15 @@ def train(
         raise ConfigError(f"task {config.name} has no [residual] section in task.toml")
     if steps <= 0:
         raise ConfigError(f"--steps must be > 0, got {steps}")
-    out = Path(out)
-    checkpoint = out / "checkpoint"
+    out_dir = Path(out)
+    checkpoint = out_dir / "checkpoint"
     if resume and not (checkpoint / "model.zip").is_file():
         raise PolicyError(f"--resume: no checkpoint in {checkpoint}; train without --resume first")
-    out.mkdir(parents=True, exist_ok=True)
+    out_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     settings = config.residual
     world, eval_world = World(config), World(config)
-    cache = out / ("handoffs.pt" if prefix else "post_forward.pt")
+    cache = out_dir / ("handoffs.pt" if prefix else "post_forward.pt")
     if prefix:
         handoffs = training_handoffs(config, world, cache, progress=progress)
     else:
@@ -153,7 +153,7 @@ def train(
             env,
             seed=seed,
             device="cpu",
-            tensorboard_log=str(out / "tb"),
+            tensorboard_log=str(out_dir / "tb"),
             verbose=0,
             **copy.deepcopy(SAC_SETTINGS),
         )
@@ -188,7 +188,7 @@ def train(
                 self.logger.record("eval/success", result["success"])
                 self.logger.record("eval/distance_mm", result["distance_mm"])
                 self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")
-                write_json(out / "curve.json", state["curve"])
+                write_json(out_dir / "curve.json", state["curve"])
             if done % settings.checkpoint_every == 0:
                 state.update(steps=done, wall_s=time.monotonic() - started)
                 _save_checkpoint(self.model, checkpoint, state)
@@ -213,7 +213,7 @@ def train(
         raise KeyboardInterrupt
     from invman.atomic import write_bytes_via
 
-    write_bytes_via(out / "policy.zip", lambda tmp: model.save(tmp))
+    write_bytes_via(out_dir / "policy.zip", lambda tmp: model.save(tmp))
     curve = state["curve"]
 
     def first(level: float) -> int | None:
@@ -233,10 +233,10 @@ def train(
         "sac": SAC_SETTINGS,
         "handoffs": len(handoffs),
     }
-    write_json(out / "train.json", summary)
+    write_json(out_dir / "train.json", summary)
     from invman.evaluation.figures import learning_curve_png
 
-    learning_curve_png({reward if prefix else "rl_only": curve}, out / "learning_curve.png")
+    learning_curve_png({reward if prefix else "rl_only": curve}, out_dir / "learning_curve.png")
     world.close()
     eval_world.close()
     return summary

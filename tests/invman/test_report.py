@@ -9,8 +9,13 @@ from invman.evaluation.report import write_report
 
 def _eval(method, success, distances):
     return {
-        "method": method, "n": len(distances), "distance_mm_mean": sum(distances) / len(distances),
-        "distance_mm_std": 1.0, "success_at_1cm": success, "fence_violations": 0.0, "wall_s": 1.0,
+        "method": method,
+        "n": len(distances),
+        "distance_mm_mean": sum(distances) / len(distances),
+        "distance_mm_std": 1.0,
+        "success_at_1cm": success,
+        "fence_violations": 0.0,
+        "wall_s": 1.0,
         "episodes": [{"distance_mm": d} for d in distances],
     }
 
@@ -22,7 +27,9 @@ def test_report_from_a_run_folder(tmp_path):
         (tmp_path / "eval" / f"ours-seed{seed}.json").write_text(json.dumps(_eval("ours", success, [1.0, 2.0])))
     train = tmp_path / "train" / "ours-seed0"
     train.mkdir(parents=True)
-    (train / "train.json").write_text(json.dumps({"steps": 100, "wall_s": 5, "final_eval": {"success": 1.0, "distance_mm": 1.0}}))
+    (train / "train.json").write_text(
+        json.dumps({"steps": 100, "wall_s": 5, "final_eval": {"success": 1.0, "distance_mm": 1.0}})
+    )
     (train / "curve.json").write_text(json.dumps([{"steps": 50, "success": 0.5}, {"steps": 100, "success": 1.0}]))
     report = write_report(tmp_path).read_text()
     assert "| Symbolic prefix (no RL) | 13.5 ± 1.0 | 20.0 % |" in report
