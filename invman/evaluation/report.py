@@ -27,6 +27,7 @@ NAMES = {
     "ours": "**Symbolic + RL (ours)**",
     "rewind": "Trajectory rewind",
     "rl_only": "RL only (no prefix)",
+    "replan": "Symbolic + replan (invman, beyond the paper)",
     "two_sided": "Fences with tanh (two-sided)",
     "unbounded": "Unbounded margin (no tanh)",
 }
@@ -80,9 +81,10 @@ def write_report(run: str | Path) -> Path:
         "| Method | Distance (mm, mean ± std) | Success @ 1 cm | Fence violations | episodes | paper: distance | paper: success |",
         "|---|---|---|---|---|---|---|",
     ]
-    for label in ("prefix", "random", "ours", "rewind", "rl_only"):
+    for label in ("prefix", "random", "ours", "rewind", "rl_only", "replan"):
         if label in evals:
-            paper = PAPER_TABLE1.get(label, ("not reported" if label == "rl_only" else "inapplicable", "—"))
+            missing = {"rl_only": "not reported", "rewind": "inapplicable", "replan": "not in the paper"}
+            paper = PAPER_TABLE1.get(label, (missing[label], "—"))
             lines.append(_row(label, evals[label])[:-1] + f"| {paper[0]} | {paper[1]} |")
     lines += [
         "",
