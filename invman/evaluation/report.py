@@ -84,7 +84,7 @@ def write_report(run: str | Path) -> Path:
     for label in ("prefix", "random", "ours", "rewind", "rl_only", "replan"):
         if label in evals:
             missing = {"rl_only": "not reported", "rewind": "inapplicable", "replan": "not in the paper"}
-            paper = PAPER_TABLE1.get(label, (missing[label], "—"))
+            paper = PAPER_TABLE1.get(label, (missing.get(label, "—"), "—"))
             lines.append(_row(label, evals[label])[:-1] + f"| {paper[0]} | {paper[1]} |")
     lines += [
         "",
