@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from grounding import SceneGraph, SoftPredicate
 from grounding.predicates import SceneArrays
 from invman.errors import OperatorError
-from invman.structs import Atom, InverseTarget, Literal, Operator, TargetLiteral
+from invman.structs import InverseTarget, Literal, Operator, TargetLiteral
 
 
 def inverse_target(
@@ -96,8 +96,3 @@ def split_handoff(
     fence = tuple(s.literal for s in statuses if s.score >= theta)
     active = tuple(s.literal for s in statuses if s.score < theta)
     return Handoff(fence, active, not failed, tuple(failed), tuple(statuses))
-
-
-def atoms_above(state_atoms: list[tuple[Atom, float]], theta: float) -> set[Atom]:
-    """The atoms whose score reaches theta: a state's symbolic abstraction."""
-    return {atom for atom, score in state_atoms if score >= theta}

@@ -15,7 +15,6 @@ def _strip(var: str) -> str:
 
 def to_up_problem(task: PlanningTask) -> Any:
     """Build the unified-planning model of ``task``."""
-    import unified_planning.model as upm
     from unified_planning.shortcuts import BoolType, Fluent, InstantaneousAction, Not, Object, Problem, UserType
 
     types: dict[str, Any] = {}
@@ -58,7 +57,6 @@ def to_up_problem(task: PlanningTask) -> Any:
     for lit in task.goal:
         node = fluents[lit.atom.predicate](*(objects[a] for a in lit.atom.args))
         problem.add_goal(node if lit.positive else Not(node))
-    del upm
     return problem
 
 

@@ -42,14 +42,10 @@ class PlanResult:
             "planner": self.planner,
             "status": self.status.value,
             "plan": list(self.plan),
-            "unreachable": [_pddl_literal(lit) for lit in self.unreachable],
+            "unreachable": [str(lit) for lit in self.unreachable],
             "time_s": round(self.time_s, 4),
             "validated_by": list(self.validated_by),
         }
-
-
-def _pddl_literal(lit: Literal) -> str:
-    return str(lit)
 
 
 def normalise_step(step: str) -> str:
