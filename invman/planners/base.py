@@ -101,9 +101,8 @@ class Planner:
         search_task = reduced if self.supports_negations else compile_negations(reduced)
         grounded = ground(search_task)
         with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:
-            files = None
-            if self.needs_files:
-                files = write_pddl(search_task, workdir) if (search_task is not task) else (Path(domain), Path(problem))
+            # file-reading planners get the reduced (and, where needed, negation-compiled) task re-written
+            files = write_pddl(search_task, workdir) if self.needs_files else None
             plan = self.search(search_task, grounded, files, timeout_s)
         elapsed = time.monotonic() - started
         if plan is None:
