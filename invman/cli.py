@@ -147,6 +147,7 @@ def _refine(config: Any, world: Any, target: Any, policy: str, seed: int, radius
     offset = episode_offset(seed, radius)
     obs, info = env.reset(options={"handoff": 0, "offset": offset})
     start_mm = info["distance_mm"]
+    split = {str(t.literal): bool(a) for t, a in zip(target.literals, env.active_mask, strict=True)}
     for _ in range(config.residual.episode_steps):
         action, _ = model.predict(obs, deterministic=True)
         obs, _, _, _, info = env.step(action)
@@ -154,7 +155,9 @@ def _refine(config: Any, world: Any, target: Any, policy: str, seed: int, radius
     return {
         "residual_steps": config.residual.episode_steps,
         "perturbation_mm": [round(float(v) * 1000, 2) for v in offset],
-        "handoff_distance_mm": round(start_mm, 3),
+        "perturbed_distance_mm": round(start_mm, 3),
+        "residual_fence": [k for k, active in split.items() if not active],
+        "residual_active": [k for k, active in split.items() if active],
         "final_distance_mm": round(info["distance_mm"], 3),
         "success": info["success"],
         "fence_violations": info["fence_violations"],
@@ -176,33 +179,32 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         prefix = run_prefix(config, world, args.seed, args.planner, extraction, target, workdir=args.out)
         summary = prefix_summary(config, world, prefix)
+        summary["handoff_distance_mm"] = summary["final_distance_mm"]
         if args.policy and config.residual is not None:
             radius = config.residual.perturbation if args.perturbation is None else args.perturbation
             summary.update(_refine(config, world, target, args.policy, args.seed, radius))
     finally:
         world.close()
     rows = [[s["step"], "ok" if s["success"] else "FAILED", str(s["steps"]), s["reason"]] for s in summary["steps"]]
-    table = "\n".join(
-        [_aligned(rows, ["step", "result", "sim steps", "why it stopped"]), ""]
-        + [
-            f"{k:22s} {'holds' if v['holds'] else 'FAILS'}  margin {v['margin']:+.4f}"
-            for k, v in summary["literals"].items()
+    lines = [_aligned(rows, ["step", "result", "sim steps", "why it stopped"]), "", "at the handoff:"]
+    lines += [
+        f"  {k:22s} {'holds' if v['holds'] else 'FAILS'}  margin {v['margin']:+.4f}"
+        for k, v in summary["literals"].items()
+    ]
+    lines += [
+        f"  fence  {summary['fence']}",
+        f"  active {summary['active']}",
+        f"  valid {summary['valid']} after {summary['retries']} retries; cube {summary['handoff_distance_mm']:.2f} mm from src",
+    ]
+    if "residual_steps" in summary:
+        lines += [
+            f"residual: handoff perturbed by {summary['perturbation_mm']} mm "
+            f"({summary['perturbed_distance_mm']:.1f} mm from src): active {summary['residual_active']}, "
+            f"{summary['residual_steps']} policy steps",
+            *(f"  {k:22s} {'holds' if v else 'FAILS'}" for k, v in summary["final_literals"].items()),
         ]
-        + [
-            f"fence  {summary['fence']}",
-            f"active {summary['active']}",
-            f"valid {summary['valid']} after {summary['retries']} retries; "
-            f"cube {summary['final_distance_mm']:.2f} mm from src; success {summary['success']}",
-        ]
-        + (
-            [
-                f"residual: handoff perturbed by {summary['perturbation_mm']} mm "
-                f"({summary['handoff_distance_mm']:.1f} mm from src), {summary['residual_steps']} policy steps"
-            ]
-            if "residual_steps" in summary
-            else []
-        )
-    )
+    lines.append(f"final: cube {summary['final_distance_mm']:.2f} mm from src; success {summary['success']}")
+    table = "\n".join(lines)
     _print(summary, args.json, table)
     return 0
 
