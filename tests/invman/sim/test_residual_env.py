@@ -48,3 +48,27 @@ def test_sac_is_deterministic_for_a_seed(pushcube, setup):
         obs, _ = env.reset(options={"handoff": 1, "offset": [0.01, 0.01]})
         actions.append(model.predict(obs, deterministic=True)[0])
     np.testing.assert_allclose(actions[0], actions[1], atol=1e-6)
+
+
+def test_run_with_a_policy_and_a_mismatched_policy(pushcube, setup, tmp_path, capsys):
+    import json
+
+    import gymnasium as gym
+    from stable_baselines3 import SAC
+
+    from invman.cli import main
+
+    world, handoffs, target = setup
+    env = ResidualEnv(pushcube, world, handoffs, target)
+    SAC("MlpPolicy", env, seed=0, learning_starts=10, buffer_size=100, device="cpu").learn(20)
+    model = SAC("MlpPolicy", env, seed=0, learning_starts=10, buffer_size=100, device="cpu")
+    model.save(tmp_path / "policy.zip")
+    assert main(["run", "--task", "pushcube", "--seed", "7", "--policy", str(tmp_path / "policy.zip"), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["residual_steps"] == pushcube.residual.episode_steps
+    assert data["residual_active"] == ["at_pose(cube,src)"] or data["perturbed_distance_mm"] < 10.0
+    assert set(data["final_literals"]) == set(data["literals"])
+    SAC("MlpPolicy", gym.make("Pendulum-v1"), device="cpu").save(tmp_path / "pendulum.zip")
+    argv = ["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:1", "--policy", str(tmp_path / "pendulum.zip")]
+    assert main(argv) == 2
+    assert "expects observations of shape (3,)" in capsys.readouterr().err
