@@ -1,6 +1,8 @@
 import pytest
 
-from invman.atomic import write_json, write_text
+from pathlib import Path
+
+from invman.atomic import write_bytes_via, write_json, write_text
 
 
 def test_atomic_write_replaces_whole_and_keeps_normal_permissions(tmp_path):
@@ -12,8 +14,13 @@ def test_atomic_write_replaces_whole_and_keeps_normal_permissions(tmp_path):
 
 
 def test_failed_write_leaves_the_old_file(tmp_path):
-    target = write_text(tmp_path / "out.json", "old")
-    with pytest.raises(TypeError):
-        write_json(target, {"bad": object()})
+    target = write_text(tmp_path / "out.zip", "old")
+
+    def half_then_crash(tmp: str) -> None:
+        Path(tmp).write_text("half a fi")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        write_bytes_via(target, half_then_crash)
     assert target.read_text() == "old"
-    assert [p.name for p in tmp_path.iterdir()] == ["out.json"]
+    assert [p.name for p in tmp_path.iterdir()] == ["out.zip"]
