@@ -1,6 +1,6 @@
-import pytest
-
 from pathlib import Path
+
+import pytest
 
 from invman.atomic import write_bytes_via, write_json, write_text
 
