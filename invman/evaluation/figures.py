@@ -21,12 +21,25 @@ def _pyplot() -> Any:
 
 
 def learning_curve_png(curves: Mapping[str, Sequence[Mapping[str, float]]], path: str | Path) -> Path:
-    """Success rate (periodic evaluation) against env steps, one line per run."""
+    """Success rate against env steps: periodic evaluation at the real handoff (solid) and the last 50
+    training episodes, which start where the curriculum puts them (dotted)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.6), dpi=120)
     for label, curve in curves.items():
         if curve:
-            ax.plot([c["steps"] for c in curve], [100 * c["success"] for c in curve], marker="o", ms=3, label=label)
+            (line,) = ax.plot(
+                [c["steps"] for c in curve], [100 * c["success"] for c in curve], marker="o", ms=3, label=label
+            )
+            training = [(c["steps"], c["train_success"]) for c in curve if c.get("train_success") is not None]
+            if training:
+                steps, success = zip(*training, strict=True)
+                ax.plot(
+                    steps,
+                    [100 * v for v in success],
+                    ls=":",
+                    color=line.get_color(),
+                    label=f"{label}: training episodes",
+                )
     ax.axhline(98, color="grey", ls="--", lw=0.8)
     ax.set_xlabel("env steps")
     ax.set_ylabel("success @ 1 cm (%)")

@@ -73,7 +73,7 @@ def write_report(run: str | Path) -> Path:
     meta_path = run / "meta.json"
     meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
     lines += [
-        f"Machine: {platform.machine()}, {platform.processor() or 'CPU'}; {meta.get('machine', '')}".rstrip("; "),
+        f"Machine: {platform.machine()}; {meta.get('machine', '')}".rstrip("; "),
         f"Evaluation seeds: {meta.get('eval_seeds', 'see eval/*.json')}; training seeds: {meta.get('train_seeds', 'see train/*/train.json')}.",
         "",
         "## Table 1 — methods (±2 cm handoff perturbation, held-out seeds)",
@@ -115,7 +115,8 @@ def write_report(run: str | Path) -> Path:
         for name, s in trains:
             final = s.get("final_eval") or {}
             lines.append(
-                f"| {name} | {s['steps']} | {s['wall_s']} | {s.get('first_steps_90')} | {s.get('first_steps_98')} | "
+                f"| {name} | {s['steps']} | {s['wall_s']} | {s.get('first_steps_90') or 'not reached'} | "
+                f"{s.get('first_steps_98') or 'not reached'} | "
                 f"{100 * final.get('success', float('nan')):.0f} %, {final.get('distance_mm', float('nan')):.1f} mm |"
             )
     reward_shape_png(0.02, figures / "reward_shape.png")
