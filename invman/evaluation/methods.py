@@ -133,13 +133,11 @@ def evaluate(
             rng = np.random.default_rng(seed)
             if method == "replan":
                 steps = replan(config, world, planner, extraction, target)
-                arrays = env._arrays()
-                info = env._info(env.margins(arrays), arrays)
+                info = env.status()
             elif method == "rewind":
                 held = np.asarray(info["literals_hold"])
                 steps = Primitives(world).arm.rewind(forward_actions)
-                arrays = env._arrays()
-                info = env._info(env.margins(arrays), arrays)
+                info = env.status()
                 info["fence_violations"] = int((held & ~np.asarray(info["literals_hold"])).sum())
             else:
                 steps = 0 if method == "prefix" else config.residual.episode_steps

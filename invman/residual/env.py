@@ -184,6 +184,11 @@ class ResidualEnv(gym.Env):
         truncated = self._steps >= self.settings.episode_steps
         return self._observe(margins, arrays), reward, False, truncated, self._info(margins, arrays)
 
+    def status(self) -> dict[str, Any]:
+        """Success, distance and fence violations of the current state (the ``info`` of a step)."""
+        arrays = self._arrays()
+        return self._info(self.margins(arrays), arrays)
+
     def _info(self, margins: np.ndarray, arrays: SceneArrays) -> dict[str, Any]:
         holds = self._signs * margins > 0
         fence = ~self.active_mask

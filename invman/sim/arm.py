@@ -89,6 +89,10 @@ class Arm:
         self.steps += 1
         self.gripper = gripper
 
+    def step_toward(self, translation: np.ndarray, pitch: float, gripper: float) -> None:
+        """One step with a given translation action while the wrist servoes to ``pitch``."""
+        self.step(translation, self._rotation_action(self._rotation_error(pitch)), gripper)
+
     def move_to(
         self,
         target: np.ndarray,
@@ -118,8 +122,7 @@ class Arm:
                 since_best += 1
             if since_best > 25:
                 return Motion(False, step, f"stalled {distance * 1000:.1f} mm from target (out of reach?)")
-            translation = np.clip(s.gain * error / 0.1, -speed, speed)
-            self.step(translation, self._rotation_action(rot_error), gripper)
+            self.step(np.clip(s.gain * error / 0.1, -speed, speed), self._rotation_action(rot_error), gripper)
         return Motion(False, max_steps, "step limit")
 
     def hold(self, steps: int, gripper: float | None = None, pitch: float | None = None) -> None:
@@ -129,8 +132,7 @@ class Arm:
         gripper = self.gripper if gripper is None else gripper
         for _ in range(steps):
             error = here - self.tcp()
-            translation = np.clip(self.settings.gain * error / 0.1, -1.0, 1.0)
-            self.step(translation, self._rotation_action(self._rotation_error(pitch)), gripper)
+            self.step_toward(np.clip(self.settings.gain * error / 0.1, -1.0, 1.0), pitch, gripper)
 
     def rewind(self, actions: list[np.ndarray], budget: int | None = None) -> int:
         """Replay recorded pose-mode actions reversed, deltas negated, the gripper as recorded; return steps."""

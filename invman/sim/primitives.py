@@ -124,8 +124,7 @@ class Primitives:
             lead = np.array([0.015, 0.0, 0.0])  # aim a little ahead so the fingertips keep contact
             error = contact + lead - self.arm.tcp()
             translation = np.clip(s.gain * error / 0.1, -0.25, 0.25)
-            pitch = self.arm.pitch_for(float(contact[0]))
-            self.arm.step(translation, self.arm._rotation_action(self.arm._rotation_error(pitch)), CLOSED)
+            self.arm.step_toward(translation, self.arm.pitch_for(float(contact[0])), CLOSED)
         else:
             motion = Motion(False, push_steps, "step limit")
         self.arm.hold(s.settle_steps, gripper=OPEN)

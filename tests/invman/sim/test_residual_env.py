@@ -69,6 +69,16 @@ def test_run_with_a_policy_and_a_mismatched_policy(pushcube, setup, tmp_path, ca
     assert data["residual_active"] == ["at_pose(cube,src)"] or data["perturbed_distance_mm"] < 10.0
     assert set(data["final_literals"]) == set(data["literals"])
     SAC("MlpPolicy", gym.make("Pendulum-v1"), device="cpu").save(tmp_path / "pendulum.zip")
-    argv = ["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:1", "--policy", str(tmp_path / "pendulum.zip")]
+    argv = [
+        "eval",
+        "--task",
+        "pushcube",
+        "--method",
+        "ours",
+        "--seeds",
+        "0:1",
+        "--policy",
+        str(tmp_path / "pendulum.zip"),
+    ]
     assert main(argv) == 2
     assert "expects observations of shape (3,)" in capsys.readouterr().err
