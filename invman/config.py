@@ -71,6 +71,15 @@ class ResidualSettings:
     curriculum_fraction: float = 0.5
     curriculum_start_blend: float = 1.0  # < 1: training episodes start part of the way to a contact posture
     curriculum_posture: str = "push"  # that posture: "push" (behind the object) or "grasp" (around it)
+
+    def __post_init__(self) -> None:
+        if self.curriculum_posture not in ("push", "grasp"):
+            raise ConfigError(f"[residual] curriculum_posture {self.curriculum_posture!r}; valid are ['grasp', 'push']")
+        if not 0.0 <= self.curriculum_start_blend <= 1.0:
+            raise ConfigError(
+                f"[residual] curriculum_start_blend must lie in [0, 1], got {self.curriculum_start_blend}"
+            )
+
     handoff_pool: int = 32
     handoff_height: float = 0.05  # TCP above the cube centre when the residual policy takes over
     eval_episodes: int = 20

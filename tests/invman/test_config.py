@@ -36,3 +36,15 @@ def test_unknown_predicate_in_toml(tmp_path, pushcube):
 def test_unknown_skill(pushcube):
     with pytest.raises(ConfigError, match="no skill 'fly'"):
         pushcube.skill("fly")
+
+
+def test_bad_residual_setting(tmp_path, pushcube):
+    text = (
+        (pushcube.directory / "task.toml")
+        .read_text()
+        .replace('curriculum_posture = "push"', 'curriculum_posture = "pull"')
+    )
+    path = tmp_path / "task.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match="curriculum_posture 'pull'"):
+        load_task(path)
