@@ -4,19 +4,15 @@ from __future__ import annotations
 
 import argparse
 import collections
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _seeds import parse_seeds  # noqa: E402
-
-from invman.config import load_task  # noqa: E402
-from invman.sim.episode import forward_operator, prefix_summary, run_prefix, target_for  # noqa: E402
-from invman.sim.world import World  # noqa: E402
+from invman.config import load_task
+from invman.seeds import parse_seeds
+from invman.sim.episode import forward_operator, prefix_summary, run_prefix, target_for
+from invman.sim.world import World
 
 
 def main() -> None:

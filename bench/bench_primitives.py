@@ -6,19 +6,15 @@ Prints: push success (ManiSkill's own flag), pick success (holding), place xy er
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _seeds import parse_seeds  # noqa: E402
-
-from invman.config import load_task  # noqa: E402
-from invman.sim.primitives import Primitives  # noqa: E402
-from invman.sim.world import World  # noqa: E402
+from invman.config import load_task
+from invman.seeds import parse_seeds
+from invman.sim.primitives import Primitives
+from invman.sim.world import World
 
 
 def main() -> None:

@@ -7,19 +7,16 @@ Resumable: a training run whose policy.zip exists and an evaluation whose JSON e
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _seeds import parse_seeds  # noqa: E402
-
-from invman.atomic import write_json  # noqa: E402
-from invman.config import load_task  # noqa: E402
-from invman.evaluation.methods import evaluate, summarise  # noqa: E402
-from invman.evaluation.report import write_report  # noqa: E402
-from invman.evaluation.screenshots import screenshots  # noqa: E402
-from invman.residual.train import train  # noqa: E402
+from invman.atomic import write_json
+from invman.config import load_task
+from invman.evaluation.methods import evaluate, summarise
+from invman.evaluation.report import write_report
+from invman.evaluation.screenshots import screenshots
+from invman.residual.train import train
+from invman.seeds import parse_seeds
 
 TRAINED = {
     "ours": ("ours", True),

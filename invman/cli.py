@@ -137,15 +137,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 def _refine(config: Any, world: Any, target: Any, policy: str, seed: int, radius: float) -> dict[str, Any]:
     """Perturb the handoff by the episode's offset, run the residual policy, report the end."""
-    from invman.evaluation.methods import episode_offset, load_policy
-    from invman.residual.env import ResidualEnv
-    from invman.residual.handoffs import settle_posture, snapshot
+    from invman.evaluation.methods import episode_offset, load_policy, residual_episode
 
-    settle_posture(world, config.residual.handoff_height)
-    env = ResidualEnv(config, world, [snapshot(world)], target)
-    model = load_policy(policy, env)
     offset = episode_offset(seed, radius)
-    obs, info = env.reset(options={"handoff": 0, "offset": offset})
+    env, obs, info = residual_episode(config, world, target, offset)
+    model = load_policy(policy, env)
     start_mm = info["distance_mm"]
     split = {str(t.literal): bool(a) for t, a in zip(target.literals, env.active_mask, strict=True)}
     for _ in range(config.residual.episode_steps):
@@ -225,19 +221,13 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _seed_range(text: str) -> range:
-    first, sep, last = text.partition(":")
-    if not sep or not first.isdigit() or not last.isdigit() or int(last) <= int(first):
-        raise ConfigError(f"seeds must be A:B with 0 <= A < B (A, A+1, ..., B-1), got {text!r}")
-    return range(int(first), int(last))
-
-
 def cmd_eval(args: argparse.Namespace) -> int:
     from invman.config import load_task
     from invman.evaluation.methods import evaluate, summarise
+    from invman.seeds import parse_seeds
 
     config = load_task(args.task)
-    results = evaluate(config, args.method, _seed_range(args.seeds), policy=args.policy, planner=args.planner)
+    results = evaluate(config, args.method, parse_seeds(args.seeds), policy=args.policy, planner=args.planner)
     summary = summarise(args.method, results)
     if args.out:
         from invman.atomic import write_json

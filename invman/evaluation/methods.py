@@ -85,6 +85,18 @@ def episode_offset(seed: int, radius: float) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-radius, radius, 2)
 
 
+def residual_episode(
+    config: TaskConfig, world: World, target: Any, offset: np.ndarray, settle: bool = True
+) -> tuple[ResidualEnv, np.ndarray, dict[str, Any]]:
+    """Start a residual episode from the world's current state: (settle the posture,) snapshot, perturb."""
+    assert config.residual is not None
+    if settle:
+        settle_posture(world, config.residual.handoff_height)
+    env = ResidualEnv(config, world, [snapshot(world)], target)
+    obs, info = env.reset(options={"handoff": 0, "offset": offset})
+    return env, obs, info
+
+
 def evaluate(
     config: TaskConfig,
     method: str,
@@ -125,11 +137,9 @@ def evaluate(
                     primitives.upright()
             else:
                 run_prefix(config, world, seed, planner, extraction, target)
-                settle_posture(world, config.residual.handoff_height)
-            env = ResidualEnv(config, world, [snapshot(world)], target)
+            env, obs, info = residual_episode(config, world, target, offset, settle=method not in ("rewind", "rl_only"))
             if method in POLICY_METHODS and model is None:
                 model = load_policy(policy, env)  # type: ignore[arg-type]
-            obs, info = env.reset(options={"handoff": 0, "offset": offset})
             rng = np.random.default_rng(seed)
             if method == "replan":
                 steps = replan(config, world, planner, extraction, target)

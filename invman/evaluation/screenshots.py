@@ -9,9 +9,7 @@ import numpy as np
 
 from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
-from invman.evaluation.methods import episode_offset, load_policy
-from invman.residual.env import ResidualEnv
-from invman.residual.handoffs import settle_posture, snapshot
+from invman.evaluation.methods import episode_offset, load_policy, residual_episode
 from invman.sim.episode import forward_operator, run_prefix, target_for
 from invman.sim.world import World
 
@@ -48,9 +46,7 @@ def screenshots(config: TaskConfig, seed: int, out: str | Path, policy: str | Pa
             on_start=lambda w: frames.__setitem__("a_start", _frame(w)),
             on_forward=lambda w: frames.__setitem__("b_after_forward", _frame(w)),
         )
-        settle_posture(world, config.residual.handoff_height)
-        env = ResidualEnv(config, world, [snapshot(world)], target)
-        obs, _ = env.reset(options={"handoff": 0, "offset": episode_offset(seed, config.residual.perturbation)})
+        env, obs, _ = residual_episode(config, world, target, episode_offset(seed, config.residual.perturbation))
         _frame(world)  # the first frame after a teleport still shows the old pose
         frames["c_after_prefix"] = _frame(world)
         if policy is not None:

@@ -68,6 +68,7 @@ class ResidualEnv(gym.Env):
         self._terms = [(predicates[t.literal.atom.predicate], t.literal.atom.args) for t in target.literals]
         self._signs = np.array([t.literal.sign for t in target.literals], dtype=np.float64)
         self._scales = np.array([t.scale for t in target.literals], dtype=np.float64)
+        self._temperatures = np.array([p.temperature for p, _ in self._terms], dtype=np.float64)
         ResidualReward(reward, self._signs, self._scales, np.zeros(len(self._signs), bool))  # validate the name
         n = 10 + len(target.literals)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
@@ -130,7 +131,7 @@ class ResidualEnv(gym.Env):
         # F and A are split at the perturbed handoff, before any scripted curriculum approach
         arrays = self._arrays()
         margins = self.margins(arrays)
-        scores = 1.0 / (1.0 + np.exp(-np.clip(self._signs * margins / self._temperatures(), -50, 50)))
+        scores = 1.0 / (1.0 + np.exp(-np.clip(self._signs * margins / self._temperatures, -50, 50)))
         self.active_mask = scores < self.config.handoff.theta
         self._reward = ResidualReward(self.reward_name, self._signs, self._scales, self.active_mask)
         blend = float(options.get("start_blend", self.start_blend))
@@ -170,9 +171,6 @@ class ResidualEnv(gym.Env):
             target[2] = safe_z + drop * (obj[2] - safe_z)
             arm.move_to(target, gripper=gripper, pitch=0.0, tolerance=0.004, max_steps=40)
         arm.release_control()
-
-    def _temperatures(self) -> np.ndarray:
-        return np.array([p.temperature for p, _ in self._terms])
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         assert self._reward is not None, "call reset() first"

@@ -45,22 +45,23 @@ SAC_SETTINGS: dict[str, Any] = {
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
 
 
+def _ramp(config: TaskConfig, step: int, total: int, start: float, end: float) -> float:
+    """Linear from ``start`` to ``end`` over the first curriculum_fraction of training, then ``end``."""
+    assert config.residual is not None
+    fraction = min(1.0, step / max(1, int(total * config.residual.curriculum_fraction)))
+    return float(start + fraction * (end - start))
+
+
 def curriculum_radius(config: TaskConfig, step: int, total: int) -> float:
-    """Perturbation radius at ``step``: linear from curriculum_start to the full radius."""
-    s = config.residual
-    assert s is not None
-    ramp = max(1, int(total * s.curriculum_fraction))
-    fraction = min(1.0, step / ramp)
-    return float(s.curriculum_start + fraction * (s.perturbation - s.curriculum_start))
+    """Perturbation radius at ``step``: from curriculum_start to the full radius."""
+    assert config.residual is not None
+    return _ramp(config, step, total, config.residual.curriculum_start, config.residual.perturbation)
 
 
 def curriculum_blend(config: TaskConfig, step: int, total: int) -> float:
     """Start-posture blend at ``step``: from ``curriculum_start_blend`` up to 1 (the real handoff)."""
-    s = config.residual
-    assert s is not None
-    ramp = max(1, int(total * s.curriculum_fraction))
-    fraction = min(1.0, step / ramp)
-    return float(s.curriculum_start_blend + fraction * (1.0 - s.curriculum_start_blend))
+    assert config.residual is not None
+    return _ramp(config, step, total, config.residual.curriculum_start_blend, 1.0)
 
 
 def evaluate_policy_on(env: ResidualEnv, model: Any, episodes: int, seed: int) -> dict[str, float]:

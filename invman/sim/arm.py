@@ -134,16 +134,11 @@ class Arm:
             error = here - self.tcp()
             self.step_toward(np.clip(self.settings.gain * error / 0.1, -1.0, 1.0), pitch, gripper)
 
-    def rewind(self, actions: list[np.ndarray], budget: int | None = None) -> int:
+    def rewind(self, actions: list[np.ndarray]) -> int:
         """Replay recorded pose-mode actions reversed, deltas negated, the gripper as recorded; return steps."""
-        import torch
-
-        replay = actions[::-1][:budget] if budget is not None else actions[::-1]
-        for action in replay:
-            reverse = np.concatenate([-action[:6], action[6:]]).astype(np.float32)[None]
-            self.env.step({"control_mode": POSE_MODE, "action": torch.from_numpy(reverse)})
-            self.steps += 1
-        return len(replay)
+        for action in actions[::-1]:
+            self.step(-action[:3], -action[3:6], float(action[6]))
+        return len(actions)
 
     def release_control(self) -> None:
         """Switch the env back to its base control mode (what the residual policy acts in)."""
