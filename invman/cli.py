@@ -318,7 +318,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("eval", help="evaluate a method on held-out seeds")
     p.add_argument("--task", required=True)
-    p.add_argument("--method", required=True, choices=["prefix", "random", "ours", "rewind", "rl_only", "replan"])
+    p.add_argument(
+        "--method", required=True, choices=["prefix", "random", "ours", "rewind", "rl_only", "replan", "scripted"]
+    )
     p.add_argument("--seeds", required=True, help="A:B means A, A+1, ..., B-1")
     p.add_argument("--policy")
     p.add_argument("--planner", default="bfs")

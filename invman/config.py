@@ -71,6 +71,16 @@ class ResidualSettings:
     curriculum_fraction: float = 0.5
     curriculum_start_blend: float = 1.0  # < 1: training episodes start part of the way to a contact posture
     curriculum_posture: str = "push"  # that posture: "push" (behind the object) or "grasp" (around it)
+    relabel_goals: int = 4  # hindsight goals per real transition (HER "future"); 0 turns relabelling off
+    demo_episodes: int = 0  # scripted restorations put in the replay buffer first (they count as env steps)
+    demo_bc_weight: float = 0.0  # > 0: also clone them with this weight (invman.residual.demo_sac) ...
+    demo_bc_filter: bool = True  # ... only where the critic rates the demonstrated action higher (Q filter)
+    demo_pretrain_steps: int = 0  # behaviour-cloning steps on the demonstrations before RL starts
+    handoff_pool: int = 32
+    handoff_height: float = 0.05  # TCP above the cube centre when the residual policy takes over
+    eval_episodes: int = 20
+    eval_every: int = 2500
+    checkpoint_every: int = 5000
 
     def __post_init__(self) -> None:
         if self.curriculum_posture not in ("push", "grasp"):
@@ -79,12 +89,10 @@ class ResidualSettings:
             raise ConfigError(
                 f"[residual] curriculum_start_blend must lie in [0, 1], got {self.curriculum_start_blend}"
             )
-
-    handoff_pool: int = 32
-    handoff_height: float = 0.05  # TCP above the cube centre when the residual policy takes over
-    eval_episodes: int = 20
-    eval_every: int = 2500
-    checkpoint_every: int = 5000
+        if self.demo_episodes < 0:
+            raise ConfigError(f"[residual] demo_episodes must be >= 0, got {self.demo_episodes}")
+        if self.relabel_goals < 0:
+            raise ConfigError(f"[residual] relabel_goals must be >= 0 (0 = off), got {self.relabel_goals}")
 
 
 @dataclass(frozen=True)

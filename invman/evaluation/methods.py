@@ -23,6 +23,7 @@ from tqdm import tqdm
 
 from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
+from invman.residual.demos import grasp_carry_release
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import TRAIN_SEED_BASE, settle_posture, snapshot
 from invman.sim.episode import forward_operator, run_prefix, target_for
@@ -30,7 +31,7 @@ from invman.sim.forward import run_skill
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
 
-METHODS = ("prefix", "random", "ours", "rewind", "rl_only", "replan")
+METHODS = ("prefix", "random", "ours", "rewind", "rl_only", "replan", "scripted")
 POLICY_METHODS = ("ours", "rl_only")
 
 
@@ -46,6 +47,14 @@ class EpisodeResult:
     wall_s: float
 
 
+def _space_shapes(space: Any) -> Any:
+    """A space's shape, or for a dict space its key -> shape mapping (what a policy was built for)."""
+    spaces = getattr(space, "spaces", None)
+    if isinstance(spaces, dict):
+        return {key: tuple(sub.shape) for key, sub in spaces.items()}
+    return tuple(space.shape)
+
+
 def load_policy(path: str | Path, env: ResidualEnv) -> Any:
     """Load a SAC policy and check it fits the env's observation and action spaces."""
     from stable_baselines3 import SAC
@@ -54,13 +63,15 @@ def load_policy(path: str | Path, env: ResidualEnv) -> Any:
     if not path.is_file():
         raise PolicyError(f"policy file {str(path)!r} does not exist; train one with invman train")
     try:
-        model = SAC.load(path, device="cpu")
+        # a policy acts without its replay buffer; a HER buffer would insist on an env to load
+        no_buffer: dict[str, Any] = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}
+        model = SAC.load(path, device="cpu", custom_objects=no_buffer)
     except Exception as exc:  # SB3 raises zipfile, pickle and value errors
         raise PolicyError(f"cannot load policy {str(path)!r}: {exc}") from exc
-    if model.observation_space.shape != env.observation_space.shape:
+    if _space_shapes(model.observation_space) != _space_shapes(env.observation_space):
         raise PolicyError(
-            f"policy {path} expects observations of shape {model.observation_space.shape}, "
-            f"the env gives {env.observation_space.shape}"
+            f"policy {path} expects observations {_space_shapes(model.observation_space)}, "
+            f"the env gives {_space_shapes(env.observation_space)}"
         )
     if model.action_space.shape != env.action_space.shape:
         raise PolicyError(
@@ -87,7 +98,7 @@ def episode_offset(seed: int, radius: float) -> np.ndarray:
 
 def residual_episode(
     config: TaskConfig, world: World, target: Any, offset: np.ndarray, settle: bool = True
-) -> tuple[ResidualEnv, np.ndarray, dict[str, Any]]:
+) -> tuple[ResidualEnv, dict[str, np.ndarray], dict[str, Any]]:
     """Start a residual episode from the world's current state: (settle the posture,) snapshot, perturb."""
     assert config.residual is not None
     if settle:
@@ -151,9 +162,12 @@ def evaluate(
                 info["fence_violations"] = int((held & ~np.asarray(info["literals_hold"])).sum())
             else:
                 steps = 0 if method == "prefix" else config.residual.episode_steps
+                script = grasp_carry_release(env) if method == "scripted" else None
                 for _ in range(steps):
                     if method == "random":
                         action = rng.uniform(-1.0, 1.0, 4)
+                    elif script is not None:
+                        action = next(script)
                     else:
                         assert model is not None
                         action, _ = model.predict(obs, deterministic=True)

@@ -28,6 +28,7 @@ NAMES = {
     "rewind": "Trajectory rewind",
     "rl_only": "RL only (no prefix)",
     "replan": "Symbolic + replan (invman, beyond the paper)",
+    "scripted": "Symbolic + the scripted demonstrator alone (the teacher of ours)",
     "two_sided": "Fences with tanh (two-sided)",
     "unbounded": "Unbounded margin (no tanh)",
 }
@@ -81,9 +82,14 @@ def write_report(run: str | Path) -> Path:
         "| Method | Distance (mm, mean ± std) | Success @ 1 cm | Fence violations | episodes | paper: distance | paper: success |",
         "|---|---|---|---|---|---|---|",
     ]
-    for label in ("prefix", "random", "ours", "rewind", "rl_only", "replan"):
+    for label in ("prefix", "random", "ours", "rewind", "rl_only", "replan", "scripted"):
         if label in evals:
-            missing = {"rl_only": "not reported", "rewind": "inapplicable", "replan": "not in the paper"}
+            missing = {
+                "rl_only": "not reported",
+                "rewind": "inapplicable",
+                "replan": "not in the paper",
+                "scripted": "not in the paper",
+            }
             paper = PAPER_TABLE1.get(label, (missing.get(label, "—"), "—"))
             lines.append(_row(label, evals[label])[:-1] + f"| {paper[0]} | {paper[1]} |")
     lines += [

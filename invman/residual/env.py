@@ -1,14 +1,20 @@
 """The residual env: each episode starts at a snapshotted valid handoff, perturbed, and ends after a fixed budget.
 
-Observation (14 numbers for PushCube; 10 + |I(o)| in general), all predicate-grounded:
-  0-1   (x_obj - x_src)_xy / 0.05      where the at_pose(obj, src) literal wants the object
-  2-3   unit xy direction of (x_obj - x_src): minus the gradient of that literal's margin, i.e. the
-        side a pusher must stand on (0 when the object is on src)
-  4-6   (x_tcp - x_obj) / 0.05         the tool relative to the object
-  7     gripper width / 0.08           the gripper_open literal's quantity
-  8-9   object xy velocity / 0.1
-  10-.. sigma_p tanh(m_p / c_p) for every literal of I(o), in I(o) order (Eq. 3)
-The paper used 12 dimensions; the two gradient dimensions are ours (see the README).
+The env is goal-conditioned on the pose the active literal restores (PushCube: ``src``), so SAC can
+relabel episodes with goals they did reach (hindsight experience replay); the reward of a relabelled
+transition is the same Eq. 4 with the relabelled pose (``compute_reward``).
+
+Observation, a dict (6 + the literals of I(o) that do not mention the goal pose, 9 for PushCube, plus
+3 + 3 goal numbers), all predicate-grounded:
+  observation   0-2  (x_tcp - x_obj) / 0.05      the tool relative to the object
+                3    gripper width / 0.08         the gripper_open literal's quantity
+                4-5  object xy velocity / 0.1
+                6..  sigma_p tanh(m_p / c_p) of every literal of I(o) not mentioning the goal pose,
+                     in I(o) order (Eq. 3): for PushCube not at_pose(cube,goal), gripper_open, tcp_near
+  achieved_goal      (x_obj - x_pose0) / 0.05     what at_pose(obj, pose) compares ...
+  desired_goal       (x_pose - x_pose0) / 0.05    ... with this: the goal pose (0 unless relabelled)
+                     (x_pose0: the goal pose at the episode's start, so the numbers stay small)
+The paper used 12 numbers; ours carry the at_pose literal as its two positions (see the README).
 Action: the 4-D pd_ee_delta_pos action in [-1, 1], unchanged.
 Reward: ``ResidualReward`` with F and A split at the perturbed handoff (Eq. 4).
 """
@@ -27,6 +33,8 @@ from invman.inverse import InverseTarget
 from invman.residual.handoffs import HandoffSnapshot, perturb, restore
 from invman.residual.reward import ResidualReward
 from invman.sim.world import World
+
+GOAL_SCALE = 0.05  # goals are positions in units of 5 cm
 
 
 class ResidualEnv(gym.Env):
@@ -69,12 +77,29 @@ class ResidualEnv(gym.Env):
         self._signs = np.array([t.literal.sign for t in target.literals], dtype=np.float64)
         self._scales = np.array([t.scale for t in target.literals], dtype=np.float64)
         self._temperatures = np.array([p.temperature for p, _ in self._terms], dtype=np.float64)
+        # the literals that mention the goal pose are recomputed when a goal is relabelled
+        self._goal_terms = np.array([source_pose in args for _, args in self._terms], dtype=bool)
+        if not self._goal_terms.any():
+            raise ConfigError(f"no literal of I(o) mentions the pose {source_pose!r}; nothing to restore")
+        radius = next((p.radius for p in config.poses if p.name == source_pose), None)
+        if radius is None:
+            raise ConfigError(f"unknown pose {source_pose!r}; poses are {[p.name for p in config.poses]}")
+        self._pose_size = np.array([2 * radius, 2 * radius, 0.0])
         ResidualReward(reward, self._signs, self._scales, np.zeros(len(self._signs), bool))  # validate the name
-        n = 10 + len(target.literals)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
+        n = 6 + int((~self._goal_terms).sum())
+        goal = gym.spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float32)
+        self.observation_space = gym.spaces.Dict(
+            {
+                "observation": gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32),
+                "achieved_goal": goal,
+                "desired_goal": goal,
+            }
+        )
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
-        self._reward: ResidualReward | None = None
         self.active_mask = np.zeros(len(self._signs), dtype=bool)
+        self._start = np.zeros(3)
+        self._frame = np.zeros(3)  # goals are relative to where the goal pose was at the episode's start
+        self.last_observation: dict[str, np.ndarray] = {}
         self._steps = 0
         self._rng = np.random.default_rng()
         self.offset = np.zeros(2)
@@ -98,23 +123,58 @@ class ResidualEnv(gym.Env):
         arrays = arrays or self._arrays()
         return np.array([float(p.margin(arrays, args)) for p, args in self._terms])
 
-    def _observe(self, margins: np.ndarray, arrays: SceneArrays) -> np.ndarray:
+    def _observe(self, margins: np.ndarray, arrays: SceneArrays) -> dict[str, np.ndarray]:
         obj = arrays.positions[self.obj]
         velocity = getattr(self.world.unwrapped, self.obj_actor).linear_velocity[0].numpy()
-        away = (obj - arrays.positions[self.source_pose])[:2]
-        norm = float(np.linalg.norm(away))
+        fixed = ~self._goal_terms
         parts = [
-            away / 0.05,
-            away / norm if norm > 1e-4 else np.zeros(2),
             (arrays.tcp_position - obj) / 0.05,
             [float(arrays.gripper_width) / 0.08],
             velocity[:2] / 0.1,
-            np.tanh(self._signs * margins / self._scales),
+            np.tanh(self._signs[fixed] * margins[fixed] / self._scales[fixed]),
         ]
-        return np.concatenate(parts).astype(np.float32)
+        return {
+            "observation": np.concatenate(parts).astype(np.float32),
+            "achieved_goal": ((obj - self._frame) / GOAL_SCALE).astype(np.float32),
+            "desired_goal": ((arrays.positions[self.source_pose] - self._frame) / GOAL_SCALE).astype(np.float32),
+        }
+
+    def _goal_margins(self, obj: np.ndarray, pose: np.ndarray) -> np.ndarray:
+        """Margins (batch, n_goal) of the goal-pose literals for object and pose positions (batch, 3)."""
+        batch = obj.shape[0]
+        arrays = SceneArrays(
+            {self.obj: obj, self.source_pose: pose},
+            {self.obj: np.zeros((batch, 3)), self.source_pose: np.broadcast_to(self._pose_size, (batch, 3))},
+            np.zeros((batch, 3)),
+            np.zeros(batch),
+        )
+        terms = [t for t, goal in zip(self._terms, self._goal_terms, strict=True) if goal]
+        return np.stack([np.asarray(p.margin(arrays, args), dtype=np.float64) for p, args in terms], axis=-1)
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        """Eq. 4 for (possibly relabelled) goals: one transition, or a batch with a list of infos.
+
+        The goal-pose literals get their margins from the goals and are active when they did not
+        hold at the episode's start (``info["start"]``); the other literals keep the stored ones.
+        """
+        single = np.ndim(achieved_goal) == 1
+        infos = [info] if isinstance(info, dict) else list(info)
+        achieved = np.atleast_2d(np.asarray(achieved_goal, dtype=np.float64)) * GOAL_SCALE
+        desired = np.atleast_2d(np.asarray(desired_goal, dtype=np.float64)) * GOAL_SCALE
+        margins = np.stack([np.asarray(i["margins"], dtype=np.float64) for i in infos])
+        active = np.stack([np.asarray(i["active"], dtype=bool) for i in infos])
+        start = np.stack([np.asarray(i["start"], dtype=np.float64) for i in infos])
+        goal = self._goal_terms
+        margins[:, goal] = self._goal_margins(achieved, desired)
+        at_start = self._signs[goal] * self._goal_margins(start, desired) / self._temperatures[goal]
+        active[:, goal] = 1.0 / (1.0 + np.exp(-np.clip(at_start, -50, 50))) < self.config.handoff.theta
+        rewards = ResidualReward(self.reward_name, self._signs, self._scales, active)(margins)
+        return np.asarray(rewards[0] if single else rewards, dtype=np.float32)
 
     # -- gym API -------------------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict]:
         super().reset(seed=seed)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
@@ -133,14 +193,16 @@ class ResidualEnv(gym.Env):
         margins = self.margins(arrays)
         scores = 1.0 / (1.0 + np.exp(-np.clip(self._signs * margins / self._temperatures, -50, 50)))
         self.active_mask = scores < self.config.handoff.theta
-        self._reward = ResidualReward(self.reward_name, self._signs, self._scales, self.active_mask)
+        self._frame = np.asarray(self.world.pose_positions[self.source_pose], dtype=np.float64)
+        self._start = arrays.positions[self.obj] - self._frame
         blend = float(options.get("start_blend", self.start_blend))
         if blend < 1.0:
             self._approach(blend)
             arrays = self._arrays()
             margins = self.margins(arrays)
         self._steps = 0
-        return self._observe(margins, arrays), self._info(margins, arrays)
+        self.last_observation = self._observe(margins, arrays)
+        return self.last_observation, self._info(margins, arrays)
 
     def _approach(self, blend: float) -> None:
         """Move the TCP part of the way from the hover posture to behind the object (seen from the source).
@@ -172,15 +234,21 @@ class ResidualEnv(gym.Env):
             arm.move_to(target, gripper=gripper, pitch=0.0, tolerance=0.004, max_steps=40)
         arm.release_control()
 
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
-        assert self._reward is not None, "call reset() first"
+    def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
         self.world.env.step(np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0))
         self._steps += 1
         arrays = self._arrays()
         margins = self.margins(arrays)
-        reward = float(self._reward(margins))
         truncated = self._steps >= self.settings.episode_steps
-        return self._observe(margins, arrays), reward, False, truncated, self._info(margins, arrays)
+        obs, info = self._observe(margins, arrays), self._info(margins, arrays)
+        self.last_observation = obs
+        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
+        return obs, reward, False, truncated, info
+
+    @property
+    def steps(self) -> int:
+        """Steps taken in the current episode."""
+        return self._steps
 
     def status(self) -> dict[str, Any]:
         """Success, distance and fence violations of the current state (the ``info`` of a step)."""
@@ -197,4 +265,8 @@ class ResidualEnv(gym.Env):
             "distance_mm": float(np.linalg.norm((obj - src)[:2]) * 1000.0),
             "fence_violations": int((fence & ~holds).sum()),
             "literals_hold": holds.tolist(),
+            # what compute_reward needs to recompute this transition's reward for another goal
+            "margins": margins.astype(np.float32),
+            "active": self.active_mask.copy(),
+            "start": self._start.astype(np.float32),
         }

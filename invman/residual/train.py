@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from invman.atomic import write_json
+from invman.atomic import write_bytes_via, write_json
 from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.residual.env import ResidualEnv
@@ -87,6 +87,22 @@ def evaluate_policy_on(env: ResidualEnv, model: Any, episodes: int, seed: int) -
     }
 
 
+def replay_buffer(relabel_goals: int) -> dict[str, Any]:
+    """SAC's replay-buffer arguments: hindsight relabelling with ``relabel_goals`` future goals, or none."""
+    if relabel_goals == 0:
+        return {}
+    from stable_baselines3 import HerReplayBuffer
+
+    return {
+        "replay_buffer_class": HerReplayBuffer,
+        "replay_buffer_kwargs": {
+            "n_sampled_goal": relabel_goals,
+            "goal_selection_strategy": "future",
+            "copy_info_dict": True,  # the reward of a relabelled goal needs the stored margins
+        },
+    }
+
+
 def _save_checkpoint(model: Any, directory: Path, state: dict[str, Any]) -> None:
     """Write model, replay buffer and state into a fresh folder, then swap it in."""
     tmp = directory.with_name(directory.name + ".tmp")
@@ -119,6 +135,8 @@ def train(
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm import tqdm
 
+    from invman.residual.demo_sac import DemoSAC
+
     if config.residual is None:
         raise ConfigError(f"task {config.name} has no [residual] section in task.toml")
     if steps <= 0:
@@ -143,22 +161,54 @@ def train(
     env = ResidualEnv(config, world, handoffs, target, reward=reward, radius=settings.curriculum_start)
     env.start_blend = settings.curriculum_start_blend
     eval_env = ResidualEnv(config, eval_world, handoffs, target, reward=reward)
-    state: dict[str, Any] = {"steps": 0, "curve": [], "wall_s": 0.0}
+    # steps: env steps so far, the scripted demonstrations' included; the learner runs the rest
+    state: dict[str, Any] = {"steps": 0, "demos": None, "curve": [], "wall_s": 0.0}
+    cloning = settings.demo_episodes > 0 and (settings.demo_bc_weight > 0 or settings.demo_pretrain_steps > 0)
+    algorithm = DemoSAC if cloning else SAC
+    extra: dict[str, Any] = {}
+    if cloning:
+        extra = {"bc_weight": settings.demo_bc_weight, "bc_filter": settings.demo_bc_filter}
+    sac_settings = copy.deepcopy(SAC_SETTINGS)
+    if settings.demo_episodes:
+        sac_settings["learning_starts"] = 0  # the buffer starts with the demonstrations: no random warm-up
+    demos_file = out_dir / "demos.npz"
     if resume:
         state = json.loads((checkpoint / "state.json").read_text())
-        model = SAC.load(checkpoint / "model.zip", env=env, device="cpu")
+        model = algorithm.load(checkpoint / "model.zip", env=env, device="cpu")
         model.load_replay_buffer(checkpoint / "replay_buffer.pkl")
+        if isinstance(model, DemoSAC) and demos_file.is_file():
+            with np.load(demos_file) as data:
+                model.set_demonstrations({k[4:]: data[k] for k in data if k.startswith("obs_")}, data["actions"])
     else:
-        model = SAC(
-            "MlpPolicy",
+        model = algorithm(
+            "MultiInputPolicy",
             env,
             seed=seed,
             device="cpu",
             tensorboard_log=str(out_dir / "tb"),
             verbose=0,
-            **copy.deepcopy(SAC_SETTINGS),
+            **sac_settings,
+            **replay_buffer(settings.relabel_goals),
+            **extra,
         )
     started = time.monotonic() - float(state["wall_s"])
+    if not resume and settings.demo_episodes:
+        from invman.residual.demos import seed_replay_buffer
+
+        state["demos"], demo_obs, demo_actions = seed_replay_buffer(model, env, settings.demo_episodes, seed)
+        if isinstance(model, DemoSAC):
+            model.set_demonstrations(demo_obs, demo_actions)
+            state["demos"]["pretrain_loss"] = model.pretrain(settings.demo_pretrain_steps)
+            arrays = {f"obs_{k}": v for k, v in demo_obs.items()}
+            arrays["actions"] = demo_actions
+            write_bytes_via(demos_file, lambda tmp: np.savez(tmp, **arrays))  # type: ignore[arg-type]
+        state["steps"] = state["demos"]["steps"]
+        if state["steps"] >= steps:
+            raise ConfigError(
+                f"--steps {steps} leaves nothing to learn after {state['steps']} demonstration steps "
+                f"({settings.demo_episodes} demo_episodes); give more steps or fewer demo_episodes"
+            )
+    demo_steps = int(state["demos"]["steps"]) if state["demos"] else 0
 
     recent: list[tuple[bool, float]] = []  # the last 50 training episodes: success, final distance
 
@@ -167,9 +217,23 @@ def train(
 
         def _on_training_start(self) -> None:
             self.bar = tqdm(total=steps, initial=int(state["steps"]), desc=f"train {reward}", disable=not progress)
+            if state["demos"] and not state["curve"]:
+                self._evaluate(demo_steps)  # the policy after behaviour cloning, before any RL
+
+        def _evaluate(self, done: int) -> None:
+            result = evaluate_policy_on(eval_env, self.model, settings.eval_episodes, EVAL_SEED)
+            training = {
+                "train_success": float(np.mean([r[0] for r in recent])) if recent else None,
+                "train_distance_mm": float(np.mean([r[1] for r in recent])) if recent else None,
+            }
+            state["curve"].append({"steps": done, "radius": env.radius, "blend": env.start_blend, **result, **training})
+            self.logger.record("eval/success", result["success"])
+            self.logger.record("eval/distance_mm", result["distance_mm"])
+            self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")
+            write_json(out_dir / "curve.json", state["curve"])
 
         def _on_step(self) -> bool:
-            done = int(self.num_timesteps)
+            done = demo_steps + int(self.num_timesteps)
             for info, finished in zip(self.locals.get("infos", []), self.locals.get("dones", []), strict=False):
                 if finished:
                     recent.append((bool(info.get("success")), float(info.get("distance_mm", 0.0))))
@@ -178,18 +242,7 @@ def train(
             env.start_blend = curriculum_blend(config, done, steps)
             self.bar.update(1)
             if done % settings.eval_every == 0 or done == steps:
-                result = evaluate_policy_on(eval_env, self.model, settings.eval_episodes, EVAL_SEED)
-                training = {
-                    "train_success": float(np.mean([r[0] for r in recent])) if recent else None,
-                    "train_distance_mm": float(np.mean([r[1] for r in recent])) if recent else None,
-                }
-                state["curve"].append(
-                    {"steps": done, "radius": env.radius, "blend": env.start_blend, **result, **training}
-                )
-                self.logger.record("eval/success", result["success"])
-                self.logger.record("eval/distance_mm", result["distance_mm"])
-                self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")
-                write_json(out_dir / "curve.json", state["curve"])
+                self._evaluate(done)
             if done % settings.checkpoint_every == 0:
                 state.update(steps=done, wall_s=time.monotonic() - started)
                 _save_checkpoint(self.model, checkpoint, state)
@@ -206,14 +259,12 @@ def train(
     except KeyboardInterrupt:
         interrupted = True
     wall = time.monotonic() - started
-    state.update(steps=int(model.num_timesteps), wall_s=wall)
+    state.update(steps=demo_steps + int(model.num_timesteps), wall_s=wall)
     _save_checkpoint(model, checkpoint, state)
     if interrupted:
         world.close()
         eval_world.close()
         raise KeyboardInterrupt
-    from invman.atomic import write_bytes_via
-
     write_bytes_via(out_dir / "policy.zip", lambda tmp: model.save(tmp))
     curve = state["curve"]
 
@@ -225,13 +276,14 @@ def train(
         "reward": reward,
         "prefix": prefix,
         "seed": seed,
-        "steps": int(model.num_timesteps),
+        "steps": demo_steps + int(model.num_timesteps),
+        "demos": state["demos"],
         "wall_s": round(wall, 1),
         "first_steps_90": first(0.9),
         "first_steps_98": first(0.98),
         "final_eval": curve[-1] if curve else None,
         "residual": asdict(settings),
-        "sac": SAC_SETTINGS,
+        "sac": sac_settings,
         "handoffs": len(handoffs),
     }
     write_json(out_dir / "train.json", summary)

@@ -7,6 +7,7 @@ import pytest
 
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import make_handoffs
+from invman.residual.train import replay_buffer
 from invman.sim.episode import forward_operator, target_for
 from invman.sim.world import World
 
@@ -28,10 +29,38 @@ def test_check_env_and_fast_snapshot_reset(pushcube, setup):
     world, handoffs, target = setup
     env = ResidualEnv(pushcube, world, handoffs, target)
     check_env(env, skip_render_check=True)
-    assert env.observation_space.shape == (14,)
+    assert env.observation_space["observation"].shape == (9,)
     obs, info = env.reset(options={"handoff": 0, "offset": [0.015, -0.01]})
     assert info["distance_mm"] == pytest.approx(np.hypot(15, 10), abs=3.0)
     assert list(env.active_mask) == [True, False, False, False]  # only at_pose(cube,src) is active
+    offset = (obs["achieved_goal"] - obs["desired_goal"])[:2] * 0.05
+    np.testing.assert_allclose(offset, [0.015, -0.01], atol=2e-3)
+
+
+def test_relabelled_rewards_are_eq4_with_the_relabelled_pose(pushcube, setup):
+    world, handoffs, target = setup
+    env = ResidualEnv(pushcube, world, handoffs, target)
+    env.reset(options={"handoff": 0, "offset": [0.02, 0.0]})
+    rng = np.random.default_rng(0)
+    rewards, infos, achieved, desired = [], [], [], []
+    for _ in range(8):
+        obs, reward, _, _, info = env.step(rng.uniform(-0.3, 0.3, 4).astype(np.float32))
+        rewards.append(reward)
+        infos.append(info)
+        achieved.append(obs["achieved_goal"])
+        desired.append(obs["desired_goal"])
+    # the real goal gives back the rewards the env paid
+    np.testing.assert_allclose(env.compute_reward(np.array(achieved), np.array(desired), infos), rewards, atol=1e-5)
+    # relabel with a goal at the object's final place: at_pose(cube, goal) holds there now
+    at_pose = pushcube.predicates["at_pose"]
+    tau, last, goal = at_pose.params["tau"], dict(infos[-1]), np.array(achieved[-1:])
+    fences = rewards[-1] - np.tanh((tau - last["distance_mm"] / 1000) / 0.02)  # the real goal's at_pose was active
+    # ... and did not at the start (2 cm away): active, it pays sigma tanh((tau - 0) / c) on top of the fences
+    last["start"] = goal[0] * 0.05 + np.array([0.02, 0.0, 0.0])
+    assert env.compute_reward(goal, goal, [last])[0] == pytest.approx(np.tanh(tau / 0.02) + fences, abs=0.02)
+    # ... and held at the start too: a fence, which pays nothing while it holds
+    last["start"] = goal[0] * 0.05
+    assert env.compute_reward(goal, goal, [last])[0] == pytest.approx(fences, abs=0.02)
 
 
 def test_sac_is_deterministic_for_a_seed(pushcube, setup):
@@ -43,7 +72,9 @@ def test_sac_is_deterministic_for_a_seed(pushcube, setup):
     actions = []
     for _ in range(2):
         env = ResidualEnv(pushcube, world, handoffs, target)
-        model = SAC("MlpPolicy", env, seed=3, learning_starts=100, batch_size=64, device="cpu")
+        model = SAC(
+            "MultiInputPolicy", env, seed=3, learning_starts=100, batch_size=64, device="cpu", **replay_buffer(4)
+        )
         model.learn(250)
         obs, _ = env.reset(options={"handoff": 1, "offset": [0.01, 0.01]})
         actions.append(model.predict(obs, deterministic=True)[0])
@@ -60,8 +91,7 @@ def test_run_with_a_policy_and_a_mismatched_policy(pushcube, setup, tmp_path, ca
 
     world, handoffs, target = setup
     env = ResidualEnv(pushcube, world, handoffs, target)
-    SAC("MlpPolicy", env, seed=0, learning_starts=10, buffer_size=100, device="cpu").learn(20)
-    model = SAC("MlpPolicy", env, seed=0, learning_starts=10, buffer_size=100, device="cpu")
+    model = SAC("MultiInputPolicy", env, seed=0, learning_starts=10, device="cpu", **replay_buffer(4))
     model.save(tmp_path / "policy.zip")
     assert main(["run", "--task", "pushcube", "--seed", "7", "--policy", str(tmp_path / "policy.zip"), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
@@ -81,4 +111,30 @@ def test_run_with_a_policy_and_a_mismatched_policy(pushcube, setup, tmp_path, ca
         str(tmp_path / "pendulum.zip"),
     ]
     assert main(argv) == 2
-    assert "expects observations of shape (3,)" in capsys.readouterr().err
+    assert "expects observations (3,)" in capsys.readouterr().err
+
+
+def test_scripted_demonstrations_restore_fill_the_buffer_and_are_cloned(pushcube, setup, tmp_path):
+    from invman.residual.demo_sac import DemoSAC
+    from invman.residual.demos import seed_replay_buffer
+
+    world, handoffs, target = setup
+    env = ResidualEnv(pushcube, world, handoffs, target)
+    model = DemoSAC("MultiInputPolicy", env, seed=0, device="cpu", bc_weight=1.0, bc_filter=False, **replay_buffer(4))
+    summary, observations, actions = seed_replay_buffer(model, env, 4, seed=1)
+    assert summary["steps"] == 4 * pushcube.residual.episode_steps == model.replay_buffer.size() == len(actions)
+    assert summary["success"] >= 0.75  # the script grasps, carries and lets go within the budget
+    assert set(observations) == {"observation", "achieved_goal", "desired_goal"}
+    model.replay_buffer.sample(8)  # relabelled samples get their rewards from env.compute_reward
+    model.set_demonstrations(observations, actions)
+    first = model.pretrain(1)
+    assert model.pretrain(300) < first / 2  # the actor clones the script
+    model.save(tmp_path / "policy.zip")
+    assert "demo_actions" not in _saved_attributes(tmp_path / "policy.zip")  # demonstrations stay out of policies
+
+
+def _saved_attributes(path):
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    data, _, _ = load_from_zip_file(path, device="cpu")
+    return data

@@ -82,3 +82,5 @@ def test_evaluation_methods_on_one_held_out_seed(pushcube):
     assert replan.success and replan.distance_mm < 5.0
     rewind = summarise("rewind", evaluate(pushcube, "rewind", range(3, 4), progress=False))
     assert rewind["success_at_1cm"] == 0.0  # reversing a non-prehensile push does not pull the cube back
+    scripted = evaluate(pushcube, "scripted", range(3, 4), progress=False)[0]
+    assert scripted.success and scripted.distance_mm < prefix.distance_mm  # the demonstrator restores it
