@@ -32,7 +32,7 @@ def main() -> None:
     parser.add_argument("--train-seeds", default="0:3")
     parser.add_argument("--eval-seeds", default="0:100")
     parser.add_argument("--steps", type=int, default=50_000)
-    parser.add_argument("--methods", default="prefix,random,rewind,ours,rl_only,two_sided,unbounded")
+    parser.add_argument("--methods", default="prefix,random,rewind,replan,scripted,ours,rl_only,two_sided,unbounded")
     args = parser.parse_args()
     config = load_task("pushcube")
     run = Path(args.run)

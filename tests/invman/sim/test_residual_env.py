@@ -138,3 +138,14 @@ def _saved_attributes(path):
 
     data, _, _ = load_from_zip_file(path, device="cpu")
     return data
+
+
+def test_the_shipped_policy_fits_the_env(pushcube, setup):
+    from invman.config import DOMAINS_DIR
+    from invman.evaluation.methods import load_policy
+
+    world, handoffs, target = setup
+    env = ResidualEnv(pushcube, world, handoffs, target)
+    model = load_policy(DOMAINS_DIR / "pushcube" / "policy.zip", env)  # raises if it was made for another env
+    obs, _ = env.reset(options={"handoff": 0, "offset": [0.01, 0.0]})
+    assert env.action_space.contains(model.predict(obs, deterministic=True)[0])
