@@ -37,6 +37,11 @@ from invman.sim.world import World
 GOAL_SCALE = 0.05  # goals are positions in units of 5 cm
 
 
+def _soft_score(signed_margin_over_temperature: np.ndarray) -> np.ndarray:
+    """Eq. 1: the soft truth of a literal from its signed margin divided by the temperature."""
+    return 1.0 / (1.0 + np.exp(-np.clip(signed_margin_over_temperature, -50, 50)))
+
+
 class ResidualEnv(gym.Env):
     """Gymnasium env over a World, a pool of handoff snapshots and the inverse target."""
 
@@ -79,6 +84,7 @@ class ResidualEnv(gym.Env):
         self._temperatures = np.array([p.temperature for p, _ in self._terms], dtype=np.float64)
         # the literals that mention the goal pose are recomputed when a goal is relabelled
         self._goal_terms = np.array([source_pose in args for _, args in self._terms], dtype=bool)
+        self._goal_predicates = [t for t, goal in zip(self._terms, self._goal_terms, strict=True) if goal]
         if not self._goal_terms.any():
             raise ConfigError(f"no literal of I(o) mentions the pose {source_pose!r}; nothing to restore")
         radius = next((p.radius for p in config.poses if p.name == source_pose), None)
@@ -148,8 +154,8 @@ class ResidualEnv(gym.Env):
             np.zeros((batch, 3)),
             np.zeros(batch),
         )
-        terms = [t for t, goal in zip(self._terms, self._goal_terms, strict=True) if goal]
-        return np.stack([np.asarray(p.margin(arrays, args), dtype=np.float64) for p, args in terms], axis=-1)
+        margins = [np.asarray(p.margin(arrays, args), dtype=np.float64) for p, args in self._goal_predicates]
+        return np.stack(margins, axis=-1)
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
         """Eq. 4 for (possibly relabelled) goals: one transition, or a batch with a list of infos.
@@ -167,7 +173,7 @@ class ResidualEnv(gym.Env):
         goal = self._goal_terms
         margins[:, goal] = self._goal_margins(achieved, desired)
         at_start = self._signs[goal] * self._goal_margins(start, desired) / self._temperatures[goal]
-        active[:, goal] = 1.0 / (1.0 + np.exp(-np.clip(at_start, -50, 50))) < self.config.handoff.theta
+        active[:, goal] = _soft_score(at_start) < self.config.handoff.theta
         rewards = ResidualReward(self.reward_name, self._signs, self._scales, active)(margins)
         return np.asarray(rewards[0] if single else rewards, dtype=np.float32)
 
@@ -191,8 +197,7 @@ class ResidualEnv(gym.Env):
         # F and A are split at the perturbed handoff, before any scripted curriculum approach
         arrays = self._arrays()
         margins = self.margins(arrays)
-        scores = 1.0 / (1.0 + np.exp(-np.clip(self._signs * margins / self._temperatures, -50, 50)))
-        self.active_mask = scores < self.config.handoff.theta
+        self.active_mask = _soft_score(self._signs * margins / self._temperatures) < self.config.handoff.theta
         self._frame = np.asarray(self.world.pose_positions[self.source_pose], dtype=np.float64)
         self._start = arrays.positions[self.obj] - self._frame
         blend = float(options.get("start_blend", self.start_blend))

@@ -103,6 +103,22 @@ def replay_buffer(relabel_goals: int) -> dict[str, Any]:
     }
 
 
+def _seed_demonstrations(model: Any, env: ResidualEnv, seed: int, demos_file: Path) -> dict[str, Any]:
+    """Put the scripted demonstrations in the replay buffer; clone them (and keep them) for a DemoSAC."""
+    from invman.residual.demo_sac import DemoSAC
+    from invman.residual.demos import seed_replay_buffer
+
+    settings = env.settings
+    summary, observations, actions = seed_replay_buffer(model, env, settings.demo_episodes, seed)
+    if isinstance(model, DemoSAC):
+        model.set_demonstrations(observations, actions)
+        summary["pretrain_loss"] = model.pretrain(settings.demo_pretrain_steps)
+        arrays = {f"obs_{k}": v for k, v in observations.items()}
+        arrays["actions"] = actions
+        write_bytes_via(demos_file, lambda tmp: np.savez(tmp, **arrays))  # type: ignore[arg-type]
+    return summary
+
+
 def _save_checkpoint(model: Any, directory: Path, state: dict[str, Any]) -> None:
     """Write model, replay buffer and state into a fresh folder, then swap it in."""
     tmp = directory.with_name(directory.name + ".tmp")
@@ -145,6 +161,12 @@ def train(
     checkpoint = out_dir / "checkpoint"
     if resume and not (checkpoint / "model.zip").is_file():
         raise PolicyError(f"--resume: no checkpoint in {checkpoint}; train without --resume first")
+    demo_budget = config.residual.demo_episodes * config.residual.episode_steps
+    if demo_budget >= steps:
+        raise ConfigError(
+            f"--steps {steps} leaves nothing to learn after {demo_budget} demonstration steps "
+            f"({config.residual.demo_episodes} demo_episodes in task.toml); give more steps or fewer demo_episodes"
+        )
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     settings = config.residual
@@ -193,21 +215,8 @@ def train(
         )
     started = time.monotonic() - float(state["wall_s"])
     if not resume and settings.demo_episodes:
-        from invman.residual.demos import seed_replay_buffer
-
-        state["demos"], demo_obs, demo_actions = seed_replay_buffer(model, env, settings.demo_episodes, seed)
-        if isinstance(model, DemoSAC):
-            model.set_demonstrations(demo_obs, demo_actions)
-            state["demos"]["pretrain_loss"] = model.pretrain(settings.demo_pretrain_steps)
-            arrays = {f"obs_{k}": v for k, v in demo_obs.items()}
-            arrays["actions"] = demo_actions
-            write_bytes_via(demos_file, lambda tmp: np.savez(tmp, **arrays))  # type: ignore[arg-type]
+        state["demos"] = _seed_demonstrations(model, env, seed, demos_file)
         state["steps"] = state["demos"]["steps"]
-        if state["steps"] >= steps:
-            raise ConfigError(
-                f"--steps {steps} leaves nothing to learn after {state['steps']} demonstration steps "
-                f"({settings.demo_episodes} demo_episodes); give more steps or fewer demo_episodes"
-            )
     demo_steps = int(state["demos"]["steps"]) if state["demos"] else 0
 
     recent: list[tuple[bool, float]] = []  # the last 50 training episodes: success, final distance

@@ -52,11 +52,16 @@ def test_eval_and_train_bad_input(capsys, tmp_path):
         ["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "5:5"],
         ["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:2", "--policy", str(tmp_path / "none.zip")],
         ["train", "--task", "pushcube", "--steps", "0", "--seed", "0", "--out", str(tmp_path / "t")],
-        ["train", "--task", "pushcube", "--steps", "10", "--seed", "0", "--out", str(tmp_path / "t"), "--resume"],
+        ["train", "--task", "pushcube", "--steps", "10000", "--seed", "0", "--out", str(tmp_path / "t"), "--resume"],
+        ["train", "--task", "pushcube", "--steps", "100", "--seed", "0", "--out", str(tmp_path / "t")],
     ]
+    errors = []
     for argv in cases:
         assert main(argv) == 2, argv
-        assert "error:" in capsys.readouterr().err
+        errors.append(capsys.readouterr().err)
+        assert "error:" in errors[-1]
+    assert "no checkpoint" in errors[-2]
+    assert "leaves nothing to learn after 5000 demonstration steps" in errors[-1]
 
 
 def test_task_without_residual_section(pushcube):
