@@ -102,6 +102,8 @@ def write_report(run: str | Path) -> Path:
     for label in ("two_sided", "unbounded", "ours"):
         if label in evals:
             lines.append(_row(label, evals[label])[:-1] + f"| {PAPER_TABLE2[label]} |")
+        else:
+            lines.append(f"| {NAMES.get(label, label)} | not run in this folder | | | 0 | {PAPER_TABLE2[label]} |")
     curves = {}
     trains = []
     for train_json in sorted((run / "train").glob("*/train.json")):
