@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from invman.residual.env import GOAL_SCALE, ResidualEnv
+from invman.residual.env import GOAL_SCALE, TOOL_SCALE, ResidualEnv
 
 GAIN = 30.0  # action per metre of TCP error (1.0 = a 10 cm target step)
 GRIP_STEPS = 4  # steps to close or open the fingers
@@ -35,7 +35,7 @@ def grasp_carry_release(env: ResidualEnv) -> Iterator[np.ndarray]:
         obs = env.last_observation
         obj = obs["achieved_goal"].astype(np.float64) * GOAL_SCALE
         goal = obs["desired_goal"].astype(np.float64) * GOAL_SCALE
-        tcp = obj + obs["observation"][:3].astype(np.float64) * 0.05
+        tcp = obj + obs["observation"][:3].astype(np.float64) * TOOL_SCALE
         target, gripper = tcp, 1.0
         if phase == "descend":
             target = obj

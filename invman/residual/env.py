@@ -35,6 +35,7 @@ from invman.residual.reward import ResidualReward
 from invman.sim.world import World
 
 GOAL_SCALE = 0.05  # goals are positions in units of 5 cm
+TOOL_SCALE = 0.05  # the TCP relative to the object, in units of 5 cm
 
 
 def _soft_score(signed_margin_over_temperature: np.ndarray) -> np.ndarray:
@@ -134,7 +135,7 @@ class ResidualEnv(gym.Env):
         velocity = getattr(self.world.unwrapped, self.obj_actor).linear_velocity[0].numpy()
         fixed = ~self._goal_terms
         parts = [
-            (arrays.tcp_position - obj) / 0.05,
+            (arrays.tcp_position - obj) / TOOL_SCALE,
             [float(arrays.gripper_width) / 0.08],
             velocity[:2] / 0.1,
             np.tanh(self._signs[fixed] * margins[fixed] / self._scales[fixed]),
