@@ -75,7 +75,10 @@ class ResidualSettings:
     demo_episodes: int = 0  # scripted restorations put in the replay buffer first (they count as env steps)
     demo_bc_weight: float = 0.0  # > 0: also clone them with this weight (invman.residual.demo_sac) ...
     demo_bc_filter: bool = True  # ... only where the critic rates the demonstrated action higher (Q filter)
-    demo_pretrain_steps: int = 0  # behaviour-cloning steps on the demonstrations before RL starts
+    demo_pretrain_steps: int = 0  # behaviour-cloning steps on the demonstrations before RL starts ...
+    demo_pretrain_lr: float = 3e-4  # ... at this learning rate (SAC's own afterwards)
+    demo_label_visited: bool = False  # the demonstrator labels every state the learner visits (DAgger)
+    demo_rl_actor_scale: float = 1.0  # SAC's actor steps at this share of its learning rate (0: cloning only)
     handoff_pool: int = 32
     handoff_height: float = 0.05  # TCP above the cube centre when the residual policy takes over
     eval_episodes: int = 20
@@ -91,6 +94,15 @@ class ResidualSettings:
             )
         if self.demo_episodes < 0:
             raise ConfigError(f"[residual] demo_episodes must be >= 0, got {self.demo_episodes}")
+        if self.demo_pretrain_steps < 0 or self.demo_pretrain_lr <= 0:
+            raise ConfigError(
+                f"[residual] demo_pretrain_steps must be >= 0 and demo_pretrain_lr > 0, got "
+                f"{self.demo_pretrain_steps} and {self.demo_pretrain_lr}"
+            )
+        if self.demo_rl_actor_scale < 0:
+            raise ConfigError(
+                f"[residual] demo_rl_actor_scale must be >= 0 (0 = cloning only), got {self.demo_rl_actor_scale}"
+            )
         if self.relabel_goals < 0:
             raise ConfigError(f"[residual] relabel_goals must be >= 0 (0 = off), got {self.relabel_goals}")
 

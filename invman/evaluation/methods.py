@@ -23,7 +23,7 @@ from tqdm import tqdm
 
 from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
-from invman.residual.demos import grasp_carry_release
+from invman.residual.demos import restoring_action
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import TRAIN_SEED_BASE, settle_posture, snapshot
 from invman.sim.episode import forward_operator, run_prefix, target_for
@@ -162,12 +162,11 @@ def evaluate(
                 info["fence_violations"] = int((held & ~np.asarray(info["literals_hold"])).sum())
             else:
                 steps = 0 if method == "prefix" else config.residual.episode_steps
-                script = grasp_carry_release(env) if method == "scripted" else None
                 for _ in range(steps):
                     if method == "random":
                         action = rng.uniform(-1.0, 1.0, 4)
-                    elif script is not None:
-                        action = next(script)
+                    elif method == "scripted":
+                        action = restoring_action(obs)
                     else:
                         assert model is not None
                         action, _ = model.predict(obs, deterministic=True)

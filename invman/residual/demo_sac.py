@@ -4,7 +4,9 @@
 actor takes one more step on a batch of demonstration pairs, pulling its mean action toward the
 demonstrated one, optionally only where the critic rates the demonstrated action higher than the
 actor's own (the Q filter of Nair et al. 2018, "Overcoming exploration in RL with demonstrations";
-measured worse here, so task.toml turns it off).
+measured worse here, so task.toml turns it off). ``add_demonstrations`` grows the set while training:
+the states the learner visits, labelled by the demonstrator (DAgger, Ross et al. 2011), so the
+cloning term covers the states the learner's own mistakes lead to, not only the demonstrator's.
 """
 
 from __future__ import annotations
@@ -14,56 +16,128 @@ from typing import Any
 import numpy as np
 from stable_baselines3 import SAC
 
+# Cloning weighs each action dimension's error by ((1 + f) / (|a_demo| + f))^2: the demonstrator's last
+# millimetres are small actions (0.03-0.1), and a plain squared error let the clone answer them with 0
+# and stall 1.5-3 mm short of the goal, still holding the object (measured on 20 training episodes)
+ACTION_FLOOR = 0.1
+PRETRAIN_STD = 0.1  # the cloned policy's spread before the squashing: about SAC's target entropy (-dim A)
+
+
+def _grown(array: np.ndarray, size: int) -> np.ndarray:
+    """``array`` copied into the front of a zero array of ``size`` rows."""
+    grown = np.zeros((size, *array.shape[1:]), dtype=array.dtype)
+    grown[: len(array)] = array
+    return grown
+
 
 class DemoSAC(SAC):
     """SAC plus ``bc_weight`` x (optionally Q-filtered) behaviour cloning on (observation, action) pairs."""
 
-    def __init__(self, *args: Any, bc_weight: float = 1.0, bc_filter: bool = True, **kwargs: Any) -> None:
+    def __init__(
+        self, *args: Any, bc_weight: float = 1.0, bc_filter: bool = True, rl_actor_scale: float = 1.0, **kwargs: Any
+    ) -> None:
         super().__init__(*args, **kwargs)
         self.bc_weight = bc_weight
         self.bc_filter = bc_filter
+        self.rl_actor_scale = rl_actor_scale  # SAC's actor steps at this share of its learning rate (0: none)
+        self.clone_optimizer: Any = None  # cloning has its own Adam: SAC's actor gradients must not steer it
         self.demo_observations: dict[str, np.ndarray] = {}
         self.demo_actions = np.zeros((0, 4), dtype=np.float32)
+        self._demo_count = 0  # rows of demo_actions in use; the rest is room to grow
 
     def _excluded_save_params(self) -> list[str]:
         # the demonstrations live in the run folder, not in every policy file
-        return [*super()._excluded_save_params(), "demo_observations", "demo_actions"]
+        return [*super()._excluded_save_params(), "demo_observations", "demo_actions", "_demo_count", "clone_optimizer"]
 
     def set_demonstrations(self, observations: dict[str, np.ndarray], actions: np.ndarray) -> None:
         """The (observation, action) pairs to clone; observations keyed like the env's dict space."""
         self.demo_observations = {k: np.asarray(v, dtype=np.float32) for k, v in observations.items()}
         self.demo_actions = np.asarray(actions, dtype=np.float32)
+        self._demo_count = len(self.demo_actions)
 
-    def pretrain(self, steps: int, batch_size: int = 256) -> float:
-        """Clone the demonstrations into the actor before any RL (unfiltered); returns the last loss."""
+    def add_demonstrations(self, observations: dict[str, np.ndarray], actions: np.ndarray) -> None:
+        """Append labelled pairs (DAgger: the learner's own states with the demonstrator's actions)."""
+        actions = np.asarray(actions, dtype=np.float32).reshape(-1, self.demo_actions.shape[1])
+        count, extra = self._demo_count, len(actions)
+        if count + extra > len(self.demo_actions):  # grow by doubling: one copy per doubling, not per step
+            size = max(2 * len(self.demo_actions), count + extra, 1024)
+            self.demo_actions = _grown(self.demo_actions, size)
+            self.demo_observations = {k: _grown(v, size) for k, v in self.demo_observations.items()}
+        self.demo_actions[count : count + extra] = actions
+        for key, value in observations.items():
+            self.demo_observations[key][count : count + extra] = value
+        self._demo_count = count + extra
+
+    def demonstrations(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """The pairs cloned so far (a view, without the spare room)."""
+        count = self._demo_count
+        return {k: v[:count] for k, v in self.demo_observations.items()}, self.demo_actions[:count]
+
+    def pretrain(self, steps: int, learning_rate: float | None = None, batch_size: int = 256) -> float:
+        """Clone the demonstrations into the actor before any RL (unfiltered); returns the last loss.
+
+        ``learning_rate`` (default: SAC's) holds only for these steps; cloning beside RL uses SAC's.
+        """
+        optimizer = self._clone_optimizer()
+        for group in optimizer.param_groups:
+            group["lr"] = self.lr_schedule(1.0) if learning_rate is None else learning_rate
         loss = float("nan")
-        for _ in range(steps):
-            loss, _ = self._clone(batch_size, weight=1.0, use_filter=False)
+        try:
+            for _ in range(steps):
+                loss, _ = self._clone(batch_size, weight=1.0, use_filter=False, fit_spread=True)
+        finally:
+            for group in optimizer.param_groups:
+                group["lr"] = self.lr_schedule(1.0)
         return loss
 
-    def _clone(self, batch_size: int, weight: float, use_filter: bool) -> tuple[float, float]:
-        """One cloning step; returns its loss and the share of the batch the Q filter kept."""
+    def _clone_optimizer(self) -> Any:
         import torch as th
 
-        index = np.random.randint(0, len(self.demo_actions), size=min(batch_size, len(self.demo_actions)))
+        if self.clone_optimizer is None:
+            self.clone_optimizer = th.optim.Adam(self.actor.parameters(), lr=self.lr_schedule(1.0))
+        return self.clone_optimizer
+
+    def _clone(self, batch_size: int, weight: float, use_filter: bool, fit_spread: bool = False) -> tuple[float, float]:
+        """One cloning step; returns its loss and the share of the batch the Q filter kept.
+
+        ``fit_spread`` also pulls the policy's log standard deviation to log(PRETRAIN_STD): cloning
+        only the mean would leave the untrained spread (std ~1 before the squashing, nearly uniform
+        actions), and SAC's first episodes would explore with a policy that no longer resembles the
+        demonstrations (training success 0-2 % right after 95 % cloned, measured).
+        """
+        import torch as th
+
+        count = self._demo_count
+        index = np.random.randint(0, count, size=min(batch_size, count))
         obs = {k: th.as_tensor(v[index], device=self.device) for k, v in self.demo_observations.items()}
         demo = th.as_tensor(self.demo_actions[index], device=self.device)
-        mean = self.actor(obs, deterministic=True)
+        pre_tanh, log_std, _ = self.actor.get_action_dist_params(obs)
+        mean = th.tanh(pre_tanh)
         keep = th.ones(len(index), device=self.device)
         if use_filter:
             with th.no_grad():
                 q_demo = th.min(th.cat(self.critic(obs, demo), dim=1), dim=1).values
                 q_actor = th.min(th.cat(self.critic(obs, mean.detach()), dim=1), dim=1).values
                 keep = (q_demo > q_actor).float()
-        loss = weight * (keep * ((mean - demo) ** 2).sum(dim=1)).mean()
-        self.actor.optimizer.zero_grad()
+        # relative error: a 0.02 miss on a 0.08 fine-positioning action matters as much as 0.25 on a full one
+        scale = ((1.0 + ACTION_FLOOR) / (demo.abs() + ACTION_FLOOR)) ** 2
+        loss = weight * (keep * (scale * (mean - demo) ** 2).sum(dim=1)).mean()
+        if fit_spread:
+            loss = loss + ((log_std - np.log(PRETRAIN_STD)) ** 2).sum(dim=1).mean()
+        optimizer = self._clone_optimizer()
+        optimizer.zero_grad()
         loss.backward()
-        self.actor.optimizer.step()
+        optimizer.step()
         return float(loss.detach()), float(keep.mean())
+
+    def _update_learning_rate(self, optimizers: Any) -> None:
+        super()._update_learning_rate(optimizers)
+        for group in self.actor.optimizer.param_groups:  # a young critic's gradient undoes the cloning
+            group["lr"] *= self.rl_actor_scale
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         super().train(gradient_steps, batch_size)
-        if self.bc_weight <= 0 or len(self.demo_actions) == 0:
+        if self.bc_weight <= 0 or self._demo_count == 0:
             return
         kept = [self._clone(batch_size // 2, self.bc_weight, self.bc_filter)[1] for _ in range(gradient_steps)]
         self.logger.record("train/bc_kept", float(np.mean(kept)))

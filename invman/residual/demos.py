@@ -4,14 +4,13 @@ SAC from scratch does not find the residual within the budget: exploring near th
 away, and the critic learns to keep the hand away from it (measured, see the README). A few
 episodes of a scripted restoration in the replay buffer (as in SAC/DDPG from demonstrations) show
 the critic what restoring the active at_pose literal is worth; SAC then learns from its own episodes
-and from the demonstrations alike, with the same reward. The script reads only the observation:
+and from the demonstrations alike, with the same reward. The demonstrator is a function of the observation alone:
 it grasps the object where it is (``achieved_goal``), carries it to the goal pose (``desired_goal``)
 and lets go, all in the unchanged 4-D ``pd_ee_delta_pos`` action.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -19,42 +18,39 @@ import numpy as np
 from invman.residual.env import GOAL_SCALE, TOOL_SCALE, ResidualEnv
 
 GAIN = 30.0  # action per metre of TCP error (1.0 = a 10 cm target step)
-GRIP_STEPS = 4  # steps to close or open the fingers
-AT_GOAL = 0.0004  # the carried object is this close to the goal pose in xy: let go
+# the carried object is this close to the goal pose in xy: let go. 0.4 mm gave 0.24 mm noise-free but
+# 30 % success with 0.05 action noise (it never came that close and never let go); 1 mm: 0.51 mm, 90 %
+AT_GOAL = 0.001
+PLACED = 0.005  # an open hand with the object this close to the goal backs off instead of regrasping
+NEAR = 0.006  # the TCP this close to the object's centre: the fingers are around it
+HOLD_WIDTH = 0.7  # normalised gripper width below which fingers around the object hold it
 LIFT = 0.05  # back off this far above the object once it is released
 
 
-def grasp_carry_release(env: ResidualEnv) -> Iterator[np.ndarray]:
-    """Yield actions for one episode: descend around the object, close, carry it to the goal, open, lift.
+def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
+    """The demonstrator's action for one observation: grasp the object, carry it to the goal, let go, back off.
 
-    Send each action to ``env.step`` before asking for the next; the script reads the env's last
-    observation (``env.last_observation``).
+    A function of the observation alone (no phase memory), so it can also label the states a learner
+    visits (``demo_label_visited``, DAgger). What the fingers do follows from where the hand is:
+    around the object and closed: carry it (or open, once it is at the goal); around it and open:
+    close; released near the goal: back off upwards; anywhere else: descend onto the object.
     """
-    phase, since = "descend", 0
-    while True:
-        obs = env.last_observation
-        obj = obs["achieved_goal"].astype(np.float64) * GOAL_SCALE
-        goal = obs["desired_goal"].astype(np.float64) * GOAL_SCALE
-        tcp = obj + obs["observation"][:3].astype(np.float64) * TOOL_SCALE
-        target, gripper = tcp, 1.0
-        if phase == "descend":
-            target = obj
-            if np.linalg.norm(tcp - obj) < 0.006:
-                phase, since = "close", env.steps
-        elif phase == "close":
-            gripper = -1.0
-            if env.steps - since >= GRIP_STEPS:
-                phase = "carry"
-        elif phase == "carry":
-            target, gripper = tcp + (goal - obj), -1.0
-            if np.linalg.norm((goal - obj)[:2]) < AT_GOAL:
-                phase, since = "open", env.steps
-        elif phase == "open":
-            if env.steps - since >= GRIP_STEPS:
-                phase = "lift"
-        else:
-            target = np.array([tcp[0], tcp[1], obj[2] + LIFT])
-        yield np.array([*np.clip((target - tcp) * GAIN, -1.0, 1.0), gripper], dtype=np.float32)
+    obj = obs["achieved_goal"].astype(np.float64) * GOAL_SCALE
+    goal = obs["desired_goal"].astype(np.float64) * GOAL_SCALE
+    relative = obs["observation"][:3].astype(np.float64) * TOOL_SCALE
+    tcp = obj + relative
+    width = float(obs["observation"][3])
+    off = float(np.linalg.norm((goal - obj)[:2]))
+    near = float(np.linalg.norm(relative)) < NEAR
+    if near and width < HOLD_WIDTH:
+        target, gripper = (tcp, 1.0) if off < AT_GOAL else (tcp + (goal - obj), -1.0)
+    elif off < PLACED:
+        target, gripper = np.array([tcp[0], tcp[1], obj[2] + LIFT]), 1.0
+    elif near:
+        target, gripper = tcp, -1.0
+    else:
+        target, gripper = obj, 1.0
+    return np.array([*np.clip((target - tcp) * GAIN, -1.0, 1.0), gripper], dtype=np.float32)
 
 
 def seed_replay_buffer(
@@ -73,10 +69,9 @@ def seed_replay_buffer(
     for _ in range(episodes):
         options = {"handoff": int(rng.integers(len(env.handoffs))), "offset": rng.uniform(-radius, radius, 2)}
         obs, info = env.reset(options=options)
-        script = grasp_carry_release(env)
         done = False
         while not done:
-            action = next(script)
+            action = restoring_action(obs)
             observations.append(obs)
             actions.append(action)
             next_obs, reward, terminated, truncated, info = env.step(action)

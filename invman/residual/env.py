@@ -6,13 +6,13 @@ transition is the same Eq. 4 with the relabelled pose (``compute_reward``).
 
 Observation, a dict (6 + the literals of I(o) that do not mention the goal pose, 9 for PushCube, plus
 3 + 3 goal numbers), all predicate-grounded:
-  observation   0-2  (x_tcp - x_obj) / 0.05      the tool relative to the object
+  observation   0-2  (x_tcp - x_obj) / 0.02      the tool relative to the object
                 3    gripper width / 0.08         the gripper_open literal's quantity
                 4-5  object xy velocity / 0.1
                 6..  sigma_p tanh(m_p / c_p) of every literal of I(o) not mentioning the goal pose,
                      in I(o) order (Eq. 3): for PushCube not at_pose(cube,goal), gripper_open, tcp_near
-  achieved_goal      (x_obj - x_pose0) / 0.05     what at_pose(obj, pose) compares ...
-  desired_goal       (x_pose - x_pose0) / 0.05    ... with this: the goal pose (0 unless relabelled)
+  achieved_goal      (x_obj - x_pose0) / 0.01     what at_pose(obj, pose) compares ...
+  desired_goal       (x_pose - x_pose0) / 0.01    ... with this: the goal pose (0 unless relabelled)
                      (x_pose0: the goal pose at the episode's start, so the numbers stay small)
 The paper used 12 numbers; ours carry the at_pose literal as its two positions (see the README).
 Action: the 4-D pd_ee_delta_pos action in [-1, 1], unchanged.
@@ -34,8 +34,10 @@ from invman.residual.handoffs import HandoffSnapshot, perturb, restore
 from invman.residual.reward import ResidualReward
 from invman.sim.world import World
 
-GOAL_SCALE = 0.05  # goals are positions in units of 5 cm
-TOOL_SCALE = 0.05  # the TCP relative to the object, in units of 5 cm
+# Units fine enough for millimetre placement: a 2 mm error is 0.2 of a unit, not 0.04 (with 5 cm units
+# the cloned policy could not tell 2 mm from 0.4 mm and never let go: 15 % vs 70 % after cloning, measured)
+GOAL_SCALE = 0.01  # goals are positions in units of 1 cm (at_pose's tolerance)
+TOOL_SCALE = 0.02  # the TCP relative to the object, in units of 2 cm
 
 
 def _soft_score(signed_margin_over_temperature: np.ndarray) -> np.ndarray:
@@ -106,7 +108,6 @@ class ResidualEnv(gym.Env):
         self.active_mask = np.zeros(len(self._signs), dtype=bool)
         self._start = np.zeros(3)
         self._frame = np.zeros(3)  # goals are relative to where the goal pose was at the episode's start
-        self.last_observation: dict[str, np.ndarray] = {}
         self._steps = 0
         self._rng = np.random.default_rng()
         self.offset = np.zeros(2)
@@ -207,8 +208,7 @@ class ResidualEnv(gym.Env):
             arrays = self._arrays()
             margins = self.margins(arrays)
         self._steps = 0
-        self.last_observation = self._observe(margins, arrays)
-        return self.last_observation, self._info(margins, arrays)
+        return self._observe(margins, arrays), self._info(margins, arrays)
 
     def _approach(self, blend: float) -> None:
         """Move the TCP part of the way from the hover posture to behind the object (seen from the source).
@@ -247,14 +247,8 @@ class ResidualEnv(gym.Env):
         margins = self.margins(arrays)
         truncated = self._steps >= self.settings.episode_steps
         obs, info = self._observe(margins, arrays), self._info(margins, arrays)
-        self.last_observation = obs
         reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         return obs, reward, False, truncated, info
-
-    @property
-    def steps(self) -> int:
-        """Steps taken in the current episode."""
-        return self._steps
 
     def status(self) -> dict[str, Any]:
         """Success, distance and fence violations of the current state (the ``info`` of a step)."""

@@ -103,7 +103,7 @@ def replay_buffer(relabel_goals: int) -> dict[str, Any]:
     }
 
 
-def _seed_demonstrations(model: Any, env: ResidualEnv, seed: int, demos_file: Path) -> dict[str, Any]:
+def _seed_demonstrations(model: Any, env: ResidualEnv, seed: int) -> dict[str, Any]:
     """Put the scripted demonstrations in the replay buffer; clone them (and keep them) for a DemoSAC."""
     from invman.residual.demo_sac import DemoSAC
     from invman.residual.demos import seed_replay_buffer
@@ -112,20 +112,23 @@ def _seed_demonstrations(model: Any, env: ResidualEnv, seed: int, demos_file: Pa
     summary, observations, actions = seed_replay_buffer(model, env, settings.demo_episodes, seed)
     if isinstance(model, DemoSAC):
         model.set_demonstrations(observations, actions)
-        summary["pretrain_loss"] = model.pretrain(settings.demo_pretrain_steps)
-        arrays = {f"obs_{k}": v for k, v in observations.items()}
-        arrays["actions"] = actions
-        write_bytes_via(demos_file, lambda tmp: np.savez(tmp, **arrays))  # type: ignore[arg-type]
+        summary["pretrain_loss"] = model.pretrain(settings.demo_pretrain_steps, settings.demo_pretrain_lr)
     return summary
 
 
 def _save_checkpoint(model: Any, directory: Path, state: dict[str, Any]) -> None:
-    """Write model, replay buffer and state into a fresh folder, then swap it in."""
+    """Write model, replay buffer, cloning pairs and state into a fresh folder, then swap it in."""
+    from invman.residual.demo_sac import DemoSAC
+
     tmp = directory.with_name(directory.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     model.save(tmp / "model.zip")
     model.save_replay_buffer(tmp / "replay_buffer.pkl")
+    if isinstance(model, DemoSAC):
+        observations, actions = model.demonstrations()
+        arrays = {"actions": actions, **{f"obs_{k}": v for k, v in observations.items()}}
+        np.savez(tmp / "demos.npz", **arrays)  # type: ignore[arg-type]
     (tmp / "state.json").write_text(json.dumps(state))
     old = directory.with_name(directory.name + ".old")
     shutil.rmtree(old, ignore_errors=True)
@@ -152,6 +155,7 @@ def train(
     from tqdm import tqdm
 
     from invman.residual.demo_sac import DemoSAC
+    from invman.residual.demos import restoring_action
 
     if config.residual is None:
         raise ConfigError(f"task {config.name} has no [residual] section in task.toml")
@@ -189,11 +193,15 @@ def train(
     algorithm = DemoSAC if cloning else SAC
     extra: dict[str, Any] = {}
     if cloning:
-        extra = {"bc_weight": settings.demo_bc_weight, "bc_filter": settings.demo_bc_filter}
+        extra = {
+            "bc_weight": settings.demo_bc_weight,
+            "bc_filter": settings.demo_bc_filter,
+            "rl_actor_scale": settings.demo_rl_actor_scale,
+        }
     sac_settings = copy.deepcopy(SAC_SETTINGS)
     if settings.demo_episodes:
         sac_settings["learning_starts"] = 0  # the buffer starts with the demonstrations: no random warm-up
-    demos_file = out_dir / "demos.npz"
+    demos_file = checkpoint / "demos.npz"
     if resume:
         state = json.loads((checkpoint / "state.json").read_text())
         model = algorithm.load(checkpoint / "model.zip", env=env, device="cpu")
@@ -215,11 +223,12 @@ def train(
         )
     started = time.monotonic() - float(state["wall_s"])
     if not resume and settings.demo_episodes:
-        state["demos"] = _seed_demonstrations(model, env, seed, demos_file)
+        state["demos"] = _seed_demonstrations(model, env, seed)
         state["steps"] = state["demos"]["steps"]
     demo_steps = int(state["demos"]["steps"]) if state["demos"] else 0
 
     recent: list[tuple[bool, float]] = []  # the last 50 training episodes: success, final distance
+    label_visited = isinstance(model, DemoSAC) and settings.demo_label_visited
 
     class Loop(BaseCallback):
         """Curriculum, evaluation, checkpoints and the progress bar, in one pass per step."""
@@ -247,6 +256,12 @@ def train(
                 if finished:
                     recent.append((bool(info.get("success")), float(info.get("distance_mm", 0.0))))
                     del recent[:-50]
+            if label_visited:  # DAgger: the state the learner acts in next, with the demonstrator's action
+                visited = self.locals["new_obs"]
+                count = len(visited["observation"])
+                labels = [restoring_action({k: v[i] for k, v in visited.items()}) for i in range(count)]
+                assert isinstance(model, DemoSAC)
+                model.add_demonstrations(visited, np.stack(labels))
             env.radius = curriculum_radius(config, done, steps)
             env.start_blend = curriculum_blend(config, done, steps)
             self.bar.update(1)

@@ -48,3 +48,22 @@ def test_bad_residual_setting(tmp_path, pushcube):
     path.write_text(text)
     with pytest.raises(ConfigError, match="curriculum_posture 'pull'"):
         load_task(path)
+
+
+@pytest.mark.parametrize(
+    ("setting", "message"),
+    [
+        ("demo_pretrain_lr = -1.0", "demo_pretrain_lr > 0"),
+        ("demo_rl_actor_scale = -0.5", "demo_rl_actor_scale must be >= 0"),
+        ("relabel_goals = -1", "relabel_goals must be >= 0"),
+    ],
+)
+def test_bad_demonstration_settings(tmp_path, pushcube, setting, message):
+    text = (pushcube.directory / "task.toml").read_text().replace("[residual]\n", f"[residual]\n{setting}\n")
+    key = setting.split(" =")[0]
+    # drop the file's own line for that key so the bad value is the only one
+    lines = [line for line in text.splitlines() if not line.startswith(f"{key} ") or line == setting]
+    path = tmp_path / "task.toml"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ConfigError, match=message):
+        load_task(path)

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
-from invman.residual.env import ResidualEnv
+from invman.residual.env import GOAL_SCALE, ResidualEnv
 from invman.residual.handoffs import make_handoffs
 from invman.residual.train import replay_buffer
 from invman.sim.episode import forward_operator, target_for
@@ -33,7 +35,7 @@ def test_check_env_and_fast_snapshot_reset(pushcube, setup):
     obs, info = env.reset(options={"handoff": 0, "offset": [0.015, -0.01]})
     assert info["distance_mm"] == pytest.approx(np.hypot(15, 10), abs=3.0)
     assert list(env.active_mask) == [True, False, False, False]  # only at_pose(cube,src) is active
-    offset = (obs["achieved_goal"] - obs["desired_goal"])[:2] * 0.05
+    offset = (obs["achieved_goal"] - obs["desired_goal"])[:2] * GOAL_SCALE
     np.testing.assert_allclose(offset, [0.015, -0.01], atol=2e-3)
 
 
@@ -56,10 +58,10 @@ def test_relabelled_rewards_are_eq4_with_the_relabelled_pose(pushcube, setup):
     tau, last, goal = at_pose.params["tau"], dict(infos[-1]), np.array(achieved[-1:])
     fences = rewards[-1] - np.tanh((tau - last["distance_mm"] / 1000) / 0.02)  # the real goal's at_pose was active
     # ... and did not at the start (2 cm away): active, it pays sigma tanh((tau - 0) / c) on top of the fences
-    last["start"] = goal[0] * 0.05 + np.array([0.02, 0.0, 0.0])
+    last["start"] = goal[0] * GOAL_SCALE + np.array([0.02, 0.0, 0.0])
     assert env.compute_reward(goal, goal, [last])[0] == pytest.approx(np.tanh(tau / 0.02) + fences, abs=0.02)
     # ... and held at the start too: a fence, which pays nothing while it holds
-    last["start"] = goal[0] * 0.05
+    last["start"] = goal[0] * GOAL_SCALE
     assert env.compute_reward(goal, goal, [last])[0] == pytest.approx(fences, abs=0.02)
 
 
@@ -128,7 +130,21 @@ def test_scripted_demonstrations_restore_fill_the_buffer_and_are_cloned(pushcube
     model.replay_buffer.sample(8)  # relabelled samples get their rewards from env.compute_reward
     model.set_demonstrations(observations, actions)
     first = model.pretrain(1)
-    assert model.pretrain(300) < first / 2  # the actor clones the script
+    assert model.pretrain(300, learning_rate=1e-3) < first / 2  # the actor clones the script ...
+    assert model.clone_optimizer.param_groups[0]["lr"] == model.learning_rate  # ... at SAC's rate after
+    import torch as th
+
+    batch = {k: th.as_tensor(v[:64]) for k, v in observations.items()}
+    spread = model.actor.get_action_dist_params(batch)[1].exp().mean().item()
+    assert 0.05 < spread < 0.3  # ... and its spread is pulled to PRETRAIN_STD (0.1), not left at ~1
+    # DAgger pairs grow the cloning set; what was there stays
+    model.add_demonstrations({k: v[:3] for k, v in observations.items()}, actions[:3])
+    for _ in range(3):
+        model.add_demonstrations(observations, actions)
+    grown, grown_actions = model.demonstrations()
+    assert len(grown_actions) == 4 * len(actions) + 3
+    np.testing.assert_array_equal(grown["achieved_goal"][: len(actions)], observations["achieved_goal"])
+    np.testing.assert_array_equal(grown_actions[-len(actions) :], actions)
     model.save(tmp_path / "policy.zip")
     assert "demo_actions" not in _saved_attributes(tmp_path / "policy.zip")  # demonstrations stay out of policies
 
@@ -149,3 +165,35 @@ def test_the_shipped_policy_fits_the_env(pushcube, setup):
     model = load_policy(DOMAINS_DIR / "pushcube" / "policy.zip", env)  # raises if it was made for another env
     obs, _ = env.reset(options={"handoff": 0, "offset": [0.01, 0.0]})
     assert env.action_space.contains(model.predict(obs, deterministic=True)[0])
+
+
+def test_training_with_dagger_checkpoints_and_resumes(pushcube, tmp_path):
+    """A tiny real training: demonstrations, cloning, DAgger labels, a checkpoint, then --resume."""
+    import dataclasses
+
+    from invman.residual.train import train
+
+    assert pushcube.residual is not None
+    small = dataclasses.replace(
+        pushcube.residual,
+        handoff_pool=2,
+        demo_episodes=2,
+        demo_pretrain_steps=20,
+        eval_episodes=1,
+        eval_every=100,
+        checkpoint_every=100,
+    )
+    config = dataclasses.replace(pushcube, residual=small)
+    out = tmp_path / "run"
+    first = train(config, 250, 0, out, progress=False)
+    demo_steps = 2 * small.episode_steps
+    assert first["steps"] == 250 and first["demos"]["steps"] == demo_steps
+    with np.load(out / "checkpoint" / "demos.npz") as data:
+        # the demonstrations, then one demonstrator label per state the learner visited
+        assert len(data["actions"]) == demo_steps + (250 - demo_steps)
+        assert set(data) == {"actions", "obs_observation", "obs_achieved_goal", "obs_desired_goal"}
+    again = train(config, 350, 0, out, progress=False, resume=True)
+    assert again["steps"] == 350
+    with np.load(out / "checkpoint" / "demos.npz") as data:
+        assert len(data["actions"]) == 350  # the resumed run kept the pairs and went on labelling
+    assert [c["steps"] for c in json.loads((out / "curve.json").read_text())] == [100, 200, 250, 300, 350]

@@ -1,0 +1,53 @@
+"""The demonstrator as a function of the observation, and the growing cloning set (no simulator)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from invman.residual.demos import AT_GOAL, PLACED, restoring_action
+from invman.residual.env import GOAL_SCALE, TOOL_SCALE
+
+
+def _obs(tcp_minus_obj, width, obj, goal=(0.0, 0.0, 0.02)):
+    observation = np.zeros(9, dtype=np.float32)
+    observation[:3] = np.asarray(tcp_minus_obj) / TOOL_SCALE
+    observation[3] = width
+    return {
+        "observation": observation,
+        "achieved_goal": (np.asarray(obj) / GOAL_SCALE).astype(np.float32),
+        "desired_goal": (np.asarray(goal) / GOAL_SCALE).astype(np.float32),
+    }
+
+
+def test_the_phase_follows_from_the_observation():
+    away = (0.02, 0.0, 0.02)  # the cube 2 cm from the goal in x
+    # hand above the cube, open: descend onto it (down, fingers open)
+    action = restoring_action(_obs((0.0, 0.0, 0.05), 1.0, away))
+    assert action[2] < -0.9 and action[3] == 1.0
+    # hand around the cube, still open: close without moving
+    action = restoring_action(_obs((0.0, 0.0, 0.001), 1.0, away))
+    np.testing.assert_allclose(action[:3], 0.0, atol=1e-6)
+    assert action[3] == -1.0
+    # holding it (fingers at the cube's 4 cm): carry it toward the goal (-x), fingers closed
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 0.5, away))
+    assert action[0] < -0.5 and action[3] == -1.0
+    # holding it at the goal: open without moving
+    at_goal = (AT_GOAL / 2, 0.0, 0.02)
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 0.5, at_goal))
+    assert action[3] == 1.0 and np.abs(action[:3]).max() < 1e-6
+    # let go near the goal: back off upwards instead of grasping again
+    placed = (PLACED / 2, 0.0, 0.02)
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 1.0, placed))
+    assert action[2] > 0.9 and action[3] == 1.0
+    # the same open hand with the cube beyond PLACED: grasp it again
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 1.0, (2 * PLACED, 0.0, 0.02)))
+    assert action[3] == -1.0
+
+
+def test_actions_stay_in_the_action_box():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        obs = _obs(rng.uniform(-0.2, 0.2, 3), rng.uniform(0, 1), rng.uniform(-0.1, 0.1, 3))
+        action = restoring_action(obs)
+        assert action.shape == (4,) and action.dtype == np.float32
+        assert np.all(np.abs(action) <= 1.0)
