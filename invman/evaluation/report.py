@@ -24,7 +24,7 @@ PAPER_TABLE2 = {"two_sided": "10 %", "unbounded": "0 %", "ours": "90 %"}
 NAMES = {
     "prefix": "Symbolic prefix (no RL)",
     "random": "Symbolic + random action",
-    "ours": "**Symbolic + RL (ours)**",
+    "ours": "**Symbolic + learned residual (ours)**",
     "rewind": "Trajectory rewind",
     "rl_only": "RL only (no prefix)",
     "replan": "Symbolic + replan (invman, beyond the paper)",
@@ -42,23 +42,31 @@ def _load_evals(run: Path) -> dict[str, list[dict[str, Any]]]:
     return grouped
 
 
-def _cell(values: list[float], scale: float = 1.0, unit: str = "") -> str:
+def _cell(values: list[float], scale: float = 1.0, unit: str = "", digits: int = 1) -> str:
     arr = np.asarray(values, dtype=float) * scale
     if len(arr) == 1:
-        return f"{arr[0]:.1f}{unit}"
-    return f"{arr.mean():.1f} ± {arr.std():.1f}{unit}"
+        return f"{arr[0]:.{digits}f}{unit}"
+    return f"{arr.mean():.{digits}f} ± {arr.std():.{digits}f}{unit}"
 
 
 def _row(label: str, runs: list[dict[str, Any]]) -> str:
     distance = (
-        f"{runs[0]['distance_mm_mean']:.1f} ± {runs[0]['distance_mm_std']:.1f}"
+        f"{runs[0]['distance_mm_mean']:.2f} ± {runs[0]['distance_mm_std']:.2f}"
         if len(runs) == 1
-        else f"{_cell([r['distance_mm_mean'] for r in runs])} (per-seed means)"
+        else f"{_cell([r['distance_mm_mean'] for r in runs], digits=2)} (per-seed means)"
     )
     success = _cell([r["success_at_1cm"] for r in runs], 100, " %")
     fences = _cell([r["fence_violations"] for r in runs], 100, " %")
     n = f"{runs[0]['n']} × {len(runs)}" if len(runs) > 1 else str(runs[0]["n"])
     return f"| {NAMES.get(label, label)} | {distance} | {success} | {fences} | {n} |"
+
+
+def _first(curve: list[dict[str, Any]], level: float) -> str:
+    """The env steps (and wall seconds, where the curve has them) of the first evaluation at ``level``."""
+    point = next((c for c in curve if c["success"] >= level), None)
+    if point is None:
+        return "not reached"
+    return f"{point['steps']} ({point['wall_s']:.0f} s)" if "wall_s" in point else str(point["steps"])
 
 
 def write_report(run: str | Path) -> Path:
@@ -103,7 +111,9 @@ def write_report(run: str | Path) -> Path:
         if label in evals:
             lines.append(_row(label, evals[label])[:-1] + f"| {PAPER_TABLE2[label]} |")
         else:
-            lines.append(f"| {NAMES.get(label, label)} | not run in this folder | | | 0 | {PAPER_TABLE2[label]} |")
+            lines.append(
+                f"| {NAMES.get(label, label)} | not run with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} |"
+            )
     curves = {}
     trains = []
     for train_json in sorted((run / "train").glob("*/train.json")):
@@ -117,14 +127,14 @@ def write_report(run: str | Path) -> Path:
             "",
             "## Training runs",
             "",
-            "| run | steps | wall (s) | first 90 % | first 98 % | final periodic eval |",
+            "| run | steps | wall (s) | first 90 % (steps) | first 98 % (steps) | final periodic eval |",
             "|---|---|---|---|---|---|",
         ]
         for name, s in trains:
             final = s.get("final_eval") or {}
             lines.append(
-                f"| {name} | {s['steps']} | {s['wall_s']} | {s.get('first_steps_90') or 'not reached'} | "
-                f"{s.get('first_steps_98') or 'not reached'} | "
+                f"| {name} | {s['steps']} | {s['wall_s']} | {_first(curves.get(name, []), 0.9)} | "
+                f"{_first(curves.get(name, []), 0.98)} | "
                 f"{100 * final.get('success', float('nan')):.0f} %, {final.get('distance_mm', float('nan')):.1f} mm |"
             )
     reward_shape_png(0.02, figures / "reward_shape.png")

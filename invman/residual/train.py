@@ -244,7 +244,8 @@ def train(
                 "train_success": float(np.mean([r[0] for r in recent])) if recent else None,
                 "train_distance_mm": float(np.mean([r[1] for r in recent])) if recent else None,
             }
-            state["curve"].append({"steps": done, "radius": env.radius, "blend": env.start_blend, **result, **training})
+            point = {"steps": done, "wall_s": round(time.monotonic() - started, 1), "radius": env.radius}
+            state["curve"].append({**point, "blend": env.start_blend, **result, **training})
             self.logger.record("eval/success", result["success"])
             self.logger.record("eval/distance_mm", result["distance_mm"])
             self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")
