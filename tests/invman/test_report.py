@@ -32,9 +32,10 @@ def test_report_from_a_run_folder(tmp_path):
     )
     (train / "curve.json").write_text(json.dumps([{"steps": 50, "success": 0.5}, {"steps": 100, "success": 1.0}]))
     report = write_report(tmp_path).read_text()
-    assert "| Symbolic prefix (no RL) | 13.5 ± 1.0 | 20.0 % |" in report
+    assert "| Symbolic prefix (no RL) | 13.50 ± 1.00 | 20.0 % |" in report
     assert "75.0 ± 25.0 %" in report  # two training seeds: mean ± std of their success rates
     assert "16.6 ± 6.6" in report  # the paper's number beside ours
+    assert "| ours-seed0 | 100 | 5 | 100 | 100 |" in report  # first 90 % and 98 %: the curve's step 100
     for png in ("reward_shape.png", "learning_curves.png", "distances.png"):
         assert (tmp_path / "figures" / png).stat().st_size > 1000
 
