@@ -1,12 +1,11 @@
-"""Scripted restorations in the residual's own action space, to seed SAC's replay buffer.
+"""A demonstrator in the residual's own action space, and the episodes it puts in SAC's replay buffer.
 
 SAC from scratch does not find the residual within the budget: exploring near the object knocks it
-away, and the critic learns to keep the hand away from it (measured, see the README). A few
-episodes of a scripted restoration in the replay buffer (as in SAC/DDPG from demonstrations) show
-the critic what restoring the active at_pose literal is worth; SAC then learns from its own episodes
-and from the demonstrations alike, with the same reward. The demonstrator is a function of the observation alone:
-it grasps the object where it is (``achieved_goal``), carries it to the goal pose (``desired_goal``)
-and lets go, all in the unchanged 4-D ``pd_ee_delta_pos`` action.
+away, and the critic learns to keep the hand away from it (measured, see the README). The
+demonstrator is a function of the observation alone: it grasps the object where it is
+(``achieved_goal``), carries it to the goal pose (``desired_goal``) and lets go, all in the unchanged
+4-D ``pd_ee_delta_pos`` action. Its episodes seed the replay buffer and are cloned into the actor;
+because it needs no memory it also labels the states the learner visits (DAgger, ``demo_sac.py``).
 """
 
 from __future__ import annotations

@@ -34,8 +34,8 @@ from invman.residual.handoffs import HandoffSnapshot, perturb, restore
 from invman.residual.reward import ResidualReward
 from invman.sim.world import World
 
-# Units fine enough for millimetre placement: a 2 mm error is 0.2 of a unit, not 0.04 (with 5 cm units
-# the cloned policy could not tell 2 mm from 0.4 mm and never let go: 15 % vs 70 % after cloning, measured)
+# Units fine enough for millimetre placement: a 2 mm error is 0.2 of a unit, not 0.04 (3 000 cloning steps
+# of the same demonstrations, 20 training episodes: 22.4 mm mean with 5 cm units, 2.6 mm with these)
 GOAL_SCALE = 0.01  # goals are positions in units of 1 cm (at_pose's tolerance)
 TOOL_SCALE = 0.02  # the TCP relative to the object, in units of 2 cm
 
