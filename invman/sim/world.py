@@ -54,8 +54,13 @@ class World:
         return self.env.unwrapped
 
     def reset(self, seed: int) -> SceneGraph:
-        """Reset the env with ``seed``, record the reference poses, return the start scene."""
-        self.env.reset(seed=seed)
+        """Reset the env with ``seed`` in a fresh physics scene, record the reference poses, return the start scene.
+
+        A fresh scene (ManiSkill's ``reconfigure``, ~0.2 s) because a plain reset keeps some solver
+        state: the same held-out episode ended 3.18 mm from src after 25 others in one process and
+        1.39 mm alone (measured); with it, an episode's outcome no longer depends on what ran before.
+        """
+        self.env.reset(seed=seed, options={"reconfigure": True})
         self.seed = seed
         self.pose_positions = {}
         for pose in self.config.poses:

@@ -84,3 +84,15 @@ def test_evaluation_methods_on_one_held_out_seed(pushcube):
     assert rewind["success_at_1cm"] == 0.0  # reversing a non-prehensile push does not pull the cube back
     scripted = evaluate(pushcube, "scripted", range(3, 4), progress=False)[0]
     assert scripted.success and scripted.distance_mm < prefix.distance_mm  # the demonstrator restores it
+
+
+def test_an_episode_does_not_depend_on_the_episodes_before_it(pushcube):
+    """The same held-out seed gives the same outcome alone and after another episode in the process."""
+    from invman.config import DOMAINS_DIR
+    from invman.evaluation.methods import evaluate
+
+    policy = DOMAINS_DIR / "pushcube" / "policy.zip"
+    alone = evaluate(pushcube, "ours", [25], policy=policy, progress=False)[0]
+    after = evaluate(pushcube, "ours", [24, 25], policy=policy, progress=False)[1]
+    assert after.seed == alone.seed == 25
+    assert after.distance_mm == alone.distance_mm
