@@ -45,6 +45,7 @@ class EpisodeResult:
     fence_violations: int
     steps: int
     wall_s: float
+    failing: list[str]  # the literals of I(o) that do not hold at the end
 
 
 def _space_shapes(space: Any) -> Any:
@@ -171,8 +172,15 @@ def evaluate(
                         assert model is not None
                         action, _ = model.predict(obs, deterministic=True)
                     obs, _, _, _, info = env.step(action)
+            failing = [str(t.literal) for t, h in zip(target.literals, info["literals_hold"], strict=True) if not h]
             result = EpisodeResult(
-                seed, info["distance_mm"], info["success"], info["fence_violations"], steps, time.monotonic() - started
+                seed,
+                info["distance_mm"],
+                info["success"],
+                info["fence_violations"],
+                steps,
+                time.monotonic() - started,
+                failing,
             )
             results.append(result)
             if on_episode:

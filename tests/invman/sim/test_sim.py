@@ -78,12 +78,14 @@ def test_evaluation_methods_on_one_held_out_seed(pushcube):
 
     prefix = evaluate(pushcube, "prefix", range(3, 4), progress=False)[0]
     assert prefix.steps == 0 and prefix.distance_mm > 5.0  # seed 3's perturbation moves the cube ~2 cm
+    assert prefix.failing == ["at_pose(cube,src)"]  # the episode records which literals fail at the end
     replan = evaluate(pushcube, "replan", range(3, 4), progress=False)[0]
     assert replan.success and replan.distance_mm < 5.0
     rewind = summarise("rewind", evaluate(pushcube, "rewind", range(3, 4), progress=False))
     assert rewind["success_at_1cm"] == 0.0  # reversing a non-prehensile push does not pull the cube back
     scripted = evaluate(pushcube, "scripted", range(3, 4), progress=False)[0]
     assert scripted.success and scripted.distance_mm < prefix.distance_mm  # the demonstrator restores it
+    assert scripted.failing == []
 
 
 def test_an_episode_does_not_depend_on_the_episodes_before_it(pushcube):
