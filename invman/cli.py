@@ -143,11 +143,11 @@ def _refine(config: Any, world: Any, target: Any, policy: str, seed: int, radius
     env, obs, info = residual_episode(config, world, target, offset)
     model = load_policy(policy, env)
     start_mm = info["distance_mm"]
-    split = {str(t.literal): bool(a) for t, a in zip(target.literals, env.active_mask, strict=True)}
+    split = dict(zip(env.literal_names, env.active_mask.tolist(), strict=True))
     for _ in range(config.residual.episode_steps):
         action, _ = model.predict(obs, deterministic=True)
         obs, _, _, _, info = env.step(action)
-    literals = {str(t.literal): bool(h) for t, h in zip(target.literals, info["literals_hold"], strict=True)}
+    literals = dict(zip(env.literal_names, info["literals_hold"], strict=True))
     return {
         "residual_steps": config.residual.episode_steps,
         "perturbation_mm": [round(float(v) * 1000, 2) for v in offset],

@@ -172,7 +172,7 @@ def evaluate(
                         assert model is not None
                         action, _ = model.predict(obs, deterministic=True)
                     obs, _, _, _, info = env.step(action)
-            failing = [str(t.literal) for t, h in zip(target.literals, info["literals_hold"], strict=True) if not h]
+            failing = [n for n, h in zip(env.literal_names, info["literals_hold"], strict=True) if not h]
             result = EpisodeResult(
                 seed,
                 info["distance_mm"],

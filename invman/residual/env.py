@@ -81,6 +81,7 @@ class ResidualEnv(gym.Env):
         self.start_blend = 1.0
         self.reward_name = reward
         predicates = config.predicates
+        self.literal_names = [str(t.literal) for t in target.literals]  # I(o) order, as in info["literals_hold"]
         self._terms = [(predicates[t.literal.atom.predicate], t.literal.atom.args) for t in target.literals]
         self._signs = np.array([t.literal.sign for t in target.literals], dtype=np.float64)
         self._scales = np.array([t.scale for t in target.literals], dtype=np.float64)
