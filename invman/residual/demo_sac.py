@@ -130,13 +130,66 @@ class DemoSAC(SAC):
         optimizer.step()
         return float(loss.detach()), float(keep.mean())
 
+    def _train_critic(self, gradient_steps: int, batch_size: int) -> None:
+        """SAC's critic and entropy steps without its actor step (``rl_actor_scale`` 0).
+
+        The critic still learns the soft Q of the derived reward for the current (cloned) policy, as
+        in ``SAC.train``; the actor loss, whose step would have a zero rate, is not computed: that
+        saves its pass through both critics and its backward pass, ~15 % of a training step.
+        """
+        import torch as th
+        import torch.nn.functional as F
+        from stable_baselines3.common.utils import polyak_update
+
+        self.policy.set_training_mode(True)
+        optimizers = [self.critic.optimizer] + ([self.ent_coef_optimizer] if self.ent_coef_optimizer else [])
+        self._update_learning_rate(optimizers)
+        critic_losses, ent_coefs = [], []
+        for gradient_step in range(gradient_steps):
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
+                ent_coef = th.exp(self.log_ent_coef.detach())
+                with th.no_grad():
+                    _, log_prob = self.actor.action_log_prob(data.observations)
+                assert isinstance(self.target_entropy, float)
+                ent_coef_loss = -(self.log_ent_coef * (log_prob.reshape(-1, 1) + self.target_entropy)).mean()
+                self.ent_coef_optimizer.zero_grad()
+                ent_coef_loss.backward()
+                self.ent_coef_optimizer.step()
+            else:
+                ent_coef = self.ent_coef_tensor
+            ent_coefs.append(float(ent_coef))
+            with th.no_grad():
+                next_actions, next_log_prob = self.actor.action_log_prob(data.next_observations)
+                next_q = th.min(
+                    th.cat(self.critic_target(data.next_observations, next_actions), dim=1), dim=1, keepdim=True
+                )[0]
+                next_q = next_q - ent_coef * next_log_prob.reshape(-1, 1)
+                target_q = data.rewards + (1 - data.dones) * self.gamma * next_q
+            critic_loss = 0.5 * sum(F.mse_loss(q, target_q) for q in self.critic(data.observations, data.actions))
+            assert isinstance(critic_loss, th.Tensor)
+            critic_losses.append(float(critic_loss))
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()
+            self.critic.optimizer.step()
+            if gradient_step % self.target_update_interval == 0:
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/ent_coef", float(np.mean(ent_coefs)))
+        self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
+
     def _update_learning_rate(self, optimizers: Any) -> None:
         super()._update_learning_rate(optimizers)
         for group in self.actor.optimizer.param_groups:  # a young critic's gradient undoes the cloning
             group["lr"] *= self.rl_actor_scale
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        super().train(gradient_steps, batch_size)
+        if self.rl_actor_scale > 0:
+            super().train(gradient_steps, batch_size)
+        else:
+            self._train_critic(gradient_steps, batch_size)
         if self.bc_weight <= 0 or self._demo_count == 0:
             return
         kept = [self._clone(batch_size // 2, self.bc_weight, self.bc_filter)[1] for _ in range(gradient_steps)]

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from invman.residual.env import GOAL_SCALE, TOOL_SCALE, ResidualEnv
+from invman.residual.env import GOAL_SCALE, TIME_LEFT, TOOL_SCALE, ResidualEnv
 
 GAIN = 30.0  # action per metre of TCP error (1.0 = a 10 cm target step)
 # the carried object is this close to the goal pose in xy: let go. 0.4 mm gave 0.24 mm noise-free but
@@ -24,6 +24,10 @@ PLACED = 0.005  # an open hand with the object this close to the goal backs off 
 NEAR = 0.006  # the TCP this close to the object's centre: the fingers are around it
 HOLD_WIDTH = 0.7  # normalised gripper width below which fingers around the object hold it
 LIFT = 0.05  # back off this far above the object once it is released
+# in the last fifth of the budget (10 of 50 steps) let go and back off wherever the object is: the fences
+# (gripper_open) are judged when the budget ends. Noise-free the demonstrator is done by step 17; under
+# N(0, 0.05) action noise (40 training episodes) 90 % -> 100 % success, all four failures were a late release
+LET_GO = 0.2
 
 
 def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
@@ -32,7 +36,8 @@ def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
     A function of the observation alone (no phase memory), so it can also label the states a learner
     visits (``demo_label_visited``, DAgger). What the fingers do follows from where the hand is:
     around the object and closed: carry it (or open, once it is at the goal); around it and open:
-    close; released near the goal: back off upwards; anywhere else: descend onto the object.
+    close; released near the goal: back off upwards; anywhere else: descend onto the object. Near the
+    end of the budget (``LET_GO``) it opens and backs off whatever the state.
     """
     obj = obs["achieved_goal"].astype(np.float64) * GOAL_SCALE
     goal = obs["desired_goal"].astype(np.float64) * GOAL_SCALE
@@ -41,9 +46,10 @@ def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
     width = float(obs["observation"][3])
     off = float(np.linalg.norm((goal - obj)[:2]))
     near = float(np.linalg.norm(relative)) < NEAR
-    if near and width < HOLD_WIDTH:
-        target, gripper = (tcp, 1.0) if off < AT_GOAL else (tcp + (goal - obj), -1.0)
-    elif off < PLACED:
+    late = float(obs["observation"][TIME_LEFT]) < LET_GO
+    if near and width < HOLD_WIDTH:  # open in place first: rising while closed would lift and drop the object
+        target, gripper = (tcp, 1.0) if late or off < AT_GOAL else (tcp + (goal - obj), -1.0)
+    elif late or off < PLACED:
         target, gripper = np.array([tcp[0], tcp[1], obj[2] + LIFT]), 1.0
     elif near:
         target, gripper = tcp, -1.0

@@ -4,12 +4,15 @@ The env is goal-conditioned on the pose the active literal restores (PushCube: `
 relabel episodes with goals they did reach (hindsight experience replay); the reward of a relabelled
 transition is the same Eq. 4 with the relabelled pose (``compute_reward``).
 
-Observation, a dict (6 + the literals of I(o) that do not mention the goal pose, 9 for PushCube, plus
+Observation, a dict (7 + the literals of I(o) that do not mention the goal pose, 10 for PushCube, plus
 3 + 3 goal numbers), all predicate-grounded:
   observation   0-2  (x_tcp - x_obj) / 0.02      the tool relative to the object
                 3    gripper width / 0.08         the gripper_open literal's quantity
                 4-5  object xy velocity / 0.1
-                6..  sigma_p tanh(m_p / c_p) of every literal of I(o) not mentioning the goal pose,
+                6    share of the step budget left (1 at the start, 0 at the end): the fences are judged
+                     when the budget ends, so a policy must know when to let go (without it the return is
+                     not a function of the state; Pardo et al. 2018, "Time limits in RL")
+                7..  sigma_p tanh(m_p / c_p) of every literal of I(o) not mentioning the goal pose,
                      in I(o) order (Eq. 3): for PushCube not at_pose(cube,goal), gripper_open, tcp_near
   achieved_goal      (x_obj - x_pose0) / 0.01     what at_pose(obj, pose) compares ...
   desired_goal       (x_pose - x_pose0) / 0.01    ... with this: the goal pose (0 unless relabelled)
@@ -38,6 +41,7 @@ from invman.sim.world import World
 # of the same demonstrations, 20 training episodes: 22.4 mm mean with 5 cm units, 2.6 mm with these)
 GOAL_SCALE = 0.01  # goals are positions in units of 1 cm (at_pose's tolerance)
 TOOL_SCALE = 0.02  # the TCP relative to the object, in units of 2 cm
+TIME_LEFT = 6  # index of the share of the step budget left in the "observation" vector
 
 
 def _soft_score(signed_margin_over_temperature: np.ndarray) -> np.ndarray:
@@ -96,7 +100,7 @@ class ResidualEnv(gym.Env):
             raise ConfigError(f"unknown pose {source_pose!r}; poses are {[p.name for p in config.poses]}")
         self._pose_size = np.array([2 * radius, 2 * radius, 0.0])
         ResidualReward(reward, self._signs, self._scales, np.zeros(len(self._signs), bool))  # validate the name
-        n = 6 + int((~self._goal_terms).sum())
+        n = TIME_LEFT + 1 + int((~self._goal_terms).sum())
         goal = gym.spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float32)
         self.observation_space = gym.spaces.Dict(
             {
@@ -140,6 +144,7 @@ class ResidualEnv(gym.Env):
             (arrays.tcp_position - obj) / TOOL_SCALE,
             [float(arrays.gripper_width) / 0.08],
             velocity[:2] / 0.1,
+            [1.0 - self._steps / self.settings.episode_steps],
             np.tanh(self._signs[fixed] * margins[fixed] / self._scales[fixed]),
         ]
         return {

@@ -91,10 +91,10 @@ def replay_buffer(relabel_goals: int) -> dict[str, Any]:
     """SAC's replay-buffer arguments: hindsight relabelling with ``relabel_goals`` future goals, or none."""
     if relabel_goals == 0:
         return {}
-    from stable_baselines3 import HerReplayBuffer
+    from invman.residual.her import StoredInfoHerReplayBuffer
 
     return {
-        "replay_buffer_class": HerReplayBuffer,
+        "replay_buffer_class": StoredInfoHerReplayBuffer,
         "replay_buffer_kwargs": {
             "n_sampled_goal": relabel_goals,
             "goal_selection_strategy": "future",

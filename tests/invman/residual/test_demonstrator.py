@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from invman.residual.demos import AT_GOAL, PLACED, restoring_action
-from invman.residual.env import GOAL_SCALE, TOOL_SCALE
+from invman.residual.demos import AT_GOAL, LET_GO, PLACED, restoring_action
+from invman.residual.env import GOAL_SCALE, TIME_LEFT, TOOL_SCALE
 
 
-def _obs(tcp_minus_obj, width, obj, goal=(0.0, 0.0, 0.02)):
-    observation = np.zeros(9, dtype=np.float32)
+def _obs(tcp_minus_obj, width, obj, goal=(0.0, 0.0, 0.02), time_left=1.0):
+    observation = np.zeros(10, dtype=np.float32)
     observation[:3] = np.asarray(tcp_minus_obj) / TOOL_SCALE
     observation[3] = width
+    observation[TIME_LEFT] = time_left
     return {
         "observation": observation,
         "achieved_goal": (np.asarray(obj) / GOAL_SCALE).astype(np.float32),
@@ -44,10 +45,28 @@ def test_the_phase_follows_from_the_observation():
     assert action[3] == -1.0
 
 
+def test_it_lets_go_when_the_budget_runs_out():
+    away = (0.02, 0.0, 0.02)
+    late = LET_GO / 2
+    # still carrying the cube 2 cm short: open in place (rising while closed would lift and drop it)
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 0.5, away, time_left=late))
+    assert action[3] == 1.0 and np.abs(action[:3]).max() < 1e-6
+    # fingers open around it, far from the goal: back off upwards instead of grasping again
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 1.0, away, time_left=late))
+    assert action[2] > 0.9 and action[3] == 1.0
+    # hand above it: no new descent
+    action = restoring_action(_obs((0.0, 0.0, 0.05), 1.0, away, time_left=late))
+    assert action[2] >= 0.0 and action[3] == 1.0
+    # the same states with time left: carry, grasp again, descend
+    assert restoring_action(_obs((0.0, 0.0, 0.0), 0.5, away))[3] == -1.0
+    assert restoring_action(_obs((0.0, 0.0, 0.0), 1.0, away))[3] == -1.0
+    assert restoring_action(_obs((0.0, 0.0, 0.05), 1.0, away))[2] < -0.9
+
+
 def test_actions_stay_in_the_action_box():
     rng = np.random.default_rng(0)
     for _ in range(200):
-        obs = _obs(rng.uniform(-0.2, 0.2, 3), rng.uniform(0, 1), rng.uniform(-0.1, 0.1, 3))
+        obs = _obs(rng.uniform(-0.2, 0.2, 3), rng.uniform(0, 1), rng.uniform(-0.1, 0.1, 3), time_left=rng.uniform())
         action = restoring_action(obs)
         assert action.shape == (4,) and action.dtype == np.float32
         assert np.all(np.abs(action) <= 1.0)

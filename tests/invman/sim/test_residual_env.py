@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from invman.residual.env import GOAL_SCALE, ResidualEnv
+from invman.residual.env import GOAL_SCALE, TIME_LEFT, ResidualEnv
 from invman.residual.handoffs import make_handoffs
 from invman.residual.train import replay_buffer
 from invman.sim.episode import forward_operator, target_for
@@ -31,12 +31,15 @@ def test_check_env_and_fast_snapshot_reset(pushcube, setup):
     world, handoffs, target = setup
     env = ResidualEnv(pushcube, world, handoffs, target)
     check_env(env, skip_render_check=True)
-    assert env.observation_space["observation"].shape == (9,)
+    assert env.observation_space["observation"].shape == (10,)
     obs, info = env.reset(options={"handoff": 0, "offset": [0.015, -0.01]})
     assert info["distance_mm"] == pytest.approx(np.hypot(15, 10), abs=3.0)
     assert list(env.active_mask) == [True, False, False, False]  # only at_pose(cube,src) is active
     offset = (obs["achieved_goal"] - obs["desired_goal"])[:2] * GOAL_SCALE
     np.testing.assert_allclose(offset, [0.015, -0.01], atol=2e-3)
+    assert obs["observation"][TIME_LEFT] == 1.0  # the share of the step budget left
+    obs, *_ = env.step(np.zeros(4, dtype=np.float32))
+    assert obs["observation"][TIME_LEFT] == pytest.approx(1.0 - 1.0 / pushcube.residual.episode_steps)
 
 
 def test_relabelled_rewards_are_eq4_with_the_relabelled_pose(pushcube, setup):
@@ -51,8 +54,12 @@ def test_relabelled_rewards_are_eq4_with_the_relabelled_pose(pushcube, setup):
         infos.append(info)
         achieved.append(obs["achieved_goal"])
         desired.append(obs["desired_goal"])
-    # the real goal gives back the rewards the env paid
+    # the real goal gives back the rewards the env paid, and the stored infos stay as they were (HER reads them uncopied)
+    stored = [{k: np.array(v, copy=True) for k, v in i.items()} for i in infos]
     np.testing.assert_allclose(env.compute_reward(np.array(achieved), np.array(desired), infos), rewards, atol=1e-5)
+    env.compute_reward(np.array(achieved), np.zeros_like(np.array(desired)), infos)
+    for before, after in zip(stored, infos, strict=True):
+        assert all(np.array_equal(before[k], after[k]) for k in before)
     # relabel with a goal at the object's final place: at_pose(cube, goal) holds there now
     at_pose = pushcube.predicates["at_pose"]
     tau, last, goal = at_pose.params["tau"], dict(infos[-1]), np.array(achieved[-1:])
@@ -69,10 +76,13 @@ def test_sac_is_deterministic_for_a_seed(pushcube, setup):
     import torch
     from stable_baselines3 import SAC
 
-    world, handoffs, target = setup
+    _, handoffs, target = setup
     torch.set_num_threads(1)
     actions = []
     for _ in range(2):
+        # a World of its own, as each `invman train` has: a second training in the scene the first one
+        # used gave other actions (measured; snapshot restores do not undo all the simulator's history)
+        world = World(pushcube)
         env = ResidualEnv(pushcube, world, handoffs, target)
         model = SAC(
             "MultiInputPolicy", env, seed=3, learning_starts=100, batch_size=64, device="cpu", **replay_buffer(4)
@@ -80,6 +90,7 @@ def test_sac_is_deterministic_for_a_seed(pushcube, setup):
         model.learn(250)
         obs, _ = env.reset(options={"handoff": 1, "offset": [0.01, 0.01]})
         actions.append(model.predict(obs, deterministic=True)[0])
+        world.close()
     np.testing.assert_allclose(actions[0], actions[1], atol=1e-6)
 
 
