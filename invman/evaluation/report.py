@@ -112,7 +112,7 @@ def write_report(run: str | Path) -> Path:
             lines.append(_row(label, evals[label])[:-1] + f"| {PAPER_TABLE2[label]} |")
         else:
             lines.append(
-                f"| {NAMES.get(label, label)} | not run with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} |"
+                f"| {NAMES.get(label, label)} | not trained with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} |"
             )
     curves = {}
     trains = []
