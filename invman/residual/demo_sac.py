@@ -158,7 +158,7 @@ class DemoSAC(SAC):
                 self.ent_coef_optimizer.step()
             else:
                 ent_coef = self.ent_coef_tensor
-            ent_coefs.append(float(ent_coef))
+            ent_coefs.append(ent_coef.item())
             with th.no_grad():
                 next_actions, next_log_prob = self.actor.action_log_prob(data.next_observations)
                 next_q = th.min(
@@ -168,7 +168,7 @@ class DemoSAC(SAC):
                 target_q = data.rewards + (1 - data.dones) * self.gamma * next_q
             critic_loss = 0.5 * sum(F.mse_loss(q, target_q) for q in self.critic(data.observations, data.actions))
             assert isinstance(critic_loss, th.Tensor)
-            critic_losses.append(float(critic_loss))
+            critic_losses.append(critic_loss.item())
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
             self.critic.optimizer.step()
