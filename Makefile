@@ -30,7 +30,10 @@ bench: setup
 	$(PY) bench/bench_prefix.py --seeds 0:100
 	$(PY) bench/bench_planners.py
 	$(PY) bench/bench_reward_reach.py
+	$(PY) bench/bench_reward_reach.py --q-weight 1
 	$(PY) bench/reproduce.py --run results --train-seeds 0:3 --eval-seeds 0:100 --steps 50000
+	$(PY) bench/bench_ablation.py --run results/ablation --train-seeds 0:3 --eval-seeds 0:100
+	$(VENV)/bin/invman report results
 
 # the shipped policy: this command and seed made domains/pushcube/policy.zip
 train: setup

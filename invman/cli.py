@@ -242,6 +242,27 @@ def cmd_eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_select(args: argparse.Namespace) -> int:
+    from invman.config import load_task
+    from invman.residual.select import copy_best, validate
+
+    results = validate(load_task(args.task), args.policies, args.episodes, handoffs=args.handoffs)
+    rows = [
+        [
+            r["policy"],
+            f"{100 * r['success']:.1f} %",
+            f"{r['distance_mm']:.2f}",
+            f"{100 * r['fence_violation_rate']:.1f} %",
+        ]
+        for r in results
+    ]
+    table = _aligned(rows, ["policy", "success @ 1 cm", "distance (mm)", "fence violations"])
+    if args.copy_to:
+        table += f"\ncopied {results[0]['policy']} -> {copy_best(results, args.copy_to)}"
+    _print({"ranked": results, "copied_to": args.copy_to}, args.json, table)
+    return 0
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from invman.evaluation.report import write_report
 
@@ -327,6 +348,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="also write per-episode results as JSON here")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_eval)
+
+    p = sub.add_parser("select", help="rank trained policies on validation episodes from the training handoffs")
+    p.add_argument("--task", required=True)
+    p.add_argument("--policies", nargs="+", required=True)
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--handoffs", help="a training run's handoffs.pt (skips making them)")
+    p.add_argument("--copy-to", help="copy the best policy here (e.g. domains/pushcube/policy.zip)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_select)
 
     p = sub.add_parser("report", help="RUN_DIR/REPORT.md + PNG figures from a run folder")
     p.add_argument("run_dir")

@@ -79,6 +79,7 @@ class ResidualSettings:
     demo_pretrain_lr: float = 3e-4  # ... at this learning rate (SAC's own afterwards)
     demo_label_visited: bool = False  # the demonstrator labels every state the learner visits (DAgger)
     demo_rl_actor_scale: float = 1.0  # SAC's actor steps at this share of its learning rate (0: cloning only)
+    demo_q_weight: float = 0.0  # > 0: one actor loss, cloning + this x SAC's objective over mean |Q| (TD3+BC)
     handoff_pool: int = 32
     handoff_height: float = 0.05  # TCP above the cube centre when the residual policy takes over
     eval_episodes: int = 20
@@ -103,6 +104,8 @@ class ResidualSettings:
             raise ConfigError(
                 f"[residual] demo_rl_actor_scale must be >= 0 (0 = cloning only), got {self.demo_rl_actor_scale}"
             )
+        if self.demo_q_weight < 0:
+            raise ConfigError(f"[residual] demo_q_weight must be >= 0 (0 = cloning only), got {self.demo_q_weight}")
         if self.relabel_goals < 0:
             raise ConfigError(f"[residual] relabel_goals must be >= 0 (0 = off), got {self.relabel_goals}")
 

@@ -3,6 +3,8 @@
 A run folder holds ``eval/<label>.json`` files written by ``invman eval --out`` (label ``METHOD`` or
 ``METHOD-seedK`` for a trained method's training seed K) and ``train/<label>/`` folders written by
 ``invman train`` (train.json, curve.json). Everything in the report is read from those files.
+A reward ablation run with its own protocol (``bench/bench_ablation.py``) lives in RUN/ablation/;
+where it exists, Table 2 is read from there (every row: one protocol), with that protocol stated.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ NAMES = {
     "scripted": "Symbolic + the scripted demonstrator alone (the teacher of ours)",
     "two_sided": "Fences with tanh (two-sided)",
     "unbounded": "Unbounded margin (no tanh)",
+    "ours_clone": "Ours with the actor step off (cloning only, as the headline configuration)",
 }
 
 
@@ -107,13 +110,29 @@ def write_report(run: str | Path) -> Path:
         "| Reward | Distance (mm) | Success @ 1 cm | Fence violations | episodes | paper: success |",
         "|---|---|---|---|---|---|",
     ]
-    for label in ("two_sided", "unbounded", "ours"):
-        if label in evals:
-            lines.append(_row(label, evals[label])[:-1] + f"| {PAPER_TABLE2[label]} |")
-        else:
+    ablation = run / "ablation"
+    ablation_evals = _load_evals(ablation) if (ablation / "eval").is_dir() else {}
+    borrowed = False
+    for label in ("two_sided", "unbounded", "ours", "ours_clone"):
+        if ablation_evals:  # every row from the ablation run: one protocol for the whole table
+            if label not in ablation_evals:
+                continue
+            borrowed = True
+            row = _row(label, ablation_evals[label])[:-1]
+            lines.append(row.replace("| ", "| † ", 1) + f"| {PAPER_TABLE2.get(label, '—')} |")
+        elif label in evals:
+            lines.append(_row(label, evals[label])[:-1] + f"| {PAPER_TABLE2.get(label, '—')} |")
+        elif label != "ours_clone":
             lines.append(
                 f"| {NAMES.get(label, label)} | not trained with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} |"
             )
+    if borrowed:
+        ablation_meta = json.loads((ablation / "meta.json").read_text()) if (ablation / "meta.json").is_file() else {}
+        lines += [
+            "",
+            f"† from [ablation/REPORT.md](ablation/REPORT.md), a shorter protocol in which the actor follows the "
+            f"critic, so the reward reaches the policy: {ablation_meta.get('protocol', 'see ablation/meta.json')}.",
+        ]
     curves = {}
     trains = []
     for train_json in sorted((run / "train").glob("*/train.json")):

@@ -7,6 +7,12 @@ actor's own (the Q filter of Nair et al. 2018, "Overcoming exploration in RL wit
 measured worse here, so task.toml turns it off). ``add_demonstrations`` grows the set while training:
 the states the learner visits, labelled by the demonstrator (DAgger, Ross et al. 2011), so the
 cloning term covers the states the learner's own mistakes lead to, not only the demonstrator's.
+
+With ``q_weight`` > 0 the actor takes one step on one loss instead: the cloning term plus
+``q_weight`` x (-Q of the policy's mean action) divided by the batch's mean |Q| (TD3+BC, Fujimoto &
+Gu 2021), so the derived reward steers the policy at a share that does not depend on the reward's scale. Two Adams stepping one actor each take steps of the
+learning rate's size whatever their losses' weights, which is why SAC's own actor step beside the
+cloning one undid the clone (``rl_actor_scale``).
 """
 
 from __future__ import annotations
@@ -34,12 +40,19 @@ class DemoSAC(SAC):
     """SAC plus ``bc_weight`` x (optionally Q-filtered) behaviour cloning on (observation, action) pairs."""
 
     def __init__(
-        self, *args: Any, bc_weight: float = 1.0, bc_filter: bool = True, rl_actor_scale: float = 1.0, **kwargs: Any
+        self,
+        *args: Any,
+        bc_weight: float = 1.0,
+        bc_filter: bool = True,
+        rl_actor_scale: float = 1.0,
+        q_weight: float = 0.0,
+        **kwargs: Any,
     ) -> None:
         super().__init__(*args, **kwargs)
         self.bc_weight = bc_weight
         self.bc_filter = bc_filter
         self.rl_actor_scale = rl_actor_scale  # SAC's actor steps at this share of its learning rate (0: none)
+        self.q_weight = q_weight  # > 0: one actor loss, cloning + q_weight x normalised SAC objective
         self.clone_optimizer: Any = None  # cloning has its own Adam: SAC's actor gradients must not steer it
         self.demo_observations: dict[str, np.ndarray] = {}
         self.demo_actions = np.zeros((0, 4), dtype=np.float32)
@@ -98,7 +111,18 @@ class DemoSAC(SAC):
         return self.clone_optimizer
 
     def _clone(self, batch_size: int, weight: float, use_filter: bool, fit_spread: bool = False) -> tuple[float, float]:
-        """One cloning step; returns its loss and the share of the batch the Q filter kept.
+        """One cloning step; returns its loss and the share of the batch the Q filter kept."""
+        loss, kept = self._clone_loss(batch_size, weight, use_filter, fit_spread)
+        optimizer = self._clone_optimizer()
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        return float(loss.detach()), kept
+
+    def _clone_loss(
+        self, batch_size: int, weight: float, use_filter: bool, fit_spread: bool = False
+    ) -> tuple[Any, float]:
+        """The cloning loss on a batch of demonstration pairs, and the share the Q filter kept.
 
         ``fit_spread`` also pulls the policy's log standard deviation to log(PRETRAIN_STD): cloning
         only the mean would leave the untrained spread (std ~1 before the squashing, nearly uniform
@@ -124,18 +148,36 @@ class DemoSAC(SAC):
         loss = weight * (keep * (scale * (mean - demo) ** 2).sum(dim=1)).mean()
         if fit_spread:
             loss = loss + ((log_std - np.log(PRETRAIN_STD)) ** 2).sum(dim=1).mean()
+        return loss, float(keep.mean())
+
+    def _actor_step(self, observations: Any, ent_coef: Any, batch_size: int) -> tuple[float, float]:
+        """Cloning plus ``q_weight`` x (-Q of the mean action) over mean |Q|, one step; both losses' values.
+
+        The mean action, as TD3+BC's deterministic actor: SAC's sampled objective also trains the spread,
+        and its entropy term (alpha grew 0.05 -> 0.18 in 5 000 steps) made the training episodes knock the
+        cube away (training success 6 %, 131 mm; measured, 6 000-step run). The spread stays where the
+        cloning set it; ``ent_coef`` is kept for the signature of SAC's objective, unused.
+        """
+        import torch as th
+
+        clone, _ = self._clone_loss(batch_size, self.bc_weight, self.bc_filter)
+        pre_tanh, _, _ = self.actor.get_action_dist_params(observations)
+        q = th.min(th.cat(self.critic(observations, th.tanh(pre_tanh)), dim=1), dim=1, keepdim=True)[0]
+        objective = -q.mean() / q.abs().mean().detach().clamp(min=1e-6)
+        loss = clone + self.q_weight * objective
         optimizer = self._clone_optimizer()
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
-        return float(loss.detach()), float(keep.mean())
+        return float(clone.detach()), float(objective.detach())
 
     def _train_critic(self, gradient_steps: int, batch_size: int) -> None:
-        """SAC's critic and entropy steps without its actor step (``rl_actor_scale`` 0).
+        """SAC's critic and entropy steps without its own actor step (``rl_actor_scale`` 0).
 
         The critic still learns the soft Q of the derived reward for the current (cloned) policy, as
         in ``SAC.train``; the actor loss, whose step would have a zero rate, is not computed (its pass
         through both critics and its backward pass). With ``her.py``: 156 s -> 110 s for a 6 000-step run.
+        With ``q_weight`` > 0 the actor's combined step (``_actor_step``) follows each critic step.
         """
         import torch as th
         import torch.nn.functional as F
@@ -144,7 +186,7 @@ class DemoSAC(SAC):
         self.policy.set_training_mode(True)
         optimizers = [self.critic.optimizer] + ([self.ent_coef_optimizer] if self.ent_coef_optimizer else [])
         self._update_learning_rate(optimizers)
-        critic_losses, ent_coefs = [], []
+        critic_losses, ent_coefs, clone_losses, objectives = [], [], [], []
         for gradient_step in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
             if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
@@ -172,6 +214,10 @@ class DemoSAC(SAC):
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
             self.critic.optimizer.step()
+            if self.q_weight > 0 and self._demo_count:
+                clone_loss, objective = self._actor_step(data.observations, ent_coef, batch_size // 2)
+                clone_losses.append(clone_loss)
+                objectives.append(objective)
             if gradient_step % self.target_update_interval == 0:
                 polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
                 polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
@@ -179,6 +225,9 @@ class DemoSAC(SAC):
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/ent_coef", float(np.mean(ent_coefs)))
         self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
+        if objectives:
+            self.logger.record("train/bc_loss", float(np.mean(clone_losses)))
+            self.logger.record("train/actor_objective", float(np.mean(objectives)))
 
     def _update_learning_rate(self, optimizers: Any) -> None:
         super()._update_learning_rate(optimizers)
@@ -186,11 +235,11 @@ class DemoSAC(SAC):
             group["lr"] *= self.rl_actor_scale
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        if self.rl_actor_scale > 0:
+        if self.rl_actor_scale > 0 and self.q_weight <= 0:
             super().train(gradient_steps, batch_size)
         else:
             self._train_critic(gradient_steps, batch_size)
-        if self.bc_weight <= 0 or self._demo_count == 0:
+        if self.bc_weight <= 0 or self._demo_count == 0 or self.q_weight > 0:
             return
         kept = [self._clone(batch_size // 2, self.bc_weight, self.bc_filter)[1] for _ in range(gradient_steps)]
         self.logger.record("train/bc_kept", float(np.mean(kept)))

@@ -197,6 +197,7 @@ def train(
             "bc_weight": settings.demo_bc_weight,
             "bc_filter": settings.demo_bc_filter,
             "rl_actor_scale": settings.demo_rl_actor_scale,
+            "q_weight": settings.demo_q_weight,
         }
     sac_settings = copy.deepcopy(SAC_SETTINGS)
     if settings.demo_episodes:

@@ -55,6 +55,7 @@ def test_bad_residual_setting(tmp_path, pushcube):
     [
         ("demo_pretrain_lr = -1.0", "demo_pretrain_lr > 0"),
         ("demo_rl_actor_scale = -0.5", "demo_rl_actor_scale must be >= 0"),
+        ("demo_q_weight = -1.0", "demo_q_weight must be >= 0"),
         ("relabel_goals = -1", "relabel_goals must be >= 0"),
     ],
 )

@@ -1,7 +1,11 @@
-"""DemoSAC's critic-only step is SAC's step with the actor's rate at zero, minus the wasted actor pass."""
+"""DemoSAC's critic-only step is SAC's step with the actor's rate at zero, minus the wasted actor pass;
+its combined actor step (cloning + normalised SAC objective) does not depend on the reward's scale."""
+
+import copy
 
 import gymnasium as gym
 import numpy as np
+import torch as th
 from stable_baselines3 import SAC
 
 from invman.residual.demo_sac import DemoSAC
@@ -34,3 +38,43 @@ def test_critic_only_step_matches_sac_with_a_frozen_actor():
             np.testing.assert_allclose(a[key].numpy(), b[key].numpy(), rtol=1e-5, atol=1e-6, err_msg=f"{name}.{key}")
     assert float(ours.log_ent_coef) == float(sacs.log_ent_coef) != 0.0  # the entropy coefficient was tuned alike
     assert ours._n_updates == sacs._n_updates == 100
+
+
+class _DictObservation(gym.ObservationWrapper):
+    """Pendulum with its observation under one key, as the residual env's dict observation."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.observation_space = gym.spaces.Dict({"obs": env.observation_space})
+
+    def observation(self, observation: np.ndarray) -> dict:
+        return {"obs": observation}
+
+
+def _actor_after_one_step(model: DemoSAC, q_scale: float, q_weight: float) -> dict:
+    model = copy.deepcopy(model)
+    model.q_weight = q_weight
+    with th.no_grad():  # every Q value times q_scale: the critics' last layers scaled
+        for q_net in model.critic.q_networks:
+            q_net[-1].weight.mul_(q_scale)
+            q_net[-1].bias.mul_(q_scale)
+    observations = {"obs": th.as_tensor(np.random.default_rng(1).uniform(-1, 1, (32, 3)), dtype=th.float32)}
+    np.random.seed(2)  # the cloning batch
+    th.manual_seed(3)  # the policy's sampled actions
+    model._actor_step(observations, th.tensor(0.1) * q_scale, batch_size=16)
+    return {k: v.clone() for k, v in model.actor.state_dict().items()}
+
+
+def test_combined_actor_step_is_invariant_to_the_reward_scale():
+    env = _DictObservation(gym.make("Pendulum-v1"))
+    model = DemoSAC("MultiInputPolicy", env, seed=0, device="cpu", bc_weight=1.0, bc_filter=False)
+    rng = np.random.default_rng(0)
+    model.set_demonstrations({"obs": rng.uniform(-1, 1, (64, 3))}, rng.uniform(-1, 1, (64, 1)))
+    before = {k: v.clone() for k, v in model.actor.state_dict().items()}
+    one, ten = _actor_after_one_step(model, 1.0, 0.5), _actor_after_one_step(model, 10.0, 0.5)
+    clone_only = _actor_after_one_step(model, 1.0, 0.0)
+    for key in before:
+        np.testing.assert_allclose(one[key].numpy(), ten[key].numpy(), rtol=1e-4, atol=1e-6, err_msg=key)
+    moved = [key for key in before if not th.allclose(one[key], before[key])]
+    assert moved  # the step changed the actor ...
+    assert any(not th.allclose(one[key], clone_only[key]) for key in before)  # ... and the critic steered it
