@@ -35,9 +35,10 @@ bench: setup
 	$(PY) bench/bench_ablation.py --run results/ablation --train-seeds 0:3 --eval-seeds 0:100
 	$(VENV)/bin/invman report results
 
-# the shipped policy: this command and seed made domains/pushcube/policy.zip
+# the shipped policy: this command and seed made domains/pushcube/policy.zip (seed 1: the best of
+# seeds 0-2 on validation episodes from the training handoffs, invman select; see results/meta.json)
 train: setup
-	$(VENV)/bin/invman train --task pushcube --steps 50000 --seed 0 --out runs/train-ours
+	$(VENV)/bin/invman train --task pushcube --steps 50000 --seed 1 --out runs/train-ours
 	cp runs/train-ours/policy.zip domains/pushcube/policy.zip
 
 report: setup

@@ -79,7 +79,7 @@ class ResidualSettings:
     demo_pretrain_lr: float = 3e-4  # ... at this learning rate (SAC's own afterwards)
     demo_label_visited: bool = False  # the demonstrator labels every state the learner visits (DAgger)
     demo_rl_actor_scale: float = 1.0  # SAC's actor steps at this share of its learning rate (0: cloning only)
-    demo_q_weight: float = 0.0  # > 0: one actor loss, cloning + this x SAC's objective over mean |Q| (TD3+BC)
+    demo_q_weight: float = 0.0  # > 0: one actor loss, cloning + this x -Q / mean |Q| (TD3+BC); replaces SAC's step
     handoff_pool: int = 32
     handoff_height: float = 0.05  # TCP above the cube centre when the residual policy takes over
     eval_episodes: int = 20

@@ -24,7 +24,7 @@ def learning_curve_png(curves: Mapping[str, Sequence[Mapping[str, float]]], path
     """Success rate against env steps: periodic evaluation at the real handoff (solid) and the last 50
     training episodes, which start where the curriculum puts them (dotted)."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6, 3.6), dpi=120)
+    fig, ax = plt.subplots(figsize=(6 + 2.5 * (len(curves) > 4), 3.6), dpi=120)
     for label, curve in curves.items():
         if curve:
             (line,) = ax.plot(
@@ -45,7 +45,10 @@ def learning_curve_png(curves: Mapping[str, Sequence[Mapping[str, float]]], path
     ax.set_ylabel("success @ 1 cm (%)")
     ax.set_ylim(-2, 102)
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
+    if len(curves) > 4:  # many runs: the legend beside the axes, not over the curves
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+    else:
+        ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
     plt.close(fig)

@@ -28,12 +28,13 @@ NAMES = {
     "random": "Symbolic + random action",
     "ours": "**Symbolic + learned residual (ours)**",
     "rewind": "Trajectory rewind",
-    "rl_only": "RL only (no prefix)",
+    "rl_only": "RL only (no prefix; cloning only, demo_q_weight 0)",
     "replan": "Symbolic + replan (invman, beyond the paper)",
     "scripted": "Symbolic + the scripted demonstrator alone (the teacher of ours)",
     "two_sided": "Fences with tanh (two-sided)",
     "unbounded": "Unbounded margin (no tanh)",
-    "ours_clone": "Ours with the actor step off (cloning only, as the headline configuration)",
+    "ours_clone": "Symbolic + residual, cloning only (the actor never reads the critic: demo_q_weight 0)",
+    "rl_only_q": "RL only, the actor following the critic (demo_q_weight 1)",
 }
 
 
@@ -87,16 +88,19 @@ def write_report(run: str | Path) -> Path:
     lines += [
         f"Machine: {platform.machine()}; {meta.get('machine', '')}".rstrip("; "),
         f"Evaluation seeds: {meta.get('eval_seeds', 'see eval/*.json')}; training seeds: {meta.get('train_seeds', 'see train/*/train.json')}.",
+        *([f"Protocol: {meta['protocol']}."] if "protocol" in meta else []),
         "",
         "## Table 1 — methods (±2 cm handoff perturbation, held-out seeds)",
         "",
         "| Method | Distance (mm, mean ± std) | Success @ 1 cm | Fence violations | episodes | paper: distance | paper: success |",
         "|---|---|---|---|---|---|---|",
     ]
-    for label in ("prefix", "random", "ours", "rewind", "rl_only", "replan", "scripted"):
+    for label in ("prefix", "random", "ours", "ours_clone", "rewind", "rl_only", "rl_only_q", "replan", "scripted"):
         if label in evals:
             missing = {
                 "rl_only": "not reported",
+                "rl_only_q": "not reported",
+                "ours_clone": "not in the paper",
                 "rewind": "inapplicable",
                 "replan": "not in the paper",
                 "scripted": "not in the paper",

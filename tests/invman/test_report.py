@@ -93,4 +93,5 @@ def test_table2_from_an_ablation_folder(tmp_path):
     assert "| † **Symbolic + learned residual (ours)** | 3.00 ± 1.00 | 50.0 % |" in table2  # the same protocol
     assert "Unbounded margin (no tanh)" not in table2  # not in the ablation run: no row
     assert "6000 env steps" in table2
+    assert "Protocol: 6000 env steps." in write_report(tmp_path / "ablation").read_text()
     assert "| **Symbolic + learned residual (ours)** | 1.00 ± 1.00 | 100.0 % |" in report  # Table 1 unchanged
