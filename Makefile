@@ -29,7 +29,7 @@ bench: setup
 	$(PY) bench/bench_primitives.py --seeds 0:100
 	$(PY) bench/bench_prefix.py --seeds 0:100
 	$(PY) bench/bench_planners.py
-	$(PY) bench/bench_reward_reach.py
+	$(PY) bench/bench_reward_reach.py --q-weight 0
 	$(PY) bench/bench_reward_reach.py --q-weight 1
 	$(PY) bench/reproduce.py --run results --train-seeds 0:3 --eval-seeds 0:100 --steps 50000
 	$(PY) bench/bench_ablation.py --run results/ablation --train-seeds 0:3 --eval-seeds 0:100

@@ -1,11 +1,11 @@
 """The reward ablations where the reward reaches the policy: each variant trained on each training
 seed with the actor following the critic (``demo_q_weight``), then evaluated on the held-out seeds.
 
-The headline configuration clones the demonstrator with SAC's actor step off, so its reward variants
-give the same policy (``bench_reward_reach.py``). This protocol turns the combined actor step on and
-shortens the run (fewer demonstrations and cloning steps, ``--steps`` env steps) so that three
-training seeds of three variants fit a session on two cores. ``ours_clone`` is the same protocol with
-the actor step off: the reference the variants are compared with. Resumable: a run folder with a
+With the Q term off (``demo_q_weight = 0``) the reward variants give the same policy
+(``bench_reward_reach.py``); with it on they part. This protocol keeps it on and shortens the run
+(fewer demonstrations and cloning steps, ``--steps`` env steps instead of the headline's 50 000) so
+that three training seeds of every variant fit a session on two cores. ``ours_clone`` is the same
+protocol with the Q term off: the reference the variants are compared with. Resumable: a run folder with a
 policy.zip and an evaluation JSON that exists are kept. Writes RUN/train, RUN/eval, RUN/meta.json and
 RUN/REPORT.md (``invman report RUN``).
 """

@@ -28,13 +28,13 @@ NAMES = {
     "random": "Symbolic + random action",
     "ours": "**Symbolic + learned residual (ours)**",
     "rewind": "Trajectory rewind",
-    "rl_only": "RL only (no prefix; cloning only, demo_q_weight 0)",
+    "rl_only": "RL only (no prefix)",
     "replan": "Symbolic + replan (invman, beyond the paper)",
     "scripted": "Symbolic + the scripted demonstrator alone (the teacher of ours)",
     "two_sided": "Fences with tanh (two-sided)",
     "unbounded": "Unbounded margin (no tanh)",
     "ours_clone": "Symbolic + residual, cloning only (the actor never reads the critic: demo_q_weight 0)",
-    "rl_only_q": "RL only, the actor following the critic (demo_q_weight 1)",
+    "rl_only_clone": "RL only, cloning only (demo_q_weight 0)",
 }
 
 
@@ -95,11 +95,11 @@ def write_report(run: str | Path) -> Path:
         "| Method | Distance (mm, mean ± std) | Success @ 1 cm | Fence violations | episodes | paper: distance | paper: success |",
         "|---|---|---|---|---|---|---|",
     ]
-    for label in ("prefix", "random", "ours", "ours_clone", "rewind", "rl_only", "rl_only_q", "replan", "scripted"):
+    for label in ("prefix", "random", "ours", "ours_clone", "rewind", "rl_only", "rl_only_clone", "replan", "scripted"):
         if label in evals:
             missing = {
                 "rl_only": "not reported",
-                "rl_only_q": "not reported",
+                "rl_only_clone": "not reported",
                 "ours_clone": "not in the paper",
                 "rewind": "inapplicable",
                 "replan": "not in the paper",
