@@ -150,13 +150,13 @@ class DemoSAC(SAC):
             loss = loss + ((log_std - np.log(PRETRAIN_STD)) ** 2).sum(dim=1).mean()
         return loss, float(keep.mean())
 
-    def _actor_step(self, observations: Any, ent_coef: Any, batch_size: int) -> tuple[float, float]:
+    def _actor_step(self, observations: Any, batch_size: int) -> tuple[float, float]:
         """Cloning plus ``q_weight`` x (-Q of the mean action) over mean |Q|, one step; both losses' values.
 
         The mean action, as TD3+BC's deterministic actor: SAC's sampled objective also trains the spread,
         and its entropy term (alpha grew 0.05 -> 0.18 in 5 000 steps) made the training episodes knock the
         cube away (training success 6 %, 131 mm; measured, 6 000-step run). The spread stays where the
-        cloning set it; ``ent_coef`` is kept for the signature of SAC's objective, unused.
+        cloning set it.
         """
         import torch as th
 
@@ -215,7 +215,7 @@ class DemoSAC(SAC):
             critic_loss.backward()
             self.critic.optimizer.step()
             if self.q_weight > 0 and self._demo_count:
-                clone_loss, objective = self._actor_step(data.observations, ent_coef, batch_size // 2)
+                clone_loss, objective = self._actor_step(data.observations, batch_size // 2)
                 clone_losses.append(clone_loss)
                 objectives.append(objective)
             if gradient_step % self.target_update_interval == 0:

@@ -17,12 +17,11 @@ from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import training_handoffs
-from invman.residual.train import EVAL_SEED, evaluate_policy_on
+from invman.residual.train import evaluate_policy_on
 from invman.sim.episode import forward_operator, target_for
 from invman.sim.world import World
 
-VALIDATION_SEED = 31_337
-assert VALIDATION_SEED != EVAL_SEED
+VALIDATION_SEED = 31_337  # not train.EVAL_SEED (tested)
 
 
 def rank_key(result: dict[str, Any]) -> tuple[float, float, float]:

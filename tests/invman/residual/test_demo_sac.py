@@ -61,7 +61,7 @@ def _actor_after_one_step(model: DemoSAC, q_scale: float, q_weight: float) -> di
     observations = {"obs": th.as_tensor(np.random.default_rng(1).uniform(-1, 1, (32, 3)), dtype=th.float32)}
     np.random.seed(2)  # the cloning batch
     th.manual_seed(3)  # the policy's sampled actions
-    model._actor_step(observations, th.tensor(0.1) * q_scale, batch_size=16)
+    model._actor_step(observations, batch_size=16)
     return {k: v.clone() for k, v in model.actor.state_dict().items()}
 
 
