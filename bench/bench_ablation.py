@@ -23,7 +23,7 @@ from bench_reward_reach import shortened
 
 from invman.atomic import write_json
 from invman.config import load_task
-from invman.evaluation.methods import evaluate, summarise
+from invman.evaluation.methods import evaluate, write_evaluation
 from invman.evaluation.report import write_report
 from invman.residual.train import train
 from invman.seeds import parse_seeds
@@ -74,8 +74,7 @@ def main() -> None:
                 continue
             print(f"[{time.monotonic() - started:6.0f} s] eval {label} seed {seed} on {args.eval_seeds}", flush=True)
             results = evaluate(base, "ours", eval_seeds, policy=str(out / "policy.zip"), progress=False)
-            summary = summarise("ours", results)
-            write_json(path, {**summary, "episodes": [r.__dict__ for r in results]})
+            summary = write_evaluation(path, "ours", results)
             print(
                 f"         -> {summary['distance_mm_mean']:.2f} mm, {100 * summary['success_at_1cm']:.0f} %, "
                 f"fences {100 * summary['fence_violations']:.0f} %",

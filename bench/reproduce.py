@@ -12,7 +12,7 @@ from pathlib import Path
 
 from invman.atomic import write_json
 from invman.config import load_task
-from invman.evaluation.methods import evaluate, summarise
+from invman.evaluation.methods import evaluate, write_evaluation
 from invman.evaluation.report import write_report
 from invman.evaluation.screenshots import screenshots
 from invman.residual.train import train
@@ -84,8 +84,7 @@ def main() -> None:
                 continue
             print(f"[{time.monotonic() - started:7.0f} s] eval {name} on seeds {args.eval_seeds}", flush=True)
             results = evaluate(config, method, eval_seeds, policy=policy)
-            summary = summarise(label, results)
-            write_json(path, {**summary, "episodes": [r.__dict__ for r in results]})
+            summary = write_evaluation(path, label, results)
             print(f"            -> {summary}", flush=True)
     best = run / "train" / f"ours-seed{train_seeds[0]}" / "policy.zip"
     screenshots(config, eval_seeds[0], run / "figures", policy=best if best.is_file() else None)

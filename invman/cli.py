@@ -223,16 +223,12 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     from invman.config import load_task
-    from invman.evaluation.methods import evaluate, summarise
+    from invman.evaluation.methods import evaluate, summarise, write_evaluation
     from invman.seeds import parse_seeds
 
     config = load_task(args.task)
     results = evaluate(config, args.method, parse_seeds(args.seeds), policy=args.policy, planner=args.planner)
-    summary = summarise(args.method, results)
-    if args.out:
-        from invman.atomic import write_json
-
-        write_json(args.out, {**summary, "episodes": [r.__dict__ for r in results]})
+    summary = write_evaluation(args.out, args.method, results) if args.out else summarise(args.method, results)
     table = (
         f"{summary['method']}: n={summary['n']}  distance {summary['distance_mm_mean']:.2f} ± {summary['distance_mm_std']:.2f} mm  "
         f"success@1cm {summary['success_at_1cm'] * 100:.1f} %  fence violations {summary['fence_violations'] * 100:.1f} %  "

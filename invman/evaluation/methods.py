@@ -229,3 +229,12 @@ def summarise(method: str, results: Sequence[EpisodeResult]) -> dict[str, Any]:
         "steps_mean": round(float(np.mean([r.steps for r in results])), 1),
         "wall_s": round(float(sum(r.wall_s for r in results)), 2),
     }
+
+
+def write_evaluation(path: str | Path, method: str, results: Sequence[EpisodeResult]) -> dict[str, Any]:
+    """Write ``summarise`` plus every episode to ``path`` (the ``invman eval --out`` file); the summary."""
+    from invman.atomic import write_json
+
+    summary = summarise(method, results)
+    write_json(path, {**summary, "episodes": [r.__dict__ for r in results]})
+    return summary

@@ -116,12 +116,10 @@ def write_report(run: str | Path) -> Path:
     ]
     ablation = run / "ablation"
     ablation_evals = _load_evals(ablation) if (ablation / "eval").is_dir() else {}
-    borrowed = False
     for label in ("two_sided", "unbounded", "ours", "ours_clone"):
         if ablation_evals:  # every row from the ablation run: one protocol for the whole table
             if label not in ablation_evals:
                 continue
-            borrowed = True
             row = _row(label, ablation_evals[label])[:-1]
             lines.append(row.replace("| ", "| † ", 1) + f"| {PAPER_TABLE2.get(label, '—')} |")
         elif label in evals:
@@ -130,7 +128,7 @@ def write_report(run: str | Path) -> Path:
             lines.append(
                 f"| {NAMES.get(label, label)} | not trained with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} |"
             )
-    if borrowed:
+    if any(label in ablation_evals for label in ("two_sided", "unbounded", "ours", "ours_clone")):
         ablation_meta = json.loads((ablation / "meta.json").read_text()) if (ablation / "meta.json").is_file() else {}
         lines += [
             "",

@@ -10,9 +10,10 @@ cloning term covers the states the learner's own mistakes lead to, not only the 
 
 With ``q_weight`` > 0 the actor takes one step on one loss instead: the cloning term plus
 ``q_weight`` x (-Q of the policy's mean action) divided by the batch's mean |Q| (TD3+BC, Fujimoto &
-Gu 2021), so the derived reward steers the policy at a share that does not depend on the reward's scale. Two Adams stepping one actor each take steps of the
-learning rate's size whatever their losses' weights, which is why SAC's own actor step beside the
-cloning one undid the clone (``rl_actor_scale``).
+Gu 2021), so the derived reward steers the policy at a share that does not depend on the reward's
+scale. Two Adams stepping one actor each take steps of the learning rate's size whatever their
+losses' weights, which is why SAC's own actor step beside the cloning one undid the clone
+(``rl_actor_scale``).
 """
 
 from __future__ import annotations

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.residual.env import ResidualEnv
@@ -58,10 +59,5 @@ def validate(
 
 
 def copy_best(results: Sequence[dict[str, Any]], destination: str | Path) -> Path:
-    """Copy the best-ranked policy file to ``destination`` (via a temporary file, then a rename)."""
-    destination = Path(destination)
-    destination.parent.mkdir(parents=True, exist_ok=True)
-    tmp = destination.with_name(destination.name + ".tmp")
-    shutil.copyfile(results[0]["policy"], tmp)
-    tmp.replace(destination)
-    return destination
+    """Copy the best-ranked policy file to ``destination`` atomically."""
+    return write_bytes_via(destination, lambda tmp: shutil.copyfile(results[0]["policy"], tmp))
