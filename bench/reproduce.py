@@ -32,9 +32,7 @@ def main() -> None:
     parser.add_argument("--train-seeds", default="0:3")
     parser.add_argument("--eval-seeds", default="0:100")
     parser.add_argument("--steps", type=int, default=50_000)
-    # two_sided and unbounded give ours's policy in this configuration (bench_reward_reach.py): their
-    # ablation is bench_ablation.py's, where the actor follows the critic; name them here to train them anyway
-    parser.add_argument("--methods", default="prefix,random,rewind,replan,scripted,ours,rl_only")
+    parser.add_argument("--methods", default="prefix,random,rewind,replan,scripted,ours,rl_only,two_sided,unbounded")
     args = parser.parse_args()
     config = load_task("pushcube")
     run = Path(args.run)

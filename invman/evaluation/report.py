@@ -3,8 +3,9 @@
 A run folder holds ``eval/<label>.json`` files written by ``invman eval --out`` (label ``METHOD`` or
 ``METHOD-seedK`` for a trained method's training seed K) and ``train/<label>/`` folders written by
 ``invman train`` (train.json, curve.json). Everything in the report is read from those files.
-A reward ablation run with its own protocol (``bench/bench_ablation.py``) lives in RUN/ablation/;
-where it exists, Table 2 is read from there (every row: one protocol), with that protocol stated.
+Table 2 reads the reward variants trained like ours from RUN/eval; a reward ablation run with its own,
+shorter protocol (``bench/bench_ablation.py``) in RUN/ablation/ adds Table 2b, every row of it from
+that run (one protocol per table), with the protocol stated.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from invman.evaluation.figures import distance_histogram_png, learning_curve_png
 
 PAPER_TABLE1 = {"prefix": ("16.6 ± 6.6", "10 %"), "random": ("18.8 ± 17.2", "50 %"), "ours": ("1.4 ± 3.2", "90 %")}
 PAPER_TABLE2 = {"two_sided": "10 %", "unbounded": "0 %", "ours": "90 %"}
+ABLATION_ROWS = ("two_sided", "unbounded", "ours", "ours_clone")
 NAMES = {
     "prefix": "Symbolic prefix (no RL)",
     "random": "Symbolic + random action",
@@ -107,33 +109,31 @@ def write_report(run: str | Path) -> Path:
             }
             paper = PAPER_TABLE1.get(label, (missing.get(label, "—"), "—"))
             lines.append(_row(label, evals[label])[:-1] + f"| {paper[0]} | {paper[1]} |")
-    lines += [
-        "",
-        "## Table 2 — reward ablations",
-        "",
+    header = [
         "| Reward | Distance (mm) | Success @ 1 cm | Fence violations | episodes | paper: success |",
         "|---|---|---|---|---|---|",
     ]
-    ablation = run / "ablation"
-    ablation_evals = _load_evals(ablation) if (ablation / "eval").is_dir() else {}
-    for label in ("two_sided", "unbounded", "ours", "ours_clone"):
-        if ablation_evals:  # every row from the ablation run: one protocol for the whole table
-            if label not in ablation_evals:
-                continue
-            row = _row(label, ablation_evals[label])[:-1]
-            lines.append(row.replace("| ", "| † ", 1) + f"| {PAPER_TABLE2.get(label, '—')} |")
-        elif label in evals:
+    lines += ["", "## Table 2 — reward ablations, each trained like ours", "", *header]
+    for label in ABLATION_ROWS:
+        if label in evals:
             lines.append(_row(label, evals[label])[:-1] + f"| {PAPER_TABLE2.get(label, '—')} |")
-        elif label != "ours_clone":
+        elif label in PAPER_TABLE2:
             lines.append(
                 f"| {NAMES.get(label, label)} | not trained with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} |"
             )
-    if any(label in ablation_evals for label in ("two_sided", "unbounded", "ours", "ours_clone")):
+    ablation = run / "ablation"
+    ablation_evals = _load_evals(ablation) if (ablation / "eval").is_dir() else {}
+    if any(label in ablation_evals for label in ABLATION_ROWS):
+        # every row of this table from the ablation run: one protocol for the whole table
         ablation_meta = json.loads((ablation / "meta.json").read_text()) if (ablation / "meta.json").is_file() else {}
+        lines += ["", "### Table 2b — the same ablations in a shorter protocol †", "", *header]
+        for label in ABLATION_ROWS:
+            if label in ablation_evals:
+                row = _row(label, ablation_evals[label])[:-1]
+                lines.append(row.replace("| ", "| † ", 1) + f"| {PAPER_TABLE2.get(label, '—')} |")
         lines += [
             "",
-            f"† from [ablation/REPORT.md](ablation/REPORT.md), a shorter protocol in which the actor follows the "
-            f"critic, so the reward reaches the policy: {ablation_meta.get('protocol', 'see ablation/meta.json')}.",
+            f"† from [ablation/REPORT.md](ablation/REPORT.md): {ablation_meta.get('protocol', 'see ablation/meta.json')}.",
         ]
     curves = {}
     trains = []

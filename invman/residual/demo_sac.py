@@ -173,10 +173,10 @@ class DemoSAC(SAC):
         return float(clone.detach()), float(objective.detach())
 
     def _train_critic(self, gradient_steps: int, batch_size: int) -> None:
-        """SAC's critic and entropy steps without its own actor step (``rl_actor_scale`` 0).
+        """SAC's critic step without its own actor step (``rl_actor_scale`` 0) or entropy tuning.
 
         The critic still learns the soft Q of the derived reward for the current (cloned) policy, as
-        in ``SAC.train``; the actor loss, whose step would have a zero rate, is not computed (its pass
+        in ``SAC.train`` with the entropy coefficient held at its start; the actor loss, whose step would have a zero rate, is not computed (its pass
         through both critics and its backward pass). With ``her.py``: 156 s -> 110 s for a 6 000-step run.
         With ``q_weight`` > 0 the actor's combined step (``_actor_step``) follows each critic step.
         """
@@ -185,23 +185,15 @@ class DemoSAC(SAC):
         from stable_baselines3.common.utils import polyak_update
 
         self.policy.set_training_mode(True)
-        optimizers = [self.critic.optimizer] + ([self.ent_coef_optimizer] if self.ent_coef_optimizer else [])
-        self._update_learning_rate(optimizers)
-        critic_losses, ent_coefs, clone_losses, objectives = [], [], [], []
+        self._update_learning_rate([self.critic.optimizer])
+        critic_losses, clone_losses, objectives = [], [], []
+        # no entropy tuning: no step on this path trains the spread, so it stays below SAC's target
+        # entropy and the tuning raises log(alpha) by about the learning rate every step (0.05 -> 61 000 in
+        # 50k steps, critic loss 2.7e12: the soft Q became the entropy bonus's, measured); alpha is held
+        # at its start instead
+        ent_coef = th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
         for gradient_step in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
-            if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
-                ent_coef = th.exp(self.log_ent_coef.detach())
-                with th.no_grad():
-                    _, log_prob = self.actor.action_log_prob(data.observations)
-                assert isinstance(self.target_entropy, float)
-                ent_coef_loss = -(self.log_ent_coef * (log_prob.reshape(-1, 1) + self.target_entropy)).mean()
-                self.ent_coef_optimizer.zero_grad()
-                ent_coef_loss.backward()
-                self.ent_coef_optimizer.step()
-            else:
-                ent_coef = self.ent_coef_tensor
-            ent_coefs.append(ent_coef.item())
             with th.no_grad():
                 next_actions, next_log_prob = self.actor.action_log_prob(data.next_observations)
                 next_q = th.min(
@@ -224,7 +216,7 @@ class DemoSAC(SAC):
                 polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/ent_coef", float(np.mean(ent_coefs)))
+        self.logger.record("train/ent_coef", float(ent_coef))
         self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
         if objectives:
             self.logger.record("train/bc_loss", float(np.mean(clone_losses)))

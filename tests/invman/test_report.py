@@ -78,20 +78,24 @@ def test_task_without_residual_section(pushcube):
         evaluate(bare, "prefix", range(0, 2))
 
 
-def test_table2_from_an_ablation_folder(tmp_path):
+def test_table2_and_the_short_protocol_table(tmp_path):
     (tmp_path / "eval").mkdir()
     (tmp_path / "eval" / "ours-seed0.json").write_text(json.dumps(_eval("ours", 1.0, [1.0, 1.0])))
-    (tmp_path / "eval" / "two_sided-seed0.json").write_text(json.dumps(_eval("ours", 1.0, [1.0, 1.0])))
+    (tmp_path / "eval" / "two_sided-seed0.json").write_text(json.dumps(_eval("ours", 0.9, [1.0, 3.0])))
     ablation = tmp_path / "ablation" / "eval"
     ablation.mkdir(parents=True)
     (ablation / "two_sided-seed0.json").write_text(json.dumps(_eval("ours", 0.1, [30.0, 10.0])))
     (ablation / "ours-seed0.json").write_text(json.dumps(_eval("ours", 0.5, [2.0, 4.0])))
     (tmp_path / "ablation" / "meta.json").write_text(json.dumps({"protocol": "6000 env steps"}))
     report = write_report(tmp_path).read_text()
-    table2 = report[report.index("## Table 2") :]
-    assert "| † Fences with tanh (two-sided) | 20.00 ± 1.00 | 10.0 % |" in table2
-    assert "| † **Symbolic + learned residual (ours)** | 3.00 ± 1.00 | 50.0 % |" in table2  # the same protocol
-    assert "Unbounded margin (no tanh)" not in table2  # not in the ablation run: no row
-    assert "6000 env steps" in table2
+    table2 = report[report.index("## Table 2") : report.index("### Table 2b")]
+    table2b = report[report.index("### Table 2b") : report.index("## Figures")]
+    assert "| Fences with tanh (two-sided) | 2.00 ± 1.00 | 90.0 % |" in table2  # trained like ours: RUN/eval
+    assert "| Unbounded margin (no tanh) | not trained with this configuration" in table2
+    assert "| **Symbolic + learned residual (ours)** | 1.00 ± 1.00 | 100.0 % |" in table2
+    assert "| † Fences with tanh (two-sided) | 20.00 ± 1.00 | 10.0 % |" in table2b
+    assert "| † **Symbolic + learned residual (ours)** | 3.00 ± 1.00 | 50.0 % |" in table2b  # the same protocol
+    assert "Unbounded margin (no tanh)" not in table2b  # not in the ablation run: no row
+    assert "6000 env steps" in table2b
     assert "Protocol: 6000 env steps." in write_report(tmp_path / "ablation").read_text()
     assert "| **Symbolic + learned residual (ours)** | 1.00 ± 1.00 | 100.0 % |" in report  # Table 1 unchanged

@@ -1,4 +1,5 @@
-"""DemoSAC's critic-only step is SAC's step with the actor's rate at zero, minus the wasted actor pass;
+"""DemoSAC's critic-only step is SAC's step with the actor's rate at zero and alpha held, minus the
+wasted actor pass;
 its combined actor step (cloning + normalised SAC objective) does not depend on the reward's scale."""
 
 import copy
@@ -24,8 +25,17 @@ def _trained(critic_only: bool) -> DemoSAC:
         rl_actor_scale=0.0,
         policy_kwargs={"net_arch": [32, 32]},
     )
-    if not critic_only:  # SAC's own step; its actor step then runs at a zero rate
+    if critic_only:  # SAC draws the actor loss's actions first: the same draw, unused, keeps the streams aligned
+
+        def train(gradient_steps: int, batch_size: int = 64) -> None:
+            th.randn(batch_size, 1)
+            DemoSAC.train(model, gradient_steps, batch_size)
+
+        model.train = train  # type: ignore[method-assign]
+    else:  # SAC's own step; its actor step then runs at a zero rate, its alpha held
         model.train = lambda gradient_steps, batch_size=64: SAC.train(model, gradient_steps, batch_size)  # type: ignore[method-assign]
+        model.ent_coef_optimizer = None
+        model.ent_coef_tensor = th.exp(model.log_ent_coef.detach())
     model.learn(150)
     return model
 
@@ -36,7 +46,7 @@ def test_critic_only_step_matches_sac_with_a_frozen_actor():
         a, b = getattr(ours, name).state_dict(), getattr(sacs, name).state_dict()
         for key in a:
             np.testing.assert_allclose(a[key].numpy(), b[key].numpy(), rtol=1e-5, atol=1e-6, err_msg=f"{name}.{key}")
-    assert float(ours.log_ent_coef) == float(sacs.log_ent_coef) != 0.0  # the entropy coefficient was tuned alike
+    assert float(ours.log_ent_coef) == float(sacs.log_ent_coef) == 0.0  # alpha held at its start (1)
     assert ours._n_updates == sacs._n_updates == 100
 
 
