@@ -21,6 +21,7 @@ import numpy as np
 from invman.atomic import write_text
 from invman.errors import ConfigError
 from invman.evaluation.figures import distance_histogram_png, learning_curve_png, reward_shape_png
+from invman.evaluation.training_logs import training_diagnostics
 
 PAPER_TABLE1 = {"prefix": ("16.6 ± 6.6", "10 %"), "random": ("18.8 ± 17.2", "50 %"), "ours": ("1.4 ± 3.2", "90 %")}
 PAPER_TABLE2 = {"two_sided": "10 %", "unbounded": "0 %", "ours": "90 %"}
@@ -148,15 +149,21 @@ def write_report(run: str | Path) -> Path:
             "",
             "## Training runs",
             "",
-            "| run | steps | wall (s) | first 90 % (steps) | first 98 % (steps) | final periodic eval |",
-            "|---|---|---|---|---|---|",
+            "| run | steps | wall (s) | first 90 % (steps) | first 98 % (steps) | final periodic eval "
+            "| critic loss: last (max) | entropy coef.: last |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         for name, s in trains:
             final = s.get("final_eval") or {}
+            logged = training_diagnostics(run / "train" / name) or {}
+            critic, alpha = logged.get("critic_loss"), logged.get("ent_coef")
+            critic_cell = f"{critic['last']:.3g} ({critic['max']:.3g})" if critic else "not logged"
+            alpha_cell = f"{alpha['last']:.3g}" if alpha else "not logged"
             lines.append(
                 f"| {name} | {s['steps']} | {s['wall_s']} | {_first(curves.get(name, []), 0.9)} | "
                 f"{_first(curves.get(name, []), 0.98)} | "
-                f"{100 * final.get('success', float('nan')):.0f} %, {final.get('distance_mm', float('nan')):.1f} mm |"
+                f"{100 * final.get('success', float('nan')):.0f} %, {final.get('distance_mm', float('nan')):.1f} mm | "
+                f"{critic_cell} | {alpha_cell} |"
             )
     reward_shape_png(0.02, figures / "reward_shape.png")
     lines += ["", "## Figures", "", "![reward shape](figures/reward_shape.png)"]

@@ -1,4 +1,5 @@
 import json
+import shutil
 
 import pytest
 
@@ -99,3 +100,23 @@ def test_table2_and_the_short_protocol_table(tmp_path):
     assert "6000 env steps" in table2b
     assert "Protocol: 6000 env steps." in write_report(tmp_path / "ablation").read_text()
     assert "| **Symbolic + learned residual (ours)** | 1.00 ± 1.00 | 100.0 % |" in report  # Table 1 unchanged
+
+
+def test_training_runs_show_what_tensorboard_logged(tmp_path):
+    from torch.utils.tensorboard import SummaryWriter
+
+    (tmp_path / "eval").mkdir()
+    (tmp_path / "eval" / "ours-seed0.json").write_text(json.dumps(_eval("ours", 1.0, [1.0, 1.0])))
+    train = tmp_path / "train" / "unbounded-seed0"
+    train.mkdir(parents=True)
+    (train / "train.json").write_text(json.dumps({"steps": 100, "wall_s": 5, "final_eval": {}}))
+    writer = SummaryWriter(str(train / "tb" / "sac_1"))
+    for step, (loss, alpha) in enumerate([(2.0, 0.05), (900.0, 0.05), (40.0, 0.05)]):
+        writer.add_scalar("train/critic_loss", loss, step)
+        writer.add_scalar("train/ent_coef", alpha, step)
+    writer.close()
+    assert "| 40 (900) | 0.05 |" in write_report(tmp_path).read_text()  # last (largest) critic loss
+    shutil.rmtree(train / "tb")  # not committed: the cached figures stand in
+    assert "| 40 (900) | 0.05 |" in write_report(tmp_path).read_text()
+    (train / "diagnostics.json").unlink()
+    assert "| not logged | not logged |" in write_report(tmp_path).read_text()
