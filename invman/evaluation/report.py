@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 import platform
-from collections import defaultdict
+from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +68,14 @@ def _row(label: str, runs: list[dict[str, Any]]) -> str:
     return f"| {NAMES.get(label, label)} | {distance} | {success} | {fences} | {n} |"
 
 
+def _failing(runs: list[dict[str, Any]]) -> str:
+    """How many episodes (of all seeds' evaluations) end with each literal of I(o) failing, most first."""
+    counts: Counter[str] = Counter(name for r in runs for e in r.get("episodes", []) for name in e.get("failing", []))
+    if not counts:
+        return "none" if any(r.get("episodes") for r in runs) else "not recorded"
+    return ", ".join(f"{name} {count}" for name, count in counts.most_common())
+
+
 def _first(curve: list[dict[str, Any]], level: float) -> str:
     """The env steps (and wall seconds, where the curve has them) of the first evaluation at ``level``."""
     point = next((c for c in curve if c["success"] >= level), None)
@@ -111,16 +119,18 @@ def write_report(run: str | Path) -> Path:
             paper = PAPER_TABLE1.get(label, (missing.get(label, "—"), "—"))
             lines.append(_row(label, evals[label])[:-1] + f"| {paper[0]} | {paper[1]} |")
     header = [
-        "| Reward | Distance (mm) | Success @ 1 cm | Fence violations | episodes | paper: success |",
-        "|---|---|---|---|---|---|",
+        "| Reward | Distance (mm) | Success @ 1 cm | Fence violations | episodes | paper: success | failing at the end (episodes) |",
+        "|---|---|---|---|---|---|---|",
     ]
     lines += ["", "## Table 2 — reward ablations, each trained like ours", "", *header]
     for label in ABLATION_ROWS:
         if label in evals:
-            lines.append(_row(label, evals[label])[:-1] + f"| {PAPER_TABLE2.get(label, '—')} |")
+            lines.append(
+                _row(label, evals[label])[:-1] + f"| {PAPER_TABLE2.get(label, '—')} | {_failing(evals[label])} |"
+            )
         elif label in PAPER_TABLE2:
             lines.append(
-                f"| {NAMES.get(label, label)} | not trained with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} |"
+                f"| {NAMES.get(label, label)} | not trained with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} | |"
             )
     ablation = run / "ablation"
     ablation_evals = _load_evals(ablation) if (ablation / "eval").is_dir() else {}
@@ -131,7 +141,10 @@ def write_report(run: str | Path) -> Path:
         for label in ABLATION_ROWS:
             if label in ablation_evals:
                 row = _row(label, ablation_evals[label])[:-1]
-                lines.append(row.replace("| ", "| † ", 1) + f"| {PAPER_TABLE2.get(label, '—')} |")
+                lines.append(
+                    row.replace("| ", "| † ", 1)
+                    + f"| {PAPER_TABLE2.get(label, '—')} | {_failing(ablation_evals[label])} |"
+                )
         lines += [
             "",
             f"† from [ablation/REPORT.md](ablation/REPORT.md): {ablation_meta.get('protocol', 'see ablation/meta.json')}.",

@@ -8,7 +8,8 @@ from invman.errors import ConfigError
 from invman.evaluation.report import write_report
 
 
-def _eval(method, success, distances):
+def _eval(method, success, distances, failing=None):
+    episodes = [{"distance_mm": d, "failing": failing[i] if failing else []} for i, d in enumerate(distances)]
     return {
         "method": method,
         "n": len(distances),
@@ -17,7 +18,7 @@ def _eval(method, success, distances):
         "success_at_1cm": success,
         "fence_violations": 0.0,
         "wall_s": 1.0,
-        "episodes": [{"distance_mm": d} for d in distances],
+        "episodes": episodes,
     }
 
 
@@ -82,7 +83,9 @@ def test_task_without_residual_section(pushcube):
 def test_table2_and_the_short_protocol_table(tmp_path):
     (tmp_path / "eval").mkdir()
     (tmp_path / "eval" / "ours-seed0.json").write_text(json.dumps(_eval("ours", 1.0, [1.0, 1.0])))
-    (tmp_path / "eval" / "two_sided-seed0.json").write_text(json.dumps(_eval("ours", 0.9, [1.0, 3.0])))
+    (tmp_path / "eval" / "two_sided-seed0.json").write_text(
+        json.dumps(_eval("ours", 0.9, [1.0, 3.0], failing=[[], ["at_pose(cube,src)", "holding(cube)"]]))
+    )
     ablation = tmp_path / "ablation" / "eval"
     ablation.mkdir(parents=True)
     (ablation / "two_sided-seed0.json").write_text(json.dumps(_eval("ours", 0.1, [30.0, 10.0])))
@@ -92,6 +95,7 @@ def test_table2_and_the_short_protocol_table(tmp_path):
     table2 = report[report.index("## Table 2") : report.index("### Table 2b")]
     table2b = report[report.index("### Table 2b") : report.index("## Figures")]
     assert "| Fences with tanh (two-sided) | 2.00 ± 1.00 | 90.0 % |" in table2  # trained like ours: RUN/eval
+    assert "| 10 % | at_pose(cube,src) 1, holding(cube) 1 |" in table2  # what failed, counted over episodes
     assert "| Unbounded margin (no tanh) | not trained with this configuration" in table2
     assert "| **Symbolic + learned residual (ours)** | 1.00 ± 1.00 | 100.0 % |" in table2
     assert "| † Fences with tanh (two-sided) | 20.00 ± 1.00 | 10.0 % |" in table2b
