@@ -1,0 +1,84 @@
+"""Do a training run's Q values stay inside what its rewards allow? The paper's "values diverge", measured.
+
+For each training run folder (``invman train --out DIR``; it needs ``DIR/checkpoint/``, the last
+checkpoint with its replay buffer), samples transitions from the replay buffer and prints the critic's
+Q(s, a) against the returns the stored rewards allow: with per-step rewards in [r_min, r_max] and the
+entropy term at most alpha x max log pi, every discounted return lies in [r_min - alpha max log pi,
+r_max] / (1 - gamma). The share of samples outside it is the divergence.
+
+    python bench/bench_critic_values.py results/train/ours-seed0 results/train/unbounded-seed0 ...
+"""
+
+from __future__ import annotations
+
+import argparse
+import pickle
+from pathlib import Path
+
+import numpy as np
+
+
+def critic_values(run: Path, samples: int, seed: int) -> dict[str, float]:
+    """Q of the stored actions on ``samples`` replay transitions, and the range the rewards allow."""
+    import torch as th
+
+    from invman.residual.demo_sac import DemoSAC
+
+    checkpoint = run / "checkpoint"
+    if not (checkpoint / "model.zip").is_file() or not (checkpoint / "replay_buffer.pkl").is_file():
+        raise SystemExit(f"error: {run} has no checkpoint/model.zip and replay_buffer.pkl; give a training run folder")
+    # the HER buffer class needs an env to be built; the stored buffer is read on its own below
+    model = DemoSAC.load(
+        checkpoint / "model.zip", device="cpu", custom_objects={"replay_buffer_class": None, "replay_buffer_kwargs": {}}
+    )
+    with open(checkpoint / "replay_buffer.pkl", "rb") as handle:
+        buffer = pickle.load(handle)
+    stored = buffer.buffer_size if buffer.full else buffer.pos
+    index = np.random.default_rng(seed).integers(0, stored, samples)
+    observations = {k: th.as_tensor(v[index, 0]) for k, v in buffer.observations.items()}
+    actions = th.as_tensor(buffer.actions[index, 0])
+    with th.no_grad():
+        q = th.min(th.cat(model.critic(observations, actions), dim=1), dim=1).values.numpy()
+        _, log_prob = model.actor.action_log_prob(observations)
+    rewards = buffer.rewards[:stored, 0]
+    alpha = float(th.exp(model.log_ent_coef.detach())) if model.log_ent_coef is not None else float(model.ent_coef)
+    low = (rewards.min() - alpha * max(0.0, float(log_prob.max()))) / (1 - model.gamma)
+    high = rewards.max() / (1 - model.gamma)
+    return {
+        "reward_min": float(rewards.min()),
+        "reward_max": float(rewards.max()),
+        "alpha": alpha,
+        "bound_low": float(low),
+        "bound_high": float(high),
+        "q_min": float(q.min()),
+        "q_p1": float(np.percentile(q, 1)),
+        "q_median": float(np.median(q)),
+        "q_p99": float(np.percentile(q, 99)),
+        "q_max": float(q.max()),
+        "outside": float(np.mean((q < low) | (q > high))),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="+", type=Path)
+    parser.add_argument("--samples", type=int, default=5000)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    print(
+        "| run | reward per step | alpha | returns allowed | Q(s, a): min / 1 % / median / 99 % / max | outside |",
+        "|---|---|---|---|---|---|",
+        sep="\n",
+    )
+    for run in args.runs:
+        v = critic_values(run, args.samples, args.seed)
+        print(
+            f"| {run.name} | {v['reward_min']:.2f} .. {v['reward_max']:.2f} | {v['alpha']:.3g} | "
+            f"{v['bound_low']:.0f} .. {v['bound_high']:.0f} | {v['q_min']:.0f} / {v['q_p1']:.0f} / "
+            f"{v['q_median']:.0f} / {v['q_p99']:.0f} / {v['q_max']:.0f} | {100 * v['outside']:.1f} % |",
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main()
