@@ -14,11 +14,7 @@ from typing import Any
 
 from invman.atomic import write_json
 
-TAGS = {
-    "critic_loss": "train/critic_loss",
-    "ent_coef": "train/ent_coef",
-    "actor_objective": "train/actor_objective",
-}
+TAGS = {"critic_loss": "train/critic_loss", "ent_coef": "train/ent_coef"}
 
 
 def _scalars(tb_dir: Path) -> dict[str, list[tuple[int, float]]]:

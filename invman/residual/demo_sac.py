@@ -176,8 +176,9 @@ class DemoSAC(SAC):
         """SAC's critic step without its own actor step (``rl_actor_scale`` 0) or entropy tuning.
 
         The critic still learns the soft Q of the derived reward for the current (cloned) policy, as
-        in ``SAC.train`` with the entropy coefficient held at its start; the actor loss, whose step would have a zero rate, is not computed (its pass
-        through both critics and its backward pass). With ``her.py``: 156 s -> 110 s for a 6 000-step run.
+        in ``SAC.train`` with the entropy coefficient held at its start; the actor loss, whose step
+        would have a zero rate, is not computed (its pass through both critics and its backward pass).
+        With ``her.py``: 156 s -> 110 s for a 6 000-step run.
         With ``q_weight`` > 0 the actor's combined step (``_actor_step``) follows each critic step.
         """
         import torch as th

@@ -39,7 +39,9 @@ SAC_SETTINGS: dict[str, Any] = {
     "gamma": 0.98,
     "train_freq": 1,
     "gradient_steps": 1,
-    "ent_coef": "auto_0.05",  # start with little entropy: a random 10 cm jump knocks the cube away
+    # start with little entropy: a random 10 cm jump knocks the cube away; tuned only where SAC's own
+    # actor step runs (DemoSAC's critic-only path holds it: nothing there trains the spread)
+    "ent_coef": "auto_0.05",
     "policy_kwargs": {"net_arch": [256, 256]},
 }
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
