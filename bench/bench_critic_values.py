@@ -38,10 +38,10 @@ def critic_values(run: Path, samples: int, seed: int) -> dict[str, float]:
     observations = {k: th.as_tensor(v[index, 0]) for k, v in buffer.observations.items()}
     actions = th.as_tensor(buffer.actions[index, 0])
     with th.no_grad():
-        q = th.min(th.cat(model.critic(observations, actions), dim=1), dim=1).values.numpy()
+        q = model.min_q(observations, actions).numpy()
         _, log_prob = model.actor.action_log_prob(observations)
     rewards = buffer.rewards[:stored, 0]
-    alpha = float(th.exp(model.log_ent_coef.detach())) if model.log_ent_coef is not None else float(model.ent_coef)
+    alpha = float(model.held_ent_coef())
     low = (rewards.min() - alpha * max(0.0, float(log_prob.max()))) / (1 - model.gamma)
     high = rewards.max() / (1 - model.gamma)
     return {

@@ -76,6 +76,12 @@ def _failing(runs: list[dict[str, Any]]) -> str:
     return ", ".join(f"{name} {count}" for name, count in counts.most_common())
 
 
+def _ablation_row(label: str, runs: list[dict[str, Any]], mark: str = "") -> str:
+    """A Table 2 row: the method's cells, the paper's success and what failed at the end."""
+    row = _row(label, runs)[:-1].replace("| ", f"| {mark}", 1)
+    return row + f"| {PAPER_TABLE2.get(label, '—')} | {_failing(runs)} |"
+
+
 def _first(curve: list[dict[str, Any]], level: float) -> str:
     """The env steps (and wall seconds, where the curve has them) of the first evaluation at ``level``."""
     point = next((c for c in curve if c["success"] >= level), None)
@@ -125,9 +131,7 @@ def write_report(run: str | Path) -> Path:
     lines += ["", "## Table 2 — reward ablations, each trained like ours", "", *header]
     for label in ABLATION_ROWS:
         if label in evals:
-            lines.append(
-                _row(label, evals[label])[:-1] + f"| {PAPER_TABLE2.get(label, '—')} | {_failing(evals[label])} |"
-            )
+            lines.append(_ablation_row(label, evals[label]))
         elif label in PAPER_TABLE2:
             lines.append(
                 f"| {NAMES.get(label, label)} | not trained with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} | |"
@@ -140,11 +144,7 @@ def write_report(run: str | Path) -> Path:
         lines += ["", "### Table 2b — the same ablations in a shorter protocol †", "", *header]
         for label in ABLATION_ROWS:
             if label in ablation_evals:
-                row = _row(label, ablation_evals[label])[:-1]
-                lines.append(
-                    row.replace("| ", "| † ", 1)
-                    + f"| {PAPER_TABLE2.get(label, '—')} | {_failing(ablation_evals[label])} |"
-                )
+                lines.append(_ablation_row(label, ablation_evals[label], mark="† "))
         lines += [
             "",
             f"† from [ablation/REPORT.md](ablation/REPORT.md): {ablation_meta.get('protocol', 'see ablation/meta.json')}.",

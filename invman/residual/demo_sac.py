@@ -141,8 +141,7 @@ class DemoSAC(SAC):
         keep = th.ones(len(index), device=self.device)
         if use_filter:
             with th.no_grad():
-                q_demo = th.min(th.cat(self.critic(obs, demo), dim=1), dim=1).values
-                q_actor = th.min(th.cat(self.critic(obs, mean.detach()), dim=1), dim=1).values
+                q_demo, q_actor = self.min_q(obs, demo), self.min_q(obs, mean.detach())
                 keep = (q_demo > q_actor).float()
         # relative error: a 0.02 miss on a 0.08 fine-positioning action matters as much as 0.25 on a full one
         scale = ((1.0 + ACTION_FLOOR) / (demo.abs() + ACTION_FLOOR)) ** 2
@@ -163,7 +162,7 @@ class DemoSAC(SAC):
 
         clone, _ = self._clone_loss(batch_size, self.bc_weight, self.bc_filter)
         pre_tanh, _, _ = self.actor.get_action_dist_params(observations)
-        q = th.min(th.cat(self.critic(observations, th.tanh(pre_tanh)), dim=1), dim=1, keepdim=True)[0]
+        q = self.min_q(observations, th.tanh(pre_tanh))
         objective = -q.mean() / q.abs().mean().detach().clamp(min=1e-6)
         loss = clone + self.q_weight * objective
         optimizer = self._clone_optimizer()
@@ -171,6 +170,18 @@ class DemoSAC(SAC):
         loss.backward()
         optimizer.step()
         return float(clone.detach()), float(objective.detach())
+
+    def min_q(self, observations: Any, actions: Any) -> Any:
+        """The smaller of the twin critics' Q values per row: SAC's pessimistic estimate."""
+        import torch as th
+
+        return th.min(th.cat(self.critic(observations, actions), dim=1), dim=1).values
+
+    def held_ent_coef(self) -> Any:
+        """The entropy coefficient of the critic-only path: its start value, never tuned there."""
+        import torch as th
+
+        return th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
 
     def _train_critic(self, gradient_steps: int, batch_size: int) -> None:
         """SAC's critic step without its own actor step (``rl_actor_scale`` 0) or entropy tuning.
@@ -192,7 +203,7 @@ class DemoSAC(SAC):
         # entropy and the tuning raises log(alpha) by about the learning rate every step (0.05 -> 61 000 in
         # 50k steps, critic loss 2.7e12: the soft Q became the entropy bonus's, measured); alpha is held
         # at its start instead
-        ent_coef = th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
+        ent_coef = self.held_ent_coef()
         for gradient_step in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
             with th.no_grad():
