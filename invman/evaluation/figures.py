@@ -20,32 +20,47 @@ def _pyplot() -> Any:
     return plt
 
 
+def method_of(run: str) -> str:
+    """The method a run folder belongs to: ``LABEL-seedK`` -> ``LABEL`` (other names stay as they are)."""
+    head, sep, seed = run.rpartition("-seed")
+    return head if sep and seed.isdigit() else run
+
+
+def _seed_band(curves: Sequence[Sequence[Mapping[str, float]]], key: str) -> tuple[list[int], Any, Any, Any]:
+    """Steps every run reached, and the mean, min and max of ``key`` (in %) across the runs there."""
+    steps = sorted(set.intersection(*({int(c["steps"]) for c in curve if c.get(key) is not None} for curve in curves)))
+    values = np.array(
+        [[100 * next(c[key] for c in curve if int(c["steps"]) == s) for s in steps] for curve in curves], dtype=float
+    )
+    return steps, values.mean(axis=0), values.min(axis=0), values.max(axis=0)
+
+
 def learning_curve_png(curves: Mapping[str, Sequence[Mapping[str, float]]], path: str | Path) -> Path:
-    """Success rate against env steps: periodic evaluation at the real handoff (solid) and the last 50
-    training episodes, which start where the curriculum puts them (dotted)."""
+    """Success rate against env steps, one colour per method (runs ``LABEL-seedK`` grouped): the mean over
+    training seeds with their min-max band, periodic evaluation at the real handoff (solid) and the last
+    50 training episodes, which start where the curriculum puts them (dotted)."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6 + 2.5 * (len(curves) > 4), 3.6), dpi=120)
-    for label, curve in curves.items():
+    methods: dict[str, list[Sequence[Mapping[str, float]]]] = {}
+    for run, curve in curves.items():
         if curve:
-            (line,) = ax.plot(
-                [c["steps"] for c in curve], [100 * c["success"] for c in curve], marker="o", ms=3, label=label
-            )
-            training = [(c["steps"], c["train_success"]) for c in curve if c.get("train_success") is not None]
-            if training:
-                steps, success = zip(*training, strict=True)
-                ax.plot(
-                    steps,
-                    [100 * v for v in success],
-                    ls=":",
-                    color=line.get_color(),
-                    label=f"{label}: training episodes",
-                )
+            methods.setdefault(method_of(run), []).append(curve)
+    fig, ax = plt.subplots(figsize=(6 + 2.5 * (len(methods) > 4), 3.6), dpi=120)
+    for method, runs in methods.items():
+        steps, mean, low, high = _seed_band(runs, "success")
+        label = f"{method} ({len(runs)} seeds)" if len(runs) > 1 else method
+        (line,) = ax.plot(steps, mean, marker="o", ms=3, label=label)
+        if len(runs) > 1:
+            ax.fill_between(steps, low, high, color=line.get_color(), alpha=0.15, lw=0)
+        if any(c.get("train_success") is not None for curve in runs for c in curve):
+            train_steps, train_mean, _, _ = _seed_band(runs, "train_success")
+            ax.plot(train_steps, train_mean, ls=":", color=line.get_color())
+    ax.plot([], [], ls=":", color="black", label="dotted: training episodes")
     ax.axhline(98, color="grey", ls="--", lw=0.8)
     ax.set_xlabel("env steps")
     ax.set_ylabel("success @ 1 cm (%)")
     ax.set_ylim(-2, 102)
     ax.grid(alpha=0.3)
-    if len(curves) > 4:  # many runs: the legend beside the axes, not over the curves
+    if len(methods) > 4:  # many methods: the legend beside the axes, not over the curves
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
     else:
         ax.legend(loc="lower right", fontsize=8)

@@ -1,0 +1,26 @@
+import numpy as np
+
+from invman.evaluation.figures import _seed_band, learning_curve_png, method_of
+
+
+def test_runs_group_by_method():
+    assert method_of("ours-seed2") == "ours"
+    assert method_of("rl_only_clone-seed10") == "rl_only_clone"
+    assert method_of("ours") == "ours"
+    assert method_of("ours-seedx") == "ours-seedx"  # not a seed suffix: the name stays
+
+
+def test_seed_band_on_the_steps_every_run_reached():
+    short = [{"steps": 10, "success": 0.5}, {"steps": 20, "success": 1.0}]
+    long = [*short[:1], {"steps": 20, "success": 0.0}, {"steps": 30, "success": 1.0}]
+    steps, mean, low, high = _seed_band([short, long], "success")
+    assert steps == [10, 20]  # step 30 only one run reached
+    np.testing.assert_allclose(mean, [50.0, 50.0])
+    np.testing.assert_allclose(low, [50.0, 0.0])
+    np.testing.assert_allclose(high, [50.0, 100.0])
+
+
+def test_learning_curves_of_several_seeds(tmp_path):
+    curve = [{"steps": s, "success": 0.1 * k, "train_success": 0.05 * k} for k, s in enumerate((10, 20, 30))]
+    path = learning_curve_png({"ours-seed0": curve, "ours-seed1": curve[:2], "prefix": curve}, tmp_path / "c.png")
+    assert path.stat().st_size > 1000
