@@ -90,18 +90,39 @@ def reward_shape_png(scale: float, path: str | Path) -> Path:
     return written
 
 
+def distance_shares(values: Sequence[float] | np.ndarray, bins: Any) -> Any:
+    """Per cent of ``values`` in each bin, those outside the bins counted in the first or last."""
+    return 100 * np.histogram(np.clip(values, bins[0], bins[-1]), bins=bins)[0] / len(values)
+
+
 def distance_histogram_png(distances: Mapping[str, Sequence[float]], path: str | Path) -> Path:
-    """Final distance to src per method."""
+    """Final distance to src, one panel per method (share of its episodes, log-spaced bins from 0.1 mm
+    to 1 m so that sub-millimetre restores and cubes knocked away both show; the ends collect the rest)."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6, 3.6), dpi=120)
-    top = max((max(v) for v in distances.values() if len(v)), default=30.0)
-    bins = np.linspace(0, min(top, 60.0), 40)
-    for label, values in distances.items():
-        ax.hist(np.clip(values, 0, bins[-1]), bins=bins, alpha=0.5, label=label)
-    ax.axvline(10, color="grey", ls="--", lw=0.8)
-    ax.set_xlabel("final distance to src (mm; 10 mm = success)")
-    ax.set_ylabel("episodes")
-    ax.legend(fontsize=8)
+    methods = [(label, np.asarray(values, dtype=float)) for label, values in distances.items() if len(values)]
+    bins = np.logspace(-1, 3, 41)
+    shares = [distance_shares(v, bins) for _, v in methods]
+    top = 10 * np.ceil(max(s.max() for s in shares) / 10)
+    fig, axes = plt.subplots(
+        len(methods), 1, figsize=(6, 0.9 + 0.75 * len(methods)), dpi=120, sharex=True, squeeze=False
+    )
+    for ax, (label, values), share in zip(axes[:, 0], methods, shares, strict=True):
+        ax.stairs(share, bins, fill=True, color="tab:blue")
+        ax.axvline(10, color="grey", ls="--", lw=0.8)
+        ax.set_xscale("log")
+        ax.set_ylim(0, top)
+        ax.set_yticks([0, top])
+        ax.tick_params(labelsize=7)
+        ax.text(
+            1.01,
+            0.5,
+            f"{label}\nn={len(values)}, median {np.median(values):.3g} mm",
+            transform=ax.transAxes,
+            fontsize=7,
+            va="center",
+        )
+    axes[len(methods) // 2, 0].set_ylabel("% of episodes", fontsize=8)
+    axes[-1, 0].set_xlabel("final distance to src (mm, log; dashed: 10 mm = success)", fontsize=8)
     fig.tight_layout()
     written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
     plt.close(fig)

@@ -1,6 +1,6 @@
 import numpy as np
 
-from invman.evaluation.figures import _seed_band, learning_curve_png, method_of
+from invman.evaluation.figures import _seed_band, distance_histogram_png, distance_shares, learning_curve_png, method_of
 
 
 def test_runs_group_by_method():
@@ -23,4 +23,16 @@ def test_seed_band_on_the_steps_every_run_reached():
 def test_learning_curves_of_several_seeds(tmp_path):
     curve = [{"steps": s, "success": 0.1 * k, "train_success": 0.05 * k} for k, s in enumerate((10, 20, 30))]
     path = learning_curve_png({"ours-seed0": curve, "ours-seed1": curve[:2], "prefix": curve}, tmp_path / "c.png")
+    assert path.stat().st_size > 1000
+
+
+def test_distance_shares_keep_every_episode():
+    bins = np.logspace(-1, 3, 41)
+    shares = distance_shares([0.01, 0.5, 4600.0, 2.0], bins)  # a cube knocked 4.6 m away still counts
+    assert shares.sum() == 100.0
+    assert shares[0] == 25.0 and shares[-1] == 25.0
+
+
+def test_distance_histogram_png(tmp_path):
+    path = distance_histogram_png({"ours": [0.5, 0.7], "prefix": [15.0], "empty": []}, tmp_path / "d.png")
     assert path.stat().st_size > 1000
