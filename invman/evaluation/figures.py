@@ -100,6 +100,8 @@ def distance_histogram_png(distances: Mapping[str, Sequence[float]], path: str |
     to 1 m so that sub-millimetre restores and cubes knocked away both show; the ends collect the rest)."""
     plt = _pyplot()
     methods = [(label, np.asarray(values, dtype=float)) for label, values in distances.items() if len(values)]
+    if not methods:
+        raise ValueError(f"no final distances to plot: every method's list is empty ({sorted(distances)})")
     bins = np.logspace(-1, 3, 41)
     shares = [distance_shares(v, bins) for _, v in methods]
     top = 10 * np.ceil(max(s.max() for s in shares) / 10)

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from invman.evaluation.figures import _seed_band, distance_histogram_png, distance_shares, learning_curve_png, method_of
 
@@ -36,3 +37,8 @@ def test_distance_shares_keep_every_episode():
 def test_distance_histogram_png(tmp_path):
     path = distance_histogram_png({"ours": [0.5, 0.7], "prefix": [15.0], "empty": []}, tmp_path / "d.png")
     assert path.stat().st_size > 1000
+
+
+def test_distance_histogram_needs_a_distance(tmp_path):
+    with pytest.raises(ValueError, match="every method's list is empty"):
+        distance_histogram_png({"ours": []}, tmp_path / "d.png")
