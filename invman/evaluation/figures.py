@@ -28,10 +28,9 @@ def method_of(run: str) -> str:
 
 def _seed_band(curves: Sequence[Sequence[Mapping[str, float]]], key: str) -> tuple[list[int], Any, Any, Any]:
     """Steps every run reached, and the mean, min and max of ``key`` (in %) across the runs there."""
-    steps = sorted(set.intersection(*({int(c["steps"]) for c in curve if c.get(key) is not None} for curve in curves)))
-    values = np.array(
-        [[100 * next(c[key] for c in curve if int(c["steps"]) == s) for s in steps] for curve in curves], dtype=float
-    )
+    by_step = [{int(c["steps"]): 100 * c[key] for c in curve if c.get(key) is not None} for curve in curves]
+    steps = sorted(set.intersection(*(set(run) for run in by_step)))
+    values = np.array([[run[s] for s in steps] for run in by_step], dtype=float)
     return steps, values.mean(axis=0), values.min(axis=0), values.max(axis=0)
 
 
