@@ -32,7 +32,7 @@ bench: setup
 	$(PY) bench/bench_reward_reach.py --q-weight 0
 	$(PY) bench/bench_reward_reach.py --q-weight 1
 	$(PY) bench/reproduce.py --run results --train-seeds 0:3 --eval-seeds 0:100 --steps 50000
-	$(PY) bench/bench_ablation.py --run results/ablation --train-seeds 0:3 --eval-seeds 0:100
+	$(PY) bench/bench_ablation.py --run results/ablation --train-seeds 0:6 --eval-seeds 0:100
 	$(PY) bench/bench_critic_values.py $(foreach m,ours rl_only two_sided unbounded,$(foreach k,0 1 2,results/train/$(m)-seed$(k)))
 	$(VENV)/bin/invman report results
 
