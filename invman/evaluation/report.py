@@ -20,7 +20,7 @@ import numpy as np
 
 from invman.atomic import write_text
 from invman.errors import ConfigError
-from invman.evaluation.figures import distance_histogram_png, learning_curve_png, reward_shape_png
+from invman.evaluation.figures import distance_histogram_png, learning_curve_png, method_of, reward_shape_png
 from invman.evaluation.training_logs import training_diagnostics
 
 PAPER_TABLE1 = {"prefix": ("16.6 ± 6.6", "10 %"), "random": ("18.8 ± 17.2", "50 %"), "ours": ("1.4 ± 3.2", "90 %")}
@@ -45,7 +45,7 @@ def _load_evals(run: Path) -> dict[str, list[dict[str, Any]]]:
     grouped: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for path in sorted((run / "eval").glob("*.json")):
         data = json.loads(path.read_text())
-        grouped[path.stem.split("-seed")[0]].append(data)
+        grouped[method_of(path.stem)].append(data)
     return grouped
 
 
