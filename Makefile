@@ -3,8 +3,9 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+TASK ?= pushcube
 
-.PHONY: setup test test-fast demo bench train report lint type clean
+.PHONY: setup test test-fast demo bench reproduce train report lint clean
 
 setup: $(STAMP)
 
@@ -16,23 +17,35 @@ $(STAMP): pyproject.toml scripts/setup_vulkan.sh
 	bash scripts/setup_vulkan.sh $(PY)
 	touch $(STAMP)
 
-test: setup
+# ruff, mypy and the layer contract (import-linter, pyproject.toml [tool.importlinter])
+lint: setup
+	$(VENV)/bin/ruff check invman grounding tests bench
+	$(VENV)/bin/ruff format --check invman grounding tests bench
+	$(VENV)/bin/mypy
+	$(VENV)/bin/lint-imports
+
+test: lint
 	$(PY) -m pytest -q
 
 test-fast: setup
 	$(PY) -m pytest -q -m "not sim"
 
 demo: setup
-	bash scripts/demo.sh
+	bash scripts/demo.sh $(TASK)
 
+# minutes: the micro-benchmarks, each printing its figures
 bench: setup
 	$(PY) bench/bench_primitives.py --seeds 0:100
-	$(PY) bench/bench_prefix.py --seeds 0:100
+	$(PY) bench/bench_prefix.py --task $(TASK) --seeds 0:100
 	$(PY) bench/bench_planners.py
-	$(PY) bench/bench_reward_reach.py --q-weight 0
-	$(PY) bench/bench_reward_reach.py --q-weight 1
-	$(PY) bench/reproduce.py --run results --train-seeds 0:3 --eval-seeds 0:100 --steps 50000
-	$(PY) bench/bench_ablation.py --run results/ablation --train-seeds 0:6 --eval-seeds 0:100
+
+# hours: every trained row of the report (3 training seeds x every trained method, 50k steps each),
+# the short-protocol reward ablations, whether the reward reaches the policy, then the report
+reproduce: setup
+	$(PY) bench/reproduce.py --task $(TASK) --run results --train-seeds 0:3 --eval-seeds 0:100 --steps 50000
+	$(PY) bench/bench_ablation.py --task $(TASK) --run results/ablation --train-seeds 0:6 --eval-seeds 0:100
+	$(PY) bench/bench_reward_reach.py --task $(TASK) --q-weight 0
+	$(PY) bench/bench_reward_reach.py --task $(TASK) --q-weight 1
 	$(PY) bench/bench_critic_values.py $(foreach m,ours rl_only two_sided unbounded,$(foreach k,0 1 2,results/train/$(m)-seed$(k)))
 	$(VENV)/bin/invman report results
 
@@ -44,12 +57,6 @@ train: setup
 
 report: setup
 	$(VENV)/bin/invman report results
-
-lint: setup
-	$(VENV)/bin/ruff check invman grounding tests bench
-
-type: setup
-	$(VENV)/bin/mypy
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

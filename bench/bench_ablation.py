@@ -19,14 +19,14 @@ import shutil
 import time
 from pathlib import Path
 
-from bench_reward_reach import shortened
+from bench_reward_reach import short_protocol
 
 from invman.atomic import write_json
 from invman.config import load_task
 from invman.evaluation.methods import evaluate, write_evaluation
 from invman.evaluation.report import write_report
+from invman.options import parse_seeds
 from invman.residual.train import train
-from invman.seeds import parse_seeds
 
 VARIANTS = {
     "ours": ("ours", None),
@@ -38,6 +38,7 @@ VARIANTS = {
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--task", default="pushcube")
     parser.add_argument("--run", default="results/ablation")
     parser.add_argument("--variants", default="ours,two_sided,unbounded,ours_clone")
     parser.add_argument("--train-seeds", default="0:3")
@@ -49,7 +50,7 @@ def main() -> None:
     parser.add_argument("--handoffs", help="a handoffs.pt to reuse (skips making them)")
     parser.add_argument("--no-eval", action="store_true", help="train only")
     args = parser.parse_args()
-    base = load_task("pushcube")
+    base = load_task(args.task)
     run = Path(args.run)
     variants = args.variants.split(",")
     unknown = sorted(set(variants) - set(VARIANTS))
@@ -59,7 +60,8 @@ def main() -> None:
     started = time.monotonic()
     for label in variants:
         reward, weight = VARIANTS[label]
-        config = shortened(base, args.demo_episodes, args.pretrain_steps, args.q_weight if weight is None else weight)
+        overlay = short_protocol(args.demo_episodes, args.pretrain_steps, args.q_weight if weight is None else weight)
+        config = load_task(args.task, overlay=overlay)
         for seed in train_seeds:
             out = run / "train" / f"{label}-seed{seed}"
             if not (out / "policy.zip").is_file():
@@ -67,7 +69,7 @@ def main() -> None:
                 out.mkdir(parents=True, exist_ok=True)
                 if args.handoffs and not (out / "handoffs.pt").is_file():
                     shutil.copy(args.handoffs, out / "handoffs.pt")
-                summary = train(config, args.steps, seed, out, reward=reward, progress=False)
+                summary = train(config, args.steps, seed, out, reward=reward, progress=False, overlay=overlay)
                 print(f"         -> {summary['final_eval']}", flush=True)
             path = run / "eval" / f"{label}-seed{seed}.json"
             if args.no_eval or path.is_file():
@@ -89,7 +91,7 @@ def main() -> None:
             f"demo_q_weight {args.q_weight} (ours_clone: 0), the rest as task.toml"
         ),
         "commands": [
-            f"python bench/bench_ablation.py --run {run} --train-seeds {args.train_seeds} --eval-seeds {args.eval_seeds} "
+            f"python bench/bench_ablation.py --task {args.task} --run {run} --train-seeds {args.train_seeds} --eval-seeds {args.eval_seeds} "
             f"--steps {args.steps} --demo-episodes {args.demo_episodes} --pretrain-steps {args.pretrain_steps} "
             f"--q-weight {args.q_weight}"
         ],

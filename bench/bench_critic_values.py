@@ -22,7 +22,7 @@ def critic_values(run: Path, samples: int, seed: int) -> dict[str, float]:
     """Q of the stored actions on ``samples`` replay transitions, and the range the rewards allow."""
     import torch as th
 
-    from invman.residual.demo_sac import DemoSAC
+    from invman.residual.learner import DemoSAC
 
     checkpoint = run / "checkpoint"
     if not (checkpoint / "model.zip").is_file() or not (checkpoint / "replay_buffer.pkl").is_file():

@@ -10,24 +10,25 @@ import numpy as np
 from tqdm import tqdm
 
 from invman.config import load_task
-from invman.seeds import parse_seeds
-from invman.sim.episode import forward_operator, prefix_summary, run_prefix, target_for
+from invman.options import parse_seeds
+from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
 from invman.sim.world import World
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--task", default="pushcube", help="a task name or folder")
     parser.add_argument("--seeds", default="0:100")
     parser.add_argument("--planner", default="bfs")
     args = parser.parse_args()
-    config = load_task("pushcube")
+    config = load_task(args.task)
     extraction = forward_operator(config)
     target = target_for(config, extraction)
     world = World(config)
     rows, seconds = [], []
     for seed in tqdm(parse_seeds(args.seeds), desc=f"prefix ({args.planner})"):
         started = time.monotonic()
-        rows.append(prefix_summary(config, world, run_prefix(config, world, seed, args.planner, extraction, target)))
+        rows.append(prefix_summary(world, run_prefix(config, world, seed, args.planner, extraction, target)))
         seconds.append(time.monotonic() - started)
     world.close()
     distances = np.asarray([r["final_distance_mm"] for r in rows])

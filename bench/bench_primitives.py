@@ -12,7 +12,7 @@ import numpy as np
 from tqdm import tqdm
 
 from invman.config import load_task
-from invman.seeds import parse_seeds
+from invman.options import parse_seeds
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
 

@@ -11,7 +11,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from grounding.errors import GroundingError
+from grounding.predicates import SceneArrays
 from grounding.scene import POSE_TYPE, ObjectState, RobotState, SceneGraph, Vec3
 
 
@@ -79,3 +82,30 @@ def scene_from_env(
         diameter = 2.0 * pose.radius
         states.append(ObjectState(pose.name, POSE_TYPE, pose.position, size=(diameter, diameter, 0.0)))
     return SceneGraph(objects=tuple(states), robot=robot_state(env), meta=dict(meta or {}))
+
+
+def scene_arrays(
+    env: Any,
+    objects: Sequence[ObjectBinding],
+    pose_positions: Mapping[str, Vec3],
+    pose_radii: Mapping[str, float],
+) -> SceneArrays:
+    """Read the env straight into the arrays margins take, without building a scene graph.
+
+    The residual reward reads the scene every step; this skips the graph's Python objects. Positions
+    are the simulator's float32 values widened to float64, the gripper width their float32 sum.
+    """
+    unwrapped = env.unwrapped
+    positions = {name: np.asarray(p, dtype=np.float64) for name, p in pose_positions.items()}
+    sizes = {name: np.array([2 * radius, 2 * radius, 0.0]) for name, radius in pose_radii.items()}
+    for binding in objects:
+        actor = getattr(unwrapped, binding.actor, None)
+        if actor is None or not hasattr(actor, "pose"):
+            raise GroundingError(f"env {type(unwrapped).__name__} has no actor attribute {binding.actor!r}")
+        positions[binding.name] = actor.pose.p[0].numpy().astype(np.float64)
+        sizes[binding.name] = np.asarray(binding.size)
+    agent = unwrapped.agent
+    qpos = agent.robot.get_qpos()[0].numpy()
+    return SceneArrays(
+        positions, sizes, agent.tcp.pose.p[0].numpy().astype(np.float64), np.float64(qpos[-1] + qpos[-2])
+    )

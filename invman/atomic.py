@@ -8,6 +8,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from invman.errors import ConfigError
+
 
 def _umask_mode() -> int:
     """0o666 under the process umask: what an ordinary ``open(path, "w")`` would give."""
@@ -16,25 +18,67 @@ def _umask_mode() -> int:
     return 0o666 & ~mask
 
 
-def write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (parents are created)."""
+def check_writable(path: str | Path) -> Path:
+    """Fail before any work when ``path`` cannot be written as a file (a folder there, no permission)."""
     path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"output {str(path)!r} is a folder; give a file path")
+    ancestor = path.parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ConfigError(f"output {str(path)!r}: {str(ancestor)!r} is a file, not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise ConfigError(f"output {str(path)!r}: folder {str(ancestor)!r} is not writable")
+    return path
+
+
+def _staged(path: Path, text: str) -> str:
+    """Write ``text`` to a temporary file beside ``path``; return its name."""
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(handle, "w") as stream:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
             stream.write(text)
         os.chmod(tmp, _umask_mode())  # mkstemp makes files private
-        os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    return path
+    return tmp
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (parents are created)."""
+    return write_texts({Path(path): text})[0]
+
+
+def write_texts(files: dict[Path, str]) -> list[Path]:
+    """Write a set of files together: every one is staged before any is replaced, so a failure while
+    writing leaves the old set whole (the renames that follow are each atomic)."""
+    staged: dict[Path, str] = {}
+    try:
+        for path, text in files.items():
+            staged[Path(path)] = _staged(Path(path), text)
+        for path, tmp in staged.items():
+            os.replace(tmp, path)
+    except BaseException:
+        for tmp in staged.values():
+            Path(tmp).unlink(missing_ok=True)
+        raise
+    return list(staged)
+
+
+def json_text(data: Any) -> str:
+    """Indented JSON; NaN and infinity are refused (they are not JSON)."""
+    try:
+        return json.dumps(data, indent=2, allow_nan=False) + "\n"
+    except ValueError as exc:
+        raise ConfigError(f"refusing to write a non-finite number as JSON: {exc}") from exc
 
 
 def write_json(path: str | Path, data: Any) -> Path:
     """Write ``data`` as indented JSON atomically."""
-    return write_text(path, json.dumps(data, indent=2) + "\n")
+    return write_text(path, json_text(data))
 
 
 def write_bytes_via(path: str | Path, writer: Any) -> Path:

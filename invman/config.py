@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
+import os
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from types import MappingProxyType
@@ -13,7 +15,10 @@ from grounding import GroundingError, SoftPredicate, build_repertoire
 from grounding.maniskill import ObjectBinding
 from invman.errors import ConfigError
 
-DOMAINS_DIR = Path(__file__).resolve().parent.parent / "domains"
+# the shipped task folders: package data inside an installed invman, ``domains/`` in a source tree
+_PACKAGED = Path(__file__).resolve().parent / "domains"
+SHIPPED_DOMAINS = _PACKAGED if _PACKAGED.is_dir() else Path(__file__).resolve().parent.parent / "domains"
+DOMAINS_ENV = "INVMAN_DOMAINS"  # more task folders, searched before the shipped ones (os.pathsep-separated)
 
 
 @dataclass(frozen=True)
@@ -61,53 +66,112 @@ class HandoffSettings:
     max_retries: int
 
 
-@dataclass(frozen=True)
-class ResidualSettings:
-    """The residual learning problem: episode length, perturbation, curriculum, snapshot pool."""
+# a number's valid range: (lowest, whether the lowest itself is allowed); every setting must be finite
+_AT_LEAST_ZERO, _ABOVE_ZERO = (0.0, True), (0.0, False)
 
-    episode_steps: int = 50
-    perturbation: float = 0.02
-    curriculum_start: float = 0.005
-    curriculum_fraction: float = 0.5
-    curriculum_start_blend: float = 1.0  # < 1: training episodes start part of the way to a contact posture
-    curriculum_posture: str = "push"  # that posture: "push" (behind the object) or "grasp" (around it)
-    relabel_goals: int = 4  # hindsight goals per real transition (HER "future"); 0 turns relabelling off
-    demo_episodes: int = 0  # scripted restorations put in the replay buffer first (they count as env steps)
-    demo_bc_weight: float = 0.0  # > 0: also clone them with this weight (invman.residual.demo_sac) ...
-    demo_bc_filter: bool = True  # ... only where the critic rates the demonstrated action higher (Q filter)
-    demo_pretrain_steps: int = 0  # behaviour-cloning steps on the demonstrations before RL starts ...
-    demo_pretrain_lr: float = 3e-4  # ... at this learning rate (SAC's own afterwards)
-    demo_label_visited: bool = False  # the demonstrator labels every state the learner visits (DAgger)
-    demo_rl_actor_scale: float = 1.0  # SAC's actor steps at this share of its learning rate (0: cloning only)
-    demo_q_weight: float = 0.0  # > 0: one actor loss, cloning + this x -Q / mean |Q| (TD3+BC); replaces SAC's step
-    handoff_pool: int = 32
-    handoff_height: float = 0.05  # TCP above the cube centre when the residual policy takes over
-    eval_episodes: int = 20
-    eval_every: int = 2500
-    checkpoint_every: int = 5000
+
+def _check_number(where: str, name: str, value: Any, kind: type, bound: tuple[float, bool] | None) -> Any:
+    """``value`` as ``kind`` (int or float), or a ConfigError naming the setting and what is valid."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"[{where}] {name} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ConfigError(f"[{where}] {name} must be finite, got {value!r}")
+    if kind is int and value != int(value):
+        raise ConfigError(f"[{where}] {name} must be a whole number, got {value!r}")
+    value = kind(value)
+    if bound is not None:
+        lowest, inclusive = bound
+        if value < lowest or (value == lowest and not inclusive):
+            raise ConfigError(f"[{where}] {name} must be {'>=' if inclusive else '>'} {lowest:g}, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class SacSettings:
+    """stable-baselines3 SAC's hyper-parameters (``[residual.sac]``)."""
+
+    learning_rate: float = 3e-4
+    buffer_size: int = 100_000
+    learning_starts: int = 1_000  # random warm-up steps; 0 where the buffer starts with demonstrations
+    batch_size: int = 256
+    tau: float = 0.005
+    gamma: float = 0.98
+    train_freq: int = 1
+    gradient_steps: int = 1
+    # start with little entropy: a random 10 cm jump knocks the cube away. "auto_X": tuned from X where
+    # SAC's own actor step runs; DemoSAC holds it at X (nothing on its path trains the spread)
+    ent_coef: str = "auto_0.05"
+    net_arch: tuple[int, ...] = (256, 256)
 
     def __post_init__(self) -> None:
-        if self.curriculum_posture not in ("push", "grasp"):
-            raise ConfigError(f"[residual] curriculum_posture {self.curriculum_posture!r}; valid are ['grasp', 'push']")
-        if not 0.0 <= self.curriculum_start_blend <= 1.0:
+        bounds = {"learning_rate": _ABOVE_ZERO, "tau": _ABOVE_ZERO, "gamma": _AT_LEAST_ZERO}
+        for f in fields(self):
+            if f.name in ("ent_coef", "net_arch"):
+                continue
+            kind = int if f.type in ("int", int) else float
+            bound = bounds.get(f.name, _AT_LEAST_ZERO if f.name == "learning_starts" else (1.0, True))
+            object.__setattr__(self, f.name, _check_number("residual.sac", f.name, getattr(self, f.name), kind, bound))
+        if not 0.0 <= self.gamma <= 1.0 or not 0.0 < self.tau <= 1.0:
             raise ConfigError(
-                f"[residual] curriculum_start_blend must lie in [0, 1], got {self.curriculum_start_blend}"
+                f"[residual.sac] gamma must lie in [0, 1] and tau in (0, 1], got {self.gamma}, {self.tau}"
             )
-        if self.demo_episodes < 0:
-            raise ConfigError(f"[residual] demo_episodes must be >= 0, got {self.demo_episodes}")
-        if self.demo_pretrain_steps < 0 or self.demo_pretrain_lr <= 0:
+        if not isinstance(self.ent_coef, str | float | int) or isinstance(self.ent_coef, bool):
+            raise ConfigError(f"[residual.sac] ent_coef must be a number or 'auto' / 'auto_X', got {self.ent_coef!r}")
+        arch = tuple(self.net_arch) if isinstance(self.net_arch, list | tuple) else None
+        if not arch or any(isinstance(w, bool) or not isinstance(w, int) or w < 1 for w in arch):
+            raise ConfigError(f"[residual.sac] net_arch must be a list of layer widths >= 1, got {self.net_arch!r}")
+        object.__setattr__(self, "net_arch", arch)
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """The keyword arguments of ``stable_baselines3.SAC``."""
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "net_arch"}
+        return {**values, "policy_kwargs": {"net_arch": list(self.net_arch)}}
+
+
+@dataclass(frozen=True)
+class ResidualSettings:
+    """The residual learning problem and its learner; the defaults are the shipped configuration."""
+
+    episode_steps: int = 50  # the residual's step budget (2.5 s at 20 Hz)
+    perturbation: float = 0.02  # +-2 cm uniform in x and y at the handoff
+    curriculum_start: float = 0.01  # the perturbation radius grows from here ...
+    curriculum_fraction: float = 0.6  # ... to the full radius over this fraction of training
+    relabel_goals: int = 4  # hindsight goals per real transition (HER "future"); 0 turns relabelling off
+    demo_episodes: int = 100  # teacher episodes in the replay buffer first (they count as env steps); 0: SAC alone
+    demo_pretrain_steps: int = 20_000  # behaviour-cloning steps on them before RL starts ...
+    demo_pretrain_lr: float = 1e-3  # ... at this learning rate (SAC's own afterwards)
+    demo_bc_weight: float = 50.0  # the cloning term's weight in the actor's loss
+    demo_label_visited: bool = True  # the teacher labels every state the learner visits (DAgger)
+    demo_q_weight: float = 1.0  # the actor's loss: cloning + this x -Q / mean |Q| (TD3+BC); 0: cloning only
+    handoff_pool: int = 32  # valid handoffs snapshotted from training seeds
+    handoff_height: float = 0.05  # TCP above the object centre, upright and open, when the residual takes over
+    eval_episodes: int = 20  # periodic evaluation during training (training handoffs, fixed offsets)
+    eval_every: int = 2500
+    checkpoint_every: int = 5000
+    sac: SacSettings = field(default_factory=SacSettings)
+
+    def __post_init__(self) -> None:
+        positive = {"episode_steps", "handoff_pool", "eval_episodes", "eval_every", "checkpoint_every"}
+        above_zero = {"demo_pretrain_lr", "curriculum_fraction"}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "sac":
+                if not isinstance(value, SacSettings):
+                    raise ConfigError(f"[residual] sac must be a [residual.sac] table, got {value!r}")
+                continue
+            if f.type in ("bool", bool):
+                if not isinstance(value, bool):
+                    raise ConfigError(f"[residual] {f.name} must be true or false, got {value!r}")
+                continue
+            kind = int if f.type in ("int", int) else float
+            bound = (1.0, True) if f.name in positive else _ABOVE_ZERO if f.name in above_zero else _AT_LEAST_ZERO
+            object.__setattr__(self, f.name, _check_number("residual", f.name, value, kind, bound))
+        if self.curriculum_fraction > 1.0:
+            raise ConfigError(f"[residual] curriculum_fraction must lie in (0, 1], got {self.curriculum_fraction}")
+        if self.perturbation > 0.2:
             raise ConfigError(
-                f"[residual] demo_pretrain_steps must be >= 0 and demo_pretrain_lr > 0, got "
-                f"{self.demo_pretrain_steps} and {self.demo_pretrain_lr}"
+                f"[residual] perturbation is a radius in metres on the table, at most 0.2, got {self.perturbation}"
             )
-        if self.demo_rl_actor_scale < 0:
-            raise ConfigError(
-                f"[residual] demo_rl_actor_scale must be >= 0 (0 = cloning only), got {self.demo_rl_actor_scale}"
-            )
-        if self.demo_q_weight < 0:
-            raise ConfigError(f"[residual] demo_q_weight must be >= 0 (0 = cloning only), got {self.demo_q_weight}")
-        if self.relabel_goals < 0:
-            raise ConfigError(f"[residual] relabel_goals must be >= 0 (0 = off), got {self.relabel_goals}")
 
 
 @dataclass(frozen=True)
@@ -128,8 +192,7 @@ class TaskConfig:
     handoff: HandoffSettings
     primitives: PrimitiveSettings
     forward: Mapping[str, Mapping[str, float]]
-    residual: ResidualSettings | None = None
-    raw: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    residual: ResidualSettings = field(default_factory=ResidualSettings)
 
     @property
     def predicates(self) -> dict[str, SoftPredicate]:
@@ -148,28 +211,124 @@ class TaskConfig:
         return self.skills[name]
 
 
-def available_tasks(domains_dir: Path = DOMAINS_DIR) -> list[str]:
-    """Names of the task folders that hold a task.toml."""
-    return sorted(p.parent.name for p in domains_dir.glob("*/task.toml"))
+def search_path(extra: Sequence[str | Path] = ()) -> list[Path]:
+    """Where tasks are looked up, first match wins: ``extra``, then $INVMAN_DOMAINS, then the shipped tasks."""
+    from_env = [Path(p) for p in os.environ.get(DOMAINS_ENV, "").split(os.pathsep) if p]
+    return [*(Path(p) for p in extra), *from_env, SHIPPED_DOMAINS]
 
 
-def load_task(name_or_path: str | Path, domains_dir: Path = DOMAINS_DIR) -> TaskConfig:
-    """Load a task by folder name under ``domains/`` or by a path to its task.toml."""
+def task_folders(domains: Sequence[str | Path] = ()) -> dict[str, Path]:
+    """Task name -> folder holding its task.toml, over the search path (earlier folders shadow later ones)."""
+    found: dict[str, Path] = {}
+    for directory in search_path(domains):
+        for toml in sorted(directory.glob("*/task.toml")) if directory.is_dir() else []:
+            found.setdefault(toml.parent.name, toml.parent)
+    return found
+
+
+def available_tasks(domains: Sequence[str | Path] = ()) -> list[str]:
+    """Names of the task folders found on the search path."""
+    return sorted(task_folders(domains))
+
+
+def load_task(
+    name_or_path: str | Path, domains: Sequence[str | Path] = (), overlay: Mapping[str, Any] | None = None
+) -> TaskConfig:
+    """Load a task by name (looked up on ``search_path``), by its folder or by its task.toml.
+
+    ``overlay`` is a nested mapping laid over task.toml before it is parsed (``--set`` and
+    ``--config-overlay``): variants are overlays, never edits of the task's own file.
+    """
     path = Path(name_or_path)
-    if path.suffix != ".toml":
-        path = domains_dir / str(name_or_path) / "task.toml"
+    if path.is_dir():
+        path = path / "task.toml"
+    elif path.suffix != ".toml":
+        folders = task_folders(domains)
+        if str(name_or_path) not in folders:
+            searched = [str(d) for d in search_path(domains)]
+            raise ConfigError(f"unknown task {str(name_or_path)!r}; searched {searched}, found tasks {sorted(folders)}")
+        path = folders[str(name_or_path)] / "task.toml"
     if not path.is_file():
-        raise ConfigError(f"unknown task {str(name_or_path)!r}; available tasks are {available_tasks(domains_dir)}")
+        raise ConfigError(f"task file {str(path)!r} does not exist; give a task name or a folder with a task.toml")
+    raw = _read_toml(path)
+    merged = merge_overlay(raw, overlay or {})
     try:
-        raw = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: malformed TOML: {exc}") from exc
-    try:
-        return _parse(raw, path.parent)
+        return _parse(merged, path.parent)
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, GroundingError):
             raise ConfigError(f"{path}: {exc}") from exc
         raise ConfigError(f"{path}: missing or mistyped setting {exc}") from exc
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from exc
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: malformed TOML: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from exc
+
+
+def merge_overlay(base: Mapping[str, Any], overlay: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` with ``overlay`` laid over it, table by table."""
+    merged = dict(base)
+    for key, value in overlay.items():
+        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
+            merged[key] = merge_overlay(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def setting_overlay(assignments: Sequence[str]) -> dict[str, Any]:
+    """``["residual.demo_q_weight=0", "gamma=0.99"]`` -> a nested overlay.
+
+    The value is read as a TOML value (``0``, ``0.5``, ``true``, ``"x"``, ``[1, 2]``); a bare word is a
+    string. A key without a dot names a ``[residual]`` setting, or a ``[residual.sac]`` one.
+    """
+    overlay: dict[str, Any] = {}
+    for assignment in assignments:
+        key, sep, text = assignment.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError(f"--set {assignment!r}: expected KEY=VALUE, e.g. residual.demo_q_weight=0")
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text.strip()
+        path = key.split(".") if "." in key else _bare_setting(key)
+        node = overlay
+        for part in path[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"--set {assignment!r}: {part} is both a value and a table")
+        node[path[-1]] = value
+    return overlay
+
+
+def _bare_setting(key: str) -> list[str]:
+    residual = {f.name for f in fields(ResidualSettings)} - {"sac"}
+    sac = {f.name for f in fields(SacSettings)}
+    if key in residual:
+        return ["residual", key]
+    if key in sac:
+        return ["residual", "sac", key]
+    raise ConfigError(
+        f"--set {key}: unknown setting; [residual] has {sorted(residual)}, [residual.sac] has {sorted(sac)}; "
+        "other tables take a dotted key such as predicates.at_pose.tau"
+    )
+
+
+def read_overlay(path: str | Path) -> dict[str, Any]:
+    """A ``--config-overlay`` TOML file: tables laid over the task's task.toml."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"--config-overlay {str(path)!r} is not a file; give a TOML file of settings")
+    return _read_toml(path)
 
 
 def _section(raw: Mapping[str, Any], name: str) -> Mapping[str, Any]:
@@ -186,9 +345,16 @@ def _dataclass_from(cls: Any, values: Mapping[str, Any], where: str) -> Any:
         raise ConfigError(f"[{where}] has unknown key(s) {unknown}; valid are {sorted(names)}")
     kwargs = {}
     for f in fields(cls):
-        if f.name in values:
-            caster = int if f.type in ("int", int) else float if f.type in ("float", float) else None
-            kwargs[f.name] = caster(values[f.name]) if caster else values[f.name]
+        if f.name not in values:
+            continue
+        value = values[f.name]
+        if f.type in ("int", int, "float", float):
+            value = _check_number(where, f.name, value, int if f.type in ("int", int) else float, None)
+        elif f.type == "SacSettings":
+            if not isinstance(value, Mapping):
+                raise ConfigError(f"[{where}] {f.name} must be a table [{where}.{f.name}], got {value!r}")
+            value = _dataclass_from(SacSettings, value, f"{where}.{f.name}")
+        kwargs[f.name] = value
     return cls(**kwargs)
 
 
@@ -218,7 +384,9 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
     predicate_config = {k: dict(v) for k, v in _section(raw, "predicates").items()}
     build_repertoire(predicate_config)  # fail early on unknown predicates or missing thresholds
     handoff = _section(raw, "handoff")
-    residual = raw.get("residual")
+    residual = raw.get("residual", {})
+    if not isinstance(residual, Mapping):
+        raise ConfigError(f"[residual] must be a table, got {residual!r}")
     forward_skill = str(task["forward_skill"])
     if forward_skill not in skills:
         raise ConfigError(
@@ -243,6 +411,5 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
         ),
         primitives=_dataclass_from(PrimitiveSettings, _section(raw, "primitives"), "primitives"),
         forward=MappingProxyType({k: dict(v) for k, v in raw.get("forward", {}).items()}),
-        residual=_dataclass_from(ResidualSettings, residual, "residual") if isinstance(residual, Mapping) else None,
-        raw=raw,
+        residual=_dataclass_from(ResidualSettings, residual, "residual"),
     )

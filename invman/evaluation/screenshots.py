@@ -9,8 +9,10 @@ import numpy as np
 
 from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
-from invman.evaluation.methods import episode_offset, load_policy, residual_episode
-from invman.sim.episode import forward_operator, run_prefix, target_for
+from invman.evaluation.methods import episode_offset
+from invman.pipeline import forward_operator, run_prefix, target_for
+from invman.residual.env import episode_from_here, observation_space_for
+from invman.residual.policy import acting, load_policy, rollout
 from invman.sim.world import World
 
 MOMENTS = ("a_start", "b_after_forward", "c_after_prefix", "d_after_residual")
@@ -29,12 +31,12 @@ def screenshots(config: TaskConfig, seed: int, out: str | Path, policy: str | Pa
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    assert config.residual is not None
     out = Path(out)
-    world = World(config, render=True)
     frames: dict[str, np.ndarray] = {}
     extraction = forward_operator(config)
     target = target_for(config, extraction)
+    model: Any = load_policy(policy, observation_space_for(config, target)) if policy is not None else None
+    world = World(config, render=True)
     try:
         run_prefix(
             config,
@@ -46,13 +48,11 @@ def screenshots(config: TaskConfig, seed: int, out: str | Path, policy: str | Pa
             on_start=lambda w: frames.__setitem__("a_start", _frame(w)),
             on_forward=lambda w: frames.__setitem__("b_after_forward", _frame(w)),
         )
-        env, obs, _ = residual_episode(config, world, target, episode_offset(seed, config.residual.perturbation))
+        env, obs, _ = episode_from_here(config, world, target, episode_offset(seed, config.residual.perturbation))
         _frame(world)  # the first frame after a teleport still shows the old pose
         frames["c_after_prefix"] = _frame(world)
-        if policy is not None:
-            model: Any = load_policy(policy, env)
-            for _ in range(config.residual.episode_steps):
-                obs, *_ = env.step(model.predict(obs, deterministic=True)[0])
+        if model is not None:
+            rollout(env, obs, acting(model))
         frames["d_after_residual"] = _frame(world)
     finally:
         world.close()

@@ -7,14 +7,15 @@ src to goal), so the planner may not "push back" by calling it with its poses sw
 
 from __future__ import annotations
 
+import json
+from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from grounding import SceneGraph, ground_atoms
-from invman.atomic import write_json, write_text
-from invman.config import TaskConfig
-from invman.errors import ConfigError
+from grounding import SceneGraph, SoftPredicate, ground_atoms
+from invman.atomic import json_text, write_texts
+from invman.errors import ConfigError, PddlError
 from invman.pddl.negation import compile_negations
 from invman.pddl.reader import read_operators
 from invman.pddl.task import PlanningTask
@@ -22,6 +23,7 @@ from invman.pddl.writer import render
 from invman.structs import Atom, InverseTarget, Operator
 
 NEGATION_MODES = ("compile", "keep")
+FILE_NAMES = {"domain": "domain.pddl", "problem": "problem.pddl", "bindings": "bindings.json"}
 
 
 def skill_guard(operator: Operator) -> Atom:
@@ -30,36 +32,42 @@ def skill_guard(operator: Operator) -> Atom:
 
 
 def inverse_task(
-    config: TaskConfig,
+    name: str,
+    primitives_pddl: str | Path,
+    soft_predicates: Mapping[str, SoftPredicate],
     forward: Operator,
     binding: dict[str, str],
     state: SceneGraph,
     target: InverseTarget,
     theta: float,
 ) -> PlanningTask:
-    """Build the inverse planning task: init = atoms scored >= theta at ``state``, goal = I(o)."""
-    primitives, operators = read_operators(config.primitives_pddl)
+    """Build the inverse planning task of task ``name``: init = atoms scored >= theta at ``state``, goal = I(o).
+
+    ``primitives_pddl`` holds the hand-written primitive schemas; ``soft_predicates`` are the task's
+    repertoire, whose atoms at ``state`` make the initial state.
+    """
+    primitives, operators = read_operators(primitives_pddl)
     guard = skill_guard(forward)
     guarded = replace(forward, pre=forward.pre | {guard})
     guard_types = tuple(t for _, t in forward.parameters)
     predicates = dict(primitives.predicates)
-    for name, predicate in config.predicates.items():
-        predicates.setdefault(name, predicate.param_types)
+    for predicate_name, predicate in soft_predicates.items():
+        predicates.setdefault(predicate_name, predicate.param_types)
     predicates[guard.predicate] = guard_types
-    types = {name: parent for name, parent in primitives.types}
+    types = {type_name: parent for type_name, parent in primitives.types}
     for obj in state.objects:
         types.setdefault(obj.type, None)
     objects = tuple((o.name, o.type) for o in state.objects)
     used = set(predicates)
     init = {
         Atom(a.predicate, a.args)
-        for a in ground_atoms(state, config.predicates)
+        for a in ground_atoms(state, soft_predicates)
         if a.score >= theta and a.predicate in used
     }
     init.add(Atom(guard.predicate, tuple(binding[v[1:]] for v, _ in forward.parameters)))
     return PlanningTask(
-        domain_name=f"{config.name}_inverse",
-        problem_name=f"{config.name}_undo_{forward.name}",
+        domain_name=f"{name}_inverse",
+        problem_name=f"{name}_undo_{forward.name}",
         types=tuple(types.items()),
         predicates=tuple(predicates.items()),
         operators=(*operators, guarded),
@@ -81,8 +89,6 @@ def emit(
         raise ConfigError(f"unknown negation mode {negations!r}; valid are {list(NEGATION_MODES)}")
     written = compile_negations(task) if negations == "compile" else task
     domain_text, problem_text, names = render(written)
-    domain = write_text(Path(directory) / "domain.pddl", domain_text)
-    problem = write_text(Path(directory) / "problem.pddl", problem_text)
     objects = {}
     for obj in state.objects:
         objects[names.get(obj.name, obj.name)] = {
@@ -92,22 +98,20 @@ def emit(
             "size": list(obj.size),
         }
     sidecar = {"negations": negations, "objects": objects, **(extra or {})}
-    bindings = write_json(Path(directory) / "bindings.json", sidecar)
-    return {"domain": domain, "problem": problem, "bindings": bindings}
+    paths = {kind: Path(directory) / name for kind, name in FILE_NAMES.items()}
+    texts = {"domain": domain_text, "problem": problem_text, "bindings": json_text(sidecar)}
+    write_texts({paths[kind]: texts[kind] for kind in FILE_NAMES})  # the three files as one set
+    return paths
 
 
 def load_bindings(path: str | Path) -> dict[str, Any]:
     """Read a bindings sidecar."""
-    import json
-
-    from invman.errors import ExecutionError
-
     try:
         data = json.loads(Path(path).read_text())
     except FileNotFoundError:
-        raise ExecutionError(f"bindings file {str(path)!r} does not exist") from None
+        raise PddlError(f"bindings file {str(path)!r} does not exist") from None
     except json.JSONDecodeError as exc:
-        raise ExecutionError(f"bindings file {str(path)!r} is not valid JSON: {exc}") from exc
+        raise PddlError(f"bindings file {str(path)!r} is not valid JSON: {exc}") from exc
     if not isinstance(data, dict) or not isinstance(data.get("objects"), dict):
-        raise ExecutionError(f"bindings file {str(path)!r} has no 'objects' map")
+        raise PddlError(f"bindings file {str(path)!r} has no 'objects' map")
     return data

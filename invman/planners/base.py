@@ -103,7 +103,13 @@ class Planner:
         with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:
             # file-reading planners get the reduced (and, where needed, negation-compiled) task re-written
             files = write_pddl(search_task, workdir) if self.needs_files else None
-            plan = self.search(search_task, grounded, files, timeout_s)
+            # the search gets what reading and grounding left of the timeout
+            remaining = timeout_s - (time.monotonic() - started)
+            if remaining <= 0:
+                raise PlannerError(
+                    f"planner {self.name!r} timed out after {timeout_s:g} s (--timeout) before searching"
+                )
+            plan = self.search(search_task, grounded, files, remaining)
         elapsed = time.monotonic() - started
         if plan is None:
             return PlanResult(self.name, PlanStatus.UNSOLVABLE, (), tuple(unreachable), elapsed)

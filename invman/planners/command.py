@@ -7,13 +7,13 @@ line; lines starting with ';' are comments (the IPC format Fast Downward and oth
 from __future__ import annotations
 
 import shlex
-import subprocess
 from pathlib import Path
 
 from invman.errors import PlannerError
 from invman.pddl.task import PlanningTask
 from invman.planners.base import Planner
 from invman.planners.grounded import GroundTask
+from invman.planners.process import run_in_group
 
 PLACEHOLDERS = ("{domain}", "{problem}", "{plan}")
 
@@ -21,7 +21,11 @@ PLACEHOLDERS = ("{domain}", "{problem}", "{plan}")
 def read_plan_file(path: Path) -> list[str]:
     """Parse a plan file into step strings."""
     steps = []
-    for line in path.read_text().splitlines():
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise PlannerError(f"plan file {path} is not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
+    for line in text.splitlines():
         line = line.strip()
         if not line or line.startswith(";"):
             continue
@@ -52,15 +56,13 @@ class CommandPlanner(Planner):
     def search(
         self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float
     ) -> list[str] | None:
-        assert files is not None
+        if files is None:
+            raise PlannerError("a planner command reads PDDL files; none were written")
         plan_path = files[0].parent / "plan.txt"
         command = self.template.format(
             domain=shlex.quote(str(files[0])), problem=shlex.quote(str(files[1])), plan=shlex.quote(str(plan_path))
         )
-        try:
-            completed = subprocess.run(command, shell=True, capture_output=True, text=True, timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            raise PlannerError(f"planner command timed out after {timeout_s:.0f} s: {command}") from None
+        completed = run_in_group(command, timeout_s, files[0].parent, f"planner command {command}", shell=True)
         if completed.returncode == 127:
             raise PlannerError(f"planner command not found: {command} ({completed.stderr.strip()[:200]})")
         if not plan_path.is_file():

@@ -1,18 +1,34 @@
-"""pyperplan by name: ``pyperplan`` (breadth-first) or ``pyperplan:SEARCH`` (astar, gbf, wastar, ehs, ids, sat)."""
+"""pyperplan by name: ``pyperplan`` (breadth-first) or ``pyperplan:SEARCH`` (astar, gbf, wastar, ehs, ids, sat).
+
+pyperplan's searches cannot be interrupted in-process, and its SAT search writes ``input.cnf`` into
+the working directory: it runs as a child process in the planning folder, killed with its group when
+``--timeout`` runs out.
+"""
 
 from __future__ import annotations
 
 import importlib.util
-import logging
+import json
 import shutil
+import sys
 from pathlib import Path
 
 from invman.errors import PlannerError
 from invman.pddl.task import PlanningTask
 from invman.planners.base import Planner
 from invman.planners.grounded import GroundTask
+from invman.planners.process import run_in_group
 
 HEURISTIC_SEARCHES = {"astar", "wastar", "gbf", "ehs"}
+# the child: plan with pyperplan, print the plan's action names as JSON (null: no plan)
+_CHILD = """
+import json, logging, sys
+logging.disable(logging.CRITICAL)
+from pyperplan.planner import HEURISTICS, SEARCHES, search_plan
+domain, problem, search, heuristic = sys.argv[1:5]
+solution = search_plan(domain, problem, SEARCHES[search], HEURISTICS[heuristic] if heuristic != "-" else None)
+print(json.dumps(None if solution is None else [op.name for op in solution]))
+"""
 
 
 class PyperplanPlanner(Planner):
@@ -43,13 +59,18 @@ class PyperplanPlanner(Planner):
     def search(
         self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float
     ) -> list[str] | None:
-        from pyperplan.planner import HEURISTICS, SEARCHES, search_plan
-
         self.validate_name()
-        assert files is not None
-        logging.getLogger().setLevel(logging.WARNING)
-        heuristic = HEURISTICS[self.heuristic] if self.search_name in HEURISTIC_SEARCHES else None
-        solution = search_plan(str(files[0]), str(files[1]), SEARCHES[self.search_name], heuristic)
-        if solution is None:
-            return None
-        return [op.name for op in solution]
+        if files is None:
+            raise PlannerError("pyperplan reads PDDL files; none were written")
+        heuristic = self.heuristic if self.search_name in HEURISTIC_SEARCHES else "-"
+        argv = [sys.executable, "-c", _CHILD, str(files[0]), str(files[1]), self.search_name, heuristic]
+        completed = run_in_group(argv, timeout_s, files[0].parent, f"planner {self.name}")
+        if completed.returncode != 0:
+            tail = completed.stderr.strip().splitlines()[-1:] or ["no message"]
+            raise PlannerError(f"planner {self.name} failed (exit {completed.returncode}): {tail[0][:300]}")
+        lines = completed.stdout.strip().splitlines()
+        try:
+            plan = json.loads(lines[-1]) if lines else None
+        except json.JSONDecodeError:
+            raise PlannerError(f"planner {self.name} printed no plan: {lines[-1][:200]!r}") from None
+        return None if plan is None else [str(step) for step in plan]

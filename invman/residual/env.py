@@ -2,24 +2,9 @@
 
 The env is goal-conditioned on the pose the active literal restores (PushCube: ``src``), so SAC can
 relabel episodes with goals they did reach (hindsight experience replay); the reward of a relabelled
-transition is the same Eq. 4 with the relabelled pose (``compute_reward``).
-
-Observation, a dict (7 + the literals of I(o) that do not mention the goal pose, 10 for PushCube, plus
-3 + 3 goal numbers), all predicate-grounded:
-  observation   0-2  (x_tcp - x_obj) / 0.02      the tool relative to the object
-                3    gripper width / 0.08         the gripper_open literal's quantity
-                4-5  object xy velocity / 0.1
-                6    share of the step budget left (1 at the start, 0 at the end): the fences are judged
-                     when the budget ends, so a policy must know when to let go (without it the return is
-                     not a function of the state; Pardo et al. 2018, "Time limits in RL")
-                7..  sigma_p tanh(m_p / c_p) of every literal of I(o) not mentioning the goal pose,
-                     in I(o) order (Eq. 3): for PushCube not at_pose(cube,goal), gripper_open, tcp_near
-  achieved_goal      (x_obj - x_pose0) / 0.01     what at_pose(obj, pose) compares ...
-  desired_goal       (x_pose - x_pose0) / 0.01    ... with this: the goal pose (0 unless relabelled)
-                     (x_pose0: the goal pose at the episode's start, so the numbers stay small)
-The paper used 12 numbers; ours carry the at_pose literal as its two positions (see the README).
-Action: the 4-D pd_ee_delta_pos action in [-1, 1], unchanged.
-Reward: ``ResidualReward`` with F and A split at the perturbed handoff (Eq. 4).
+transition is the same Eq. 4 with the relabelled pose (``compute_reward``). The observation is laid
+out by ``ObservationLayout``; the action is the 4-D pd_ee_delta_pos action in [-1, 1], unchanged;
+the reward is ``ResidualReward`` with F and A split at the perturbed handoff (Eq. 4).
 """
 
 from __future__ import annotations
@@ -29,24 +14,111 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from grounding.predicates import SceneArrays
+from grounding.maniskill import scene_arrays
+from grounding.predicates import SceneArrays, sigmoid
 from invman.config import TaskConfig
 from invman.errors import ConfigError
 from invman.inverse import InverseTarget
-from invman.residual.handoffs import HandoffSnapshot, perturb, restore
+from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_posture, snapshot
 from invman.residual.reward import ResidualReward
 from invman.sim.world import World
 
-# Units fine enough for millimetre placement: a 2 mm error is 0.2 of a unit, not 0.04 (3 000 cloning steps
-# of the same demonstrations, 20 training episodes: 22.4 mm mean with 5 cm units, 2.6 mm with these)
-GOAL_SCALE = 0.01  # goals are positions in units of 1 cm (at_pose's tolerance)
-TOOL_SCALE = 0.02  # the TCP relative to the object, in units of 2 cm
-TIME_LEFT = 6  # index of the share of the step budget left in the "observation" vector
 
+class ObservationLayout:
+    """Where each number of the residual observation sits, and in which unit; shared with the teacher.
 
-def _soft_score(signed_margin_over_temperature: np.ndarray) -> np.ndarray:
-    """Eq. 1: the soft truth of a literal from its signed margin divided by the temperature."""
-    return 1.0 / (1.0 + np.exp(-np.clip(signed_margin_over_temperature, -50, 50)))
+    ``observation``  0-2  (x_tcp - x_obj) / TOOL_SCALE   the tool relative to the object
+                     3    gripper width / WIDTH_SCALE     the gripper_open literal's quantity
+                     4-5  object xy velocity / VELOCITY_SCALE
+                     6    share of the step budget left (1 at the start, 0 at the end): the fences are
+                          judged when the budget ends, so a policy must know when to let go (without it
+                          the return is not a function of the state; Pardo et al. 2018)
+                     7..  sigma_p tanh(m_p / c_p) of every literal of I(o) not mentioning the goal pose,
+                          in I(o) order (Eq. 3)
+    ``achieved_goal``     (x_obj - x_pose0) / GOAL_SCALE  what at_pose(obj, pose) compares ...
+    ``desired_goal``      (x_pose - x_pose0) / GOAL_SCALE ... with this (x_pose0: the goal pose at the
+                          episode's start, so the numbers stay small)
+    The paper used 12 numbers; the at_pose literal enters here as its two positions.
+    """
+
+    # units fine enough for millimetre placement: a 2 mm error is 0.2 of a goal unit
+    GOAL_SCALE = 0.01
+    TOOL_SCALE = 0.02
+    WIDTH_SCALE = 0.08
+    VELOCITY_SCALE = 0.1
+    TOOL = slice(0, 3)
+    WIDTH = 3
+    TIME_LEFT = 6
+    LITERALS = 7
+
+    def __init__(self, literal_count: int) -> None:
+        self.literal_count = literal_count
+
+    @property
+    def size(self) -> int:
+        """Length of the ``observation`` vector."""
+        return self.LITERALS + self.literal_count
+
+    def space(self) -> gym.spaces.Dict:
+        """The gymnasium observation space."""
+        goal = gym.spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float32)
+        return gym.spaces.Dict(
+            {
+                "observation": gym.spaces.Box(-np.inf, np.inf, shape=(self.size,), dtype=np.float32),
+                "achieved_goal": goal,
+                "desired_goal": goal,
+            }
+        )
+
+    def pack(
+        self,
+        tool_relative: np.ndarray,
+        gripper_width: float,
+        velocity_xy: np.ndarray,
+        time_left: float,
+        literal_terms: np.ndarray,
+        obj: np.ndarray,
+        goal: np.ndarray,
+        frame: np.ndarray,
+    ) -> dict[str, np.ndarray]:
+        """Lay the quantities out as the observation dict (positions in metres, world frame)."""
+        parts: list[Any] = [
+            tool_relative / self.TOOL_SCALE,
+            [gripper_width / self.WIDTH_SCALE],
+            velocity_xy / self.VELOCITY_SCALE,
+            [time_left],
+            literal_terms,
+        ]
+        return {
+            "observation": np.concatenate(parts).astype(np.float32),
+            "achieved_goal": ((obj - frame) / self.GOAL_SCALE).astype(np.float32),
+            "desired_goal": ((goal - frame) / self.GOAL_SCALE).astype(np.float32),
+        }
+
+    @classmethod
+    def object_position(cls, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """The object's position in the episode frame, metres."""
+        return obs["achieved_goal"].astype(np.float64) * cls.GOAL_SCALE
+
+    @classmethod
+    def goal_position(cls, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """The goal pose's position in the episode frame, metres."""
+        return obs["desired_goal"].astype(np.float64) * cls.GOAL_SCALE
+
+    @classmethod
+    def tool_relative(cls, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """TCP minus object, metres."""
+        return obs["observation"][cls.TOOL].astype(np.float64) * cls.TOOL_SCALE
+
+    @classmethod
+    def gripper_width(cls, obs: dict[str, np.ndarray]) -> float:
+        """The normalised gripper width (1: fully open)."""
+        return float(obs["observation"][cls.WIDTH])
+
+    @classmethod
+    def time_left(cls, obs: dict[str, np.ndarray]) -> float:
+        """The share of the step budget left."""
+        return float(obs["observation"][cls.TIME_LEFT])
 
 
 class ResidualEnv(gym.Env):
@@ -65,8 +137,6 @@ class ResidualEnv(gym.Env):
         obj: str = "cube",
         source_pose: str = "src",
     ) -> None:
-        if config.residual is None:
-            raise ConfigError(f"task {config.name} has no [residual] section in task.toml")
         if not handoffs:
             raise ConfigError("the residual env needs at least one valid handoff snapshot")
         self.config = config
@@ -80,9 +150,6 @@ class ResidualEnv(gym.Env):
         self.obj_actor = next(o.actor for o in config.objects if o.name == obj)
         self.source_pose = source_pose
         self.radius = self.settings.perturbation if radius is None else radius
-        # 1.0: start from the real handoff posture; below 1 the arm first moves part of the way toward
-        # a pushing posture behind the object (the reverse curriculum of ``curriculum_start_blend``)
-        self.start_blend = 1.0
         self.reward_name = reward
         predicates = config.predicates
         self.literal_names = [str(t.literal) for t in target.literals]  # I(o) order, as in info["literals_hold"]
@@ -99,16 +166,10 @@ class ResidualEnv(gym.Env):
         if radius is None:
             raise ConfigError(f"unknown pose {source_pose!r}; poses are {[p.name for p in config.poses]}")
         self._pose_size = np.array([2 * radius, 2 * radius, 0.0])
+        self._pose_radii = {p.name: p.radius for p in config.poses}
         ResidualReward(reward, self._signs, self._scales, np.zeros(len(self._signs), bool))  # validate the name
-        n = TIME_LEFT + 1 + int((~self._goal_terms).sum())
-        goal = gym.spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float32)
-        self.observation_space = gym.spaces.Dict(
-            {
-                "observation": gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32),
-                "achieved_goal": goal,
-                "desired_goal": goal,
-            }
-        )
+        self.layout = ObservationLayout(int((~self._goal_terms).sum()))
+        self.observation_space = self.layout.space()
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self.active_mask = np.zeros(len(self._signs), dtype=bool)
         self._start = np.zeros(3)
@@ -120,16 +181,7 @@ class ResidualEnv(gym.Env):
 
     # -- state reading -------------------------------------------------------------------------
     def _arrays(self) -> SceneArrays:
-        u = self.world.unwrapped
-        positions = {name: np.asarray(p, dtype=np.float64) for name, p in self.world.pose_positions.items()}
-        sizes = {p.name: np.array([2 * p.radius, 2 * p.radius, 0.0]) for p in self.config.poses}
-        for binding in self.config.objects:
-            positions[binding.name] = getattr(u, binding.actor).pose.p[0].numpy().astype(np.float64)
-            sizes[binding.name] = np.asarray(binding.size)
-        qpos = u.agent.robot.get_qpos()[0].numpy()
-        return SceneArrays(
-            positions, sizes, u.agent.tcp.pose.p[0].numpy().astype(np.float64), np.float64(qpos[-1] + qpos[-2])
-        )
+        return scene_arrays(self.world.env, self.config.objects, self.world.pose_positions, self._pose_radii)
 
     def margins(self, arrays: SceneArrays | None = None) -> np.ndarray:
         """Raw margins m_p of every literal of I(o) now (sign not applied)."""
@@ -140,18 +192,16 @@ class ResidualEnv(gym.Env):
         obj = arrays.positions[self.obj]
         velocity = getattr(self.world.unwrapped, self.obj_actor).linear_velocity[0].numpy()
         fixed = ~self._goal_terms
-        parts = [
-            (arrays.tcp_position - obj) / TOOL_SCALE,
-            [float(arrays.gripper_width) / 0.08],
-            velocity[:2] / 0.1,
-            [1.0 - self._steps / self.settings.episode_steps],
-            np.tanh(self._signs[fixed] * margins[fixed] / self._scales[fixed]),
-        ]
-        return {
-            "observation": np.concatenate(parts).astype(np.float32),
-            "achieved_goal": ((obj - self._frame) / GOAL_SCALE).astype(np.float32),
-            "desired_goal": ((arrays.positions[self.source_pose] - self._frame) / GOAL_SCALE).astype(np.float32),
-        }
+        return self.layout.pack(
+            tool_relative=arrays.tcp_position - obj,
+            gripper_width=float(arrays.gripper_width),
+            velocity_xy=velocity[:2],
+            time_left=1.0 - self._steps / self.settings.episode_steps,
+            literal_terms=np.tanh(self._signs[fixed] * margins[fixed] / self._scales[fixed]),
+            obj=obj,
+            goal=arrays.positions[self.source_pose],
+            frame=self._frame,
+        )
 
     def _goal_margins(self, obj: np.ndarray, pose: np.ndarray) -> np.ndarray:
         """Margins (batch, n_goal) of the goal-pose literals for object and pose positions (batch, 3)."""
@@ -173,15 +223,16 @@ class ResidualEnv(gym.Env):
         """
         single = np.ndim(achieved_goal) == 1
         infos = [info] if isinstance(info, dict) else list(info)
-        achieved = np.atleast_2d(np.asarray(achieved_goal, dtype=np.float64)) * GOAL_SCALE
-        desired = np.atleast_2d(np.asarray(desired_goal, dtype=np.float64)) * GOAL_SCALE
+        scale = ObservationLayout.GOAL_SCALE
+        achieved = np.atleast_2d(np.asarray(achieved_goal, dtype=np.float64)) * scale
+        desired = np.atleast_2d(np.asarray(desired_goal, dtype=np.float64)) * scale
         margins = np.stack([np.asarray(i["margins"], dtype=np.float64) for i in infos])
         active = np.stack([np.asarray(i["active"], dtype=bool) for i in infos])
         start = np.stack([np.asarray(i["start"], dtype=np.float64) for i in infos])
         goal = self._goal_terms
         margins[:, goal] = self._goal_margins(achieved, desired)
         at_start = self._signs[goal] * self._goal_margins(start, desired) / self._temperatures[goal]
-        active[:, goal] = _soft_score(at_start) < self.config.handoff.theta
+        active[:, goal] = sigmoid(at_start) < self.config.handoff.theta
         rewards = ResidualReward(self.reward_name, self._signs, self._scales, active)(margins)
         return np.asarray(rewards[0] if single else rewards, dtype=np.float32)
 
@@ -202,49 +253,14 @@ class ResidualEnv(gym.Env):
         )
         restore(self.world, self.handoffs[self.handoff_index], self.config.control_mode)
         perturb(self.world, self.obj_actor, self.offset)
-        # F and A are split at the perturbed handoff, before any scripted curriculum approach
+        # F and A are split at the perturbed handoff
         arrays = self._arrays()
         margins = self.margins(arrays)
-        self.active_mask = _soft_score(self._signs * margins / self._temperatures) < self.config.handoff.theta
+        self.active_mask = sigmoid(self._signs * margins / self._temperatures) < self.config.handoff.theta
         self._frame = np.asarray(self.world.pose_positions[self.source_pose], dtype=np.float64)
         self._start = arrays.positions[self.obj] - self._frame
-        blend = float(options.get("start_blend", self.start_blend))
-        if blend < 1.0:
-            self._approach(blend)
-            arrays = self._arrays()
-            margins = self.margins(arrays)
         self._steps = 0
         return self._observe(margins, arrays), self._info(margins, arrays)
-
-    def _approach(self, blend: float) -> None:
-        """Move the TCP part of the way from the hover posture to behind the object (seen from the source).
-
-        blend 0: TCP at pushing height right behind the object, fingers closed into a compact pusher;
-        0.5: above that point at a safe height; 1: the hover posture itself. Moves go up, sideways,
-        then down, so they never touch the object.
-        """
-        from invman.sim.arm import CLOSED, OPEN, Arm
-
-        arm = Arm(self.world.env, self.config.primitives, base_mode=self.config.control_mode)
-        obj = self.world.position(self.obj)
-        away = (obj - self.world.position(self.source_pose))[:2]
-        if np.linalg.norm(away) < 1e-3:
-            return
-        half = float(next(o.size for o in self.config.objects if o.name == self.obj)[0]) / 2
-        hover = arm.tcp()
-        grasp = self.settings.curriculum_posture == "grasp"
-        # "push": behind the object, seen from the source; "grasp": around it, fingers open
-        contact_xy = obj[:2] if grasp else obj[:2] + away / np.linalg.norm(away) * (half + 0.025)
-        lateral = min(1.0, 2.0 * (1.0 - blend))
-        drop = max(0.0, 1.0 - 2.0 * blend)
-        safe_z = max(hover[2], obj[2] + 0.05)
-        gripper = CLOSED if drop > 0 and not grasp else OPEN
-        target = np.array([*(hover[:2] + lateral * (contact_xy - hover[:2])), safe_z])
-        arm.move_to(target, gripper=gripper, pitch=0.0, tolerance=0.004, max_steps=40)
-        if drop > 0:
-            target[2] = safe_z + drop * (obj[2] - safe_z)
-            arm.move_to(target, gripper=gripper, pitch=0.0, tolerance=0.004, max_steps=40)
-        arm.release_control()
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
         self.world.env.step(np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0))
@@ -276,3 +292,20 @@ class ResidualEnv(gym.Env):
             "active": self.active_mask.copy(),
             "start": self._start.astype(np.float32),
         }
+
+
+def observation_space_for(config: TaskConfig, target: InverseTarget, source_pose: str = "src") -> gym.spaces.Dict:
+    """The observation space a residual env of ``target`` has, without a simulator (to check policies early)."""
+    fixed = sum(source_pose not in t.literal.atom.args for t in target.literals)
+    return ObservationLayout(fixed).space()
+
+
+def episode_from_here(
+    config: TaskConfig, world: World, target: InverseTarget, offset: np.ndarray, settle: bool = True
+) -> tuple[ResidualEnv, dict[str, np.ndarray], dict[str, Any]]:
+    """A residual episode from the world's current state: (settle the posture,) snapshot, perturb by ``offset``."""
+    if settle:
+        settle_posture(world, config.residual.handoff_height)
+    env = ResidualEnv(config, world, [snapshot(world)], target)
+    obs, info = env.reset(options={"handoff": 0, "offset": offset})
+    return env, obs, info

@@ -16,7 +16,8 @@ from tqdm import tqdm
 
 from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
-from invman.sim.episode import forward_operator, run_prefix, target_for
+from invman.pipeline import forward_operator, run_prefix, target_for
+from invman.sim.forward import run_skill
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
 
@@ -59,7 +60,6 @@ def make_handoffs(
     config: TaskConfig, world: World, seeds: Iterable[int], planner: str = "bfs", progress: bool = True
 ) -> list[HandoffSnapshot]:
     """Run the prefix on each seed (retrying invalid handoffs) and snapshot the valid ones."""
-    assert config.residual is not None
     extraction = forward_operator(config)
     target = target_for(config, extraction)
     snaps = []
@@ -86,7 +86,6 @@ def _cached(cache: Path | None, make: Callable[[], list[HandoffSnapshot]]) -> li
 
 
 def _training_seeds(config: TaskConfig) -> range:
-    assert config.residual is not None
     return range(TRAIN_SEED_BASE, TRAIN_SEED_BASE + config.residual.handoff_pool)
 
 
@@ -101,7 +100,6 @@ def post_forward_states(
     config: TaskConfig, world: World, cache: Path | None, progress: bool = True
 ) -> list[HandoffSnapshot]:
     """Training starts for the rl_only baseline: the scene right after the forward skill, no plan."""
-    from invman.sim.forward import run_skill
 
     def make() -> list[HandoffSnapshot]:
         snaps = []

@@ -1,92 +1,59 @@
-"""SAC on the residual env: curriculum, progress bar, TensorBoard, periodic evaluation, checkpoints, resume.
+"""Train the residual policy: handoffs, the teacher's episodes, cloning, then RL with periodic evaluation.
 
 Run folder layout:
-  handoffs.pt          the training handoff snapshots (made once)
-  checkpoint/          model.zip + replay_buffer.pkl + state.json, replaced atomically; survives Ctrl-C
+  handoffs.pt          the training handoff snapshots (made once; post_forward.pt for rl_only)
+  checkpoint/          model.zip + replay_buffer.pkl + demos.npz + state.json (``checkpoint.py``)
   tb/                  TensorBoard logs
   curve.json           periodic evaluation: steps, success rate, mean distance
   policy.zip           the final policy (no replay buffer)
-  train.json           summary: settings, steps, wall time, first steps reaching 90 % / 98 %
-  learning_curve.png
+  train.json           summary: settings, overlay, steps, wall time, first steps reaching 90 % / 98 %
+``train`` returns the summary and the curve; figures are drawn by whoever reports them.
 """
 
 from __future__ import annotations
 
-import copy
-import json
-import shutil
 import time
+from collections.abc import Mapping
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
 
 from invman.atomic import write_bytes_via, write_json
-from invman.config import TaskConfig
+from invman.config import ResidualSettings, TaskConfig
 from invman.errors import ConfigError, PolicyError
+from invman.pipeline import forward_operator, target_for
+from invman.residual.checkpoint import has_checkpoint, load_demonstrations, resume, save_checkpoint
 from invman.residual.env import ResidualEnv
-from invman.residual.handoffs import training_handoffs
-from invman.sim.episode import forward_operator, target_for
+from invman.residual.handoffs import post_forward_states, training_handoffs
+from invman.residual.policy import evaluate_policy_on
+from invman.residual.reward import REWARDS
+from invman.residual.teacher import restoring_action, seed_replay_buffer
 from invman.sim.world import World
 
-SAC_SETTINGS: dict[str, Any] = {
-    "learning_rate": 3e-4,
-    "buffer_size": 100_000,
-    "learning_starts": 1_000,
-    "batch_size": 256,
-    "tau": 0.005,
-    "gamma": 0.98,
-    "train_freq": 1,
-    "gradient_steps": 1,
-    # start with little entropy: a random 10 cm jump knocks the cube away; tuned only where SAC's own
-    # actor step runs (DemoSAC's critic-only path holds it: nothing there trains the spread)
-    "ent_coef": "auto_0.05",
-    "policy_kwargs": {"net_arch": [256, 256]},
-}
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
+RECENT_EPISODES = 50  # training episodes the progress line averages over
 
 
-def _ramp(config: TaskConfig, step: int, total: int, start: float, end: float) -> float:
-    """Linear from ``start`` to ``end`` over the first curriculum_fraction of training, then ``end``."""
-    assert config.residual is not None
-    fraction = min(1.0, step / max(1, int(total * config.residual.curriculum_fraction)))
-    return float(start + fraction * (end - start))
+def curriculum_radius(settings: ResidualSettings, step: int, total: int) -> float:
+    """Perturbation radius at ``step``: linear from curriculum_start to the full radius, then constant."""
+    fraction = min(1.0, step / max(1, int(total * settings.curriculum_fraction)))
+    return float(settings.curriculum_start + fraction * (settings.perturbation - settings.curriculum_start))
 
 
-def curriculum_radius(config: TaskConfig, step: int, total: int) -> float:
-    """Perturbation radius at ``step``: from curriculum_start to the full radius."""
-    assert config.residual is not None
-    return _ramp(config, step, total, config.residual.curriculum_start, config.residual.perturbation)
+def uses_teacher(settings: ResidualSettings) -> bool:
+    """Whether the learner is DemoSAC (the teacher's episodes are cloned) rather than plain SAC."""
+    return settings.demo_episodes > 0 and (settings.demo_bc_weight > 0 or settings.demo_pretrain_steps > 0)
 
 
-def curriculum_blend(config: TaskConfig, step: int, total: int) -> float:
-    """Start-posture blend at ``step``: from ``curriculum_start_blend`` up to 1 (the real handoff)."""
-    assert config.residual is not None
-    return _ramp(config, step, total, config.residual.curriculum_start_blend, 1.0)
-
-
-def evaluate_policy_on(env: ResidualEnv, model: Any, episodes: int, seed: int) -> dict[str, float]:
-    """Deterministic episodes on fixed (handoff, offset) pairs at the full radius."""
-    rng = np.random.default_rng(seed)
-    successes, distances, violations = [], [], []
-    radius = env.settings.perturbation
-    for _ in range(episodes):
-        options = {"handoff": int(rng.integers(len(env.handoffs))), "offset": rng.uniform(-radius, radius, 2)}
-        obs, info = env.reset(options=options)
-        done = False
-        while not done:
-            action, _ = model.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(action)
-            done = terminated or truncated
-        successes.append(info["success"])
-        distances.append(info["distance_mm"])
-        violations.append(info["fence_violations"] > 0)
-    return {
-        "success": float(np.mean(successes)),
-        "distance_mm": float(np.mean(distances)),
-        "fence_violation_rate": float(np.mean(violations)),
-    }
+def sac_arguments(settings: ResidualSettings) -> dict[str, Any]:
+    """SAC's keyword arguments: task.toml's ``[residual.sac]``, no random warm-up after the teacher's episodes."""
+    arguments = settings.sac.sb3_kwargs()
+    if settings.demo_episodes:
+        arguments["learning_starts"] = 0  # the buffer starts with the teacher's episodes
+    return arguments
 
 
 def replay_buffer(relabel_goals: int) -> dict[str, Any]:
@@ -105,10 +72,48 @@ def replay_buffer(relabel_goals: int) -> dict[str, Any]:
     }
 
 
-def _seed_demonstrations(model: Any, env: ResidualEnv, seed: int) -> dict[str, Any]:
-    """Put the scripted demonstrations in the replay buffer; clone them (and keep them) for a DemoSAC."""
-    from invman.residual.demo_sac import DemoSAC
-    from invman.residual.demos import seed_replay_buffer
+def build_model(settings: ResidualSettings, env: ResidualEnv, seed: int, out_dir: Path) -> Any:
+    """A fresh learner on ``env``: DemoSAC where the teacher is cloned, plain SAC otherwise."""
+    from stable_baselines3 import SAC
+
+    from invman.residual.learner import DemoSAC
+
+    extra: dict[str, Any] = {}
+    algorithm: Any = SAC
+    if uses_teacher(settings):
+        algorithm = DemoSAC
+        extra = {"bc_weight": settings.demo_bc_weight, "q_weight": settings.demo_q_weight}
+    return algorithm(
+        "MultiInputPolicy",
+        env,
+        seed=seed,
+        device="cpu",
+        tensorboard_log=str(out_dir / "tb"),
+        verbose=0,
+        **sac_arguments(settings),
+        **replay_buffer(settings.relabel_goals),
+        **extra,
+    )
+
+
+def load_model(settings: ResidualSettings, env: ResidualEnv, folder: Path) -> Any:
+    """The learner saved in checkpoint ``folder``, with its replay buffer and cloning pairs."""
+    from stable_baselines3 import SAC
+
+    from invman.residual.learner import DemoSAC
+
+    algorithm: Any = DemoSAC if uses_teacher(settings) else SAC
+    model = algorithm.load(folder / "model.zip", env=env, device="cpu")
+    model.load_replay_buffer(folder / "replay_buffer.pkl")
+    pairs = load_demonstrations(folder)
+    if isinstance(model, DemoSAC) and pairs is not None:
+        model.set_demonstrations(*pairs)
+    return model
+
+
+def seed_with_teacher(model: Any, env: ResidualEnv, seed: int) -> dict[str, Any]:
+    """Put the teacher's episodes in the replay buffer; clone them (and keep them) for a DemoSAC."""
+    from invman.residual.learner import DemoSAC
 
     settings = env.settings
     summary, observations, actions = seed_replay_buffer(model, env, settings.demo_episodes, seed)
@@ -118,26 +123,137 @@ def _seed_demonstrations(model: Any, env: ResidualEnv, seed: int) -> dict[str, A
     return summary
 
 
-def _save_checkpoint(model: Any, directory: Path, state: dict[str, Any]) -> None:
-    """Write model, replay buffer, cloning pairs and state into a fresh folder, then swap it in."""
-    from invman.residual.demo_sac import DemoSAC
+class TrainingLoop(BaseCallback):
+    """Curriculum, DAgger labels, periodic evaluation, checkpoints and the progress bar, once per step."""
 
-    tmp = directory.with_name(directory.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    model.save(tmp / "model.zip")
-    model.save_replay_buffer(tmp / "replay_buffer.pkl")
-    if isinstance(model, DemoSAC):
-        observations, actions = model.demonstrations()
-        arrays = {"actions": actions, **{f"obs_{k}": v for k, v in observations.items()}}
-        np.savez(tmp / "demos.npz", **arrays)  # type: ignore[arg-type]
-    (tmp / "state.json").write_text(json.dumps(state))
-    old = directory.with_name(directory.name + ".old")
-    shutil.rmtree(old, ignore_errors=True)
-    if directory.exists():
-        directory.rename(old)
-    tmp.rename(directory)
-    shutil.rmtree(old, ignore_errors=True)
+    def __init__(self, run: TrainingRun) -> None:
+        super().__init__()
+        self.run = run
+
+    def _on_training_start(self) -> None:
+        self.run.open_bar()
+        if self.run.state["demos"] and not self.run.state["curve"]:
+            self.run.evaluate(self.model, self.run.demo_steps)  # the cloned policy, before any RL
+
+    def _on_step(self) -> bool:
+        self.run.after_step(self.model, int(self.num_timesteps), self.locals)
+        return True
+
+    def _on_training_end(self) -> None:
+        self.run.close_bar()
+
+
+class TrainingRun:
+    """One training run's mutable state: the envs, the step count, the curve, the progress bar."""
+
+    def __init__(
+        self, config: TaskConfig, env: ResidualEnv, eval_env: ResidualEnv, out_dir: Path, total: int, progress: bool
+    ) -> None:
+        self.config = config
+        self.settings = config.residual
+        self.env = env
+        self.eval_env = eval_env
+        self.out_dir = out_dir
+        self.checkpoint = out_dir / "checkpoint"
+        self.total = total
+        self.progress = progress
+        # steps: env steps so far, the teacher's episodes included; the learner runs the rest
+        self.state: dict[str, Any] = {"steps": 0, "demos": None, "curve": [], "wall_s": 0.0}
+        self.recent: list[tuple[bool, float]] = []  # the last training episodes: success, final distance
+        self.started = time.monotonic()
+        self.bar: Any = None
+
+    @property
+    def demo_steps(self) -> int:
+        """Env steps the teacher's episodes took."""
+        return int(self.state["demos"]["steps"]) if self.state["demos"] else 0
+
+    def restart_clock(self) -> None:
+        """Count wall time from now, on top of what an earlier (resumed) part of the run took."""
+        self.started = time.monotonic() - float(self.state["wall_s"])
+
+    def open_bar(self) -> None:
+        """Show progress over the whole budget."""
+        from tqdm import tqdm
+
+        self.bar = tqdm(
+            total=self.total,
+            initial=int(self.state["steps"]),
+            desc=f"train {self.env.reward_name}",
+            disable=not self.progress,
+        )
+
+    def close_bar(self) -> None:
+        """Close the progress bar."""
+        if self.bar is not None:
+            self.bar.close()
+
+    def evaluate(self, model: Any, done: int) -> None:
+        """One point of the learning curve: the policy on the fixed evaluation episodes, and recent training."""
+        from invman.residual.policy import acting
+
+        result = evaluate_policy_on(self.eval_env, acting(model), self.settings.eval_episodes, EVAL_SEED)
+        recent = self.recent
+        point = {
+            "steps": done,
+            "wall_s": round(time.monotonic() - self.started, 1),
+            "radius": self.env.radius,
+            **result,
+            "train_success": float(np.mean([r[0] for r in recent])) if recent else None,
+            "train_distance_mm": float(np.mean([r[1] for r in recent])) if recent else None,
+        }
+        self.state["curve"].append(point)
+        model.logger.record("eval/success", result["success"])
+        model.logger.record("eval/distance_mm", result["distance_mm"])
+        if self.bar is not None:
+            self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")
+        write_json(self.out_dir / "curve.json", self.state["curve"])
+
+    def after_step(self, model: Any, learner_steps: int, step_locals: Mapping[str, Any]) -> None:
+        """Bookkeeping after each env step of the learner."""
+        from invman.residual.learner import DemoSAC
+
+        done = self.demo_steps + learner_steps
+        for info, finished in zip(step_locals.get("infos", []), step_locals.get("dones", []), strict=False):
+            if finished:
+                self.recent.append((bool(info.get("success")), float(info.get("distance_mm", 0.0))))
+                del self.recent[:-RECENT_EPISODES]
+        if isinstance(model, DemoSAC) and self.settings.demo_label_visited:
+            # DAgger: the state the learner acts in next, with the teacher's action
+            visited = step_locals["new_obs"]
+            count = len(visited["observation"])
+            labels = [restoring_action({k: v[i] for k, v in visited.items()}) for i in range(count)]
+            model.add_demonstrations(visited, np.stack(labels))
+        self.env.radius = curriculum_radius(self.settings, done, self.total)
+        if self.bar is not None:
+            self.bar.update(1)
+        if done % self.settings.eval_every == 0 or done == self.total:
+            self.evaluate(model, done)
+        if done % self.settings.checkpoint_every == 0:
+            self.save(model, done)
+
+    def save(self, model: Any, done: int) -> None:
+        """Checkpoint the run at ``done`` env steps."""
+        self.state.update(steps=done, wall_s=time.monotonic() - self.started)
+        save_checkpoint(model, self.checkpoint, self.state)
+
+
+def _check_arguments(config: TaskConfig, steps: int, reward: str) -> None:
+    if reward not in REWARDS:
+        raise ConfigError(f"unknown reward {reward!r}; valid are {sorted(REWARDS)}")
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps <= 0:
+        raise ConfigError(f"--steps must be a whole number > 0, got {steps!r}")
+    settings = config.residual
+    demo_budget = settings.demo_episodes * settings.episode_steps
+    if demo_budget >= steps:
+        raise ConfigError(
+            f"--steps {steps} leaves nothing to learn after {demo_budget} teacher steps "
+            f"({settings.demo_episodes} demo_episodes); give more steps or fewer demo_episodes"
+        )
+
+
+def _first_reaching(curve: list[dict[str, Any]], level: float) -> int | None:
+    return next((c["steps"] for c in curve if c["success"] >= level), None)
 
 
 def train(
@@ -146,178 +262,90 @@ def train(
     seed: int,
     out: str | Path,
     reward: str = "ours",
-    resume: bool = False,
+    resume_run: bool = False,
     progress: bool = True,
     prefix: bool = True,
+    overlay: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Train SAC for ``steps`` env steps; ``prefix=False`` starts from the post-forward state (rl_only)."""
+    """Train for ``steps`` env steps; ``prefix=False`` starts from the post-forward state (rl_only).
+
+    Returns train.json's summary, whose ``curve`` is the periodic evaluation. ``overlay`` is only
+    recorded: it is already part of ``config``. A Ctrl-C (or SIGTERM, turned into one by the CLI)
+    after the teacher's phase saves a checkpoint that ``resume_run`` continues from.
+    """
     import torch
-    from stable_baselines3 import SAC
-    from stable_baselines3.common.callbacks import BaseCallback
-    from tqdm import tqdm
 
-    from invman.residual.demo_sac import DemoSAC
-    from invman.residual.demos import restoring_action
-
-    if config.residual is None:
-        raise ConfigError(f"task {config.name} has no [residual] section in task.toml")
-    if steps <= 0:
-        raise ConfigError(f"--steps must be > 0, got {steps}")
+    _check_arguments(config, steps, reward)
     out_dir = Path(out)
-    checkpoint = out_dir / "checkpoint"
-    if resume and not (checkpoint / "model.zip").is_file():
-        raise PolicyError(f"--resume: no checkpoint in {checkpoint}; train without --resume first")
-    demo_budget = config.residual.demo_episodes * config.residual.episode_steps
-    if demo_budget >= steps:
-        raise ConfigError(
-            f"--steps {steps} leaves nothing to learn after {demo_budget} demonstration steps "
-            f"({config.residual.demo_episodes} demo_episodes in task.toml); give more steps or fewer demo_episodes"
-        )
+    if resume_run and not has_checkpoint(out_dir / "checkpoint"):
+        raise PolicyError(f"--resume: no checkpoint in {out_dir}; train without --resume first")
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
-    settings = config.residual
     world, eval_world = World(config), World(config)
-    cache = out_dir / ("handoffs.pt" if prefix else "post_forward.pt")
-    if prefix:
-        handoffs = training_handoffs(config, world, cache, progress=progress)
-    else:
-        from invman.residual.handoffs import post_forward_states
-
-        handoffs = post_forward_states(config, world, cache, progress=progress)
-    extraction = forward_operator(config)
-    target = target_for(config, extraction)
-    env = ResidualEnv(config, world, handoffs, target, reward=reward, radius=settings.curriculum_start)
-    env.start_blend = settings.curriculum_start_blend
-    eval_env = ResidualEnv(config, eval_world, handoffs, target, reward=reward)
-    # steps: env steps so far, the scripted demonstrations' included; the learner runs the rest
-    state: dict[str, Any] = {"steps": 0, "demos": None, "curve": [], "wall_s": 0.0}
-    cloning = settings.demo_episodes > 0 and (settings.demo_bc_weight > 0 or settings.demo_pretrain_steps > 0)
-    algorithm = DemoSAC if cloning else SAC
-    extra: dict[str, Any] = {}
-    if cloning:
-        extra = {
-            "bc_weight": settings.demo_bc_weight,
-            "bc_filter": settings.demo_bc_filter,
-            "rl_actor_scale": settings.demo_rl_actor_scale,
-            "q_weight": settings.demo_q_weight,
-        }
-    sac_settings = copy.deepcopy(SAC_SETTINGS)
-    if settings.demo_episodes:
-        sac_settings["learning_starts"] = 0  # the buffer starts with the demonstrations: no random warm-up
-    demos_file = checkpoint / "demos.npz"
-    if resume:
-        state = json.loads((checkpoint / "state.json").read_text())
-        model = algorithm.load(checkpoint / "model.zip", env=env, device="cpu")
-        model.load_replay_buffer(checkpoint / "replay_buffer.pkl")
-        if isinstance(model, DemoSAC) and demos_file.is_file():
-            with np.load(demos_file) as data:
-                model.set_demonstrations({k[4:]: data[k] for k in data if k.startswith("obs_")}, data["actions"])
-    else:
-        model = algorithm(
-            "MultiInputPolicy",
-            env,
-            seed=seed,
-            device="cpu",
-            tensorboard_log=str(out_dir / "tb"),
-            verbose=0,
-            **sac_settings,
-            **replay_buffer(settings.relabel_goals),
-            **extra,
-        )
-    started = time.monotonic() - float(state["wall_s"])
-    if not resume and settings.demo_episodes:
-        state["demos"] = _seed_demonstrations(model, env, seed)
-        state["steps"] = state["demos"]["steps"]
-    demo_steps = int(state["demos"]["steps"]) if state["demos"] else 0
-
-    recent: list[tuple[bool, float]] = []  # the last 50 training episodes: success, final distance
-    label_visited = isinstance(model, DemoSAC) and settings.demo_label_visited
-
-    class Loop(BaseCallback):
-        """Curriculum, evaluation, checkpoints and the progress bar, in one pass per step."""
-
-        def _on_training_start(self) -> None:
-            self.bar = tqdm(total=steps, initial=int(state["steps"]), desc=f"train {reward}", disable=not progress)
-            if state["demos"] and not state["curve"]:
-                self._evaluate(demo_steps)  # the policy after behaviour cloning, before any RL
-
-        def _evaluate(self, done: int) -> None:
-            result = evaluate_policy_on(eval_env, self.model, settings.eval_episodes, EVAL_SEED)
-            training = {
-                "train_success": float(np.mean([r[0] for r in recent])) if recent else None,
-                "train_distance_mm": float(np.mean([r[1] for r in recent])) if recent else None,
-            }
-            point = {"steps": done, "wall_s": round(time.monotonic() - started, 1), "radius": env.radius}
-            state["curve"].append({**point, "blend": env.start_blend, **result, **training})
-            self.logger.record("eval/success", result["success"])
-            self.logger.record("eval/distance_mm", result["distance_mm"])
-            self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")
-            write_json(out_dir / "curve.json", state["curve"])
-
-        def _on_step(self) -> bool:
-            done = demo_steps + int(self.num_timesteps)
-            for info, finished in zip(self.locals.get("infos", []), self.locals.get("dones", []), strict=False):
-                if finished:
-                    recent.append((bool(info.get("success")), float(info.get("distance_mm", 0.0))))
-                    del recent[:-50]
-            if label_visited:  # DAgger: the state the learner acts in next, with the demonstrator's action
-                visited = self.locals["new_obs"]
-                count = len(visited["observation"])
-                labels = [restoring_action({k: v[i] for k, v in visited.items()}) for i in range(count)]
-                assert isinstance(model, DemoSAC)
-                model.add_demonstrations(visited, np.stack(labels))
-            env.radius = curriculum_radius(config, done, steps)
-            env.start_blend = curriculum_blend(config, done, steps)
-            self.bar.update(1)
-            if done % settings.eval_every == 0 or done == steps:
-                self._evaluate(done)
-            if done % settings.checkpoint_every == 0:
-                state.update(steps=done, wall_s=time.monotonic() - started)
-                _save_checkpoint(self.model, checkpoint, state)
-            return True
-
-        def _on_training_end(self) -> None:
-            self.bar.close()
-
-    remaining = steps - int(state["steps"])
-    interrupted = False
     try:
-        if remaining > 0:
-            model.learn(remaining, callback=Loop(), reset_num_timesteps=not resume, tb_log_name="sac")
-    except KeyboardInterrupt:
-        interrupted = True
-    wall = time.monotonic() - started
-    state.update(steps=demo_steps + int(model.num_timesteps), wall_s=wall)
-    _save_checkpoint(model, checkpoint, state)
-    if interrupted:
+        cache = out_dir / ("handoffs.pt" if prefix else "post_forward.pt")
+        make_pool = training_handoffs if prefix else post_forward_states
+        handoffs = make_pool(config, world, cache, progress=progress)
+        target = target_for(config, forward_operator(config))
+        env = ResidualEnv(config, world, handoffs, target, reward=reward, radius=config.residual.curriculum_start)
+        eval_env = ResidualEnv(config, eval_world, handoffs, target, reward=reward)
+        run = TrainingRun(config, env, eval_env, out_dir, steps, progress)
+        if resume_run:
+            model, found = resume(run.checkpoint, lambda folder: load_model(config.residual, env, folder))
+            run.state = found.state
+            for why in found.skipped:
+                print(f"invman train: skipped a damaged checkpoint: {why}")
+        else:
+            model = build_model(config.residual, env, seed, out_dir)
+        run.restart_clock()
+        if not resume_run and config.residual.demo_episodes:
+            run.state["demos"] = seed_with_teacher(model, env, seed)
+            run.state["steps"] = run.demo_steps
+            run.save(model, run.demo_steps)  # the teacher's phase is not repeated on --resume
+        remaining = steps - int(run.state["steps"])
+        try:
+            if remaining > 0:
+                model.learn(
+                    remaining, callback=TrainingLoop(run), reset_num_timesteps=not resume_run, tb_log_name="sac"
+                )
+        except KeyboardInterrupt:
+            run.save(model, run.demo_steps + int(model.num_timesteps))
+            raise
+        return _finish(run, model, reward, seed, prefix, len(handoffs), overlay)
+    finally:
         world.close()
         eval_world.close()
-        raise KeyboardInterrupt
-    write_bytes_via(out_dir / "policy.zip", lambda tmp: model.save(tmp))
-    curve = state["curve"]
 
-    def first(level: float) -> int | None:
-        return next((c["steps"] for c in curve if c["success"] >= level), None)
 
+def _finish(
+    run: TrainingRun,
+    model: Any,
+    reward: str,
+    seed: int,
+    prefix: bool,
+    handoffs: int,
+    overlay: Mapping[str, Any] | None,
+) -> dict[str, Any]:
+    """Write the last checkpoint, policy.zip and train.json; return the summary."""
+    done = run.demo_steps + int(model.num_timesteps)
+    run.save(model, done)
+    write_bytes_via(run.out_dir / "policy.zip", lambda tmp: model.save(tmp))
+    curve = run.state["curve"]
     summary = {
-        "task": config.name,
+        "task": run.config.name,
         "reward": reward,
         "prefix": prefix,
         "seed": seed,
-        "steps": demo_steps + int(model.num_timesteps),
-        "demos": state["demos"],
-        "wall_s": round(wall, 1),
-        "first_steps_90": first(0.9),
-        "first_steps_98": first(0.98),
+        "steps": done,
+        "demos": run.state["demos"],
+        "wall_s": round(float(run.state["wall_s"]), 1),
+        "first_steps_90": _first_reaching(curve, 0.9),
+        "first_steps_98": _first_reaching(curve, 0.98),
         "final_eval": curve[-1] if curve else None,
-        "residual": asdict(settings),
-        "sac": sac_settings,
-        "handoffs": len(handoffs),
+        "residual": asdict(run.settings),
+        "sac": sac_arguments(run.settings),
+        "overlay": dict(overlay or {}),
+        "handoffs": handoffs,
     }
-    write_json(out_dir / "train.json", summary)
-    from invman.evaluation.figures import learning_curve_png
-
-    learning_curve_png({reward if prefix else "rl_only": curve}, out_dir / "learning_curve.png")
-    world.close()
-    eval_world.close()
-    return summary
+    write_json(run.out_dir / "train.json", summary)
+    return {**summary, "curve": curve}

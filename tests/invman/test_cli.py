@@ -43,3 +43,65 @@ def test_planners_lists_availability(capsys):
     assert main(["planners", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["planners"]
     assert {"bfs", "pyperplan", "up:fast-downward"} <= {r["name"] for r in rows}
+
+
+def test_tasks_lists_the_shipped_and_the_users_folders(capsys, tmp_path, pushcube):
+    import shutil
+
+    shutil.copytree(pushcube.directory, tmp_path / "mypush", ignore=shutil.ignore_patterns("policy.zip"))
+    assert main(["--domains", str(tmp_path), "tasks", "--json"]) == 0
+    tasks = {t["name"]: t for t in json.loads(capsys.readouterr().out)["tasks"]}
+    assert {"pushcube", "mypush"} <= set(tasks)
+    assert tasks["pushcube"]["env_id"] == "PushCube-v1" and tasks["pushcube"]["objects"] == ["cube"]
+    assert tasks["mypush"]["path"] == str(tmp_path / "mypush")
+    assert main(["ground", "--task", "nosuch", "--seed", "0"]) == 2
+    assert "found tasks" in capsys.readouterr().err
+
+
+def test_settings_overlay(capsys, tmp_path):
+    from invman.config import load_task, setting_overlay
+
+    config = load_task("pushcube", overlay=setting_overlay(["demo_q_weight=0", "residual.sac.gamma=0.9"]))
+    assert config.residual.demo_q_weight == 0.0 and config.residual.sac.gamma == 0.9
+    overlay = tmp_path / "short.toml"
+    overlay.write_text("[residual]\ndemo_episodes = 20\n")
+    argv = ["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "0:1", "--config-overlay", str(overlay)]
+    assert main([*argv, "--set", "nosuch=1"]) == 2
+    assert "unknown setting" in capsys.readouterr().err
+    assert main([*argv, "--set", "episode_steps=0"]) == 2
+    assert "episode_steps must be >= 1" in capsys.readouterr().err
+
+
+def test_file_errors_are_one_line(capsys, tmp_path):
+    undecodable = tmp_path / "demos.json"
+    undecodable.write_bytes(b"\xff\xfe{")
+    cases = [
+        ["extract", str(tmp_path), "--skill", "push"],  # a folder where a file belongs
+        ["extract", str(undecodable), "--skill", "push"],  # not UTF-8
+        ["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "0:1", "--out", str(tmp_path)],
+        ["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "²:5"],
+        ["run", "--task", "pushcube", "--seed", "-1"],
+        ["run", "--task", "pushcube", "--seed", "0", "--perturbation", "nan"],
+        ["plan", str(PDDL / "hanoi-domain.pddl"), str(PDDL / "hanoi-3.pddl"), "--timeout", "inf"],
+    ]
+    for argv in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and "error:" in err and "Traceback" not in err, (argv, err)
+
+
+def test_a_closed_stdout_ends_quietly(pushcube, monkeypatch, capsys):
+    """``invman extract --json | head``: the reader goes away; the command stops quietly."""
+    import sys
+
+    class ClosedPipe:
+        def write(self, text):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self):
+            raise BrokenPipeError(32, "Broken pipe")
+
+    demos = str(pushcube.directory / "generated" / "demos.json")
+    monkeypatch.setattr(sys, "stdout", ClosedPipe())
+    assert main(["extract", demos, "--json"]) == 0
+    assert "Traceback" not in capsys.readouterr().err

@@ -38,25 +38,31 @@ def test_unknown_skill(pushcube):
         pushcube.skill("fly")
 
 
-def test_bad_residual_setting(tmp_path, pushcube):
+def test_unknown_residual_setting(tmp_path, pushcube):
     text = (
-        (pushcube.directory / "task.toml")
-        .read_text()
-        .replace('curriculum_posture = "push"', 'curriculum_posture = "pull"')
+        (pushcube.directory / "task.toml").read_text().replace("[residual]\n", "[residual]\ncurriculum_posture = 1\n")
     )
     path = tmp_path / "task.toml"
     path.write_text(text)
-    with pytest.raises(ConfigError, match="curriculum_posture 'pull'"):
+    with pytest.raises(ConfigError, match=r"unknown key\(s\) \['curriculum_posture'\]"):
         load_task(path)
 
 
 @pytest.mark.parametrize(
     ("setting", "message"),
     [
-        ("demo_pretrain_lr = -1.0", "demo_pretrain_lr > 0"),
-        ("demo_rl_actor_scale = -0.5", "demo_rl_actor_scale must be >= 0"),
+        ("demo_pretrain_lr = -1.0", "demo_pretrain_lr must be > 0"),
         ("demo_q_weight = -1.0", "demo_q_weight must be >= 0"),
         ("relabel_goals = -1", "relabel_goals must be >= 0"),
+        ("checkpoint_every = 0", "checkpoint_every must be >= 1"),
+        ("eval_every = 0", "eval_every must be >= 1"),
+        ("eval_episodes = 0", "eval_episodes must be >= 1"),
+        ("handoff_pool = 0", "handoff_pool must be >= 1"),
+        ("episode_steps = true", "episode_steps must be a number, got True"),
+        ("perturbation = nan", "perturbation must be finite"),
+        ("perturbation = 50.0", "at most 0.2"),
+        ("demo_label_visited = 1", "demo_label_visited must be true or false"),
+        ("episode_steps = 2.5", "episode_steps must be a whole number"),
     ],
 )
 def test_bad_demonstration_settings(tmp_path, pushcube, setting, message):

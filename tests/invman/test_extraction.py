@@ -4,7 +4,7 @@ from invman.demos import Demo, load_demos, save_demos
 from invman.errors import DemoError, OperatorError
 from invman.extraction import extract_operator
 from invman.inverse import inverse_target, split_handoff
-from invman.sim.episode import demos_path
+from invman.pipeline import demos_path
 from invman.structs import Atom, InverseTarget, Literal, Operator, TargetLiteral
 from tests.conftest import make_scene
 

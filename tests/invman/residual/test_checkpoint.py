@@ -1,6 +1,7 @@
 import json
 
-from invman.residual.train import _save_checkpoint, curriculum_blend, curriculum_radius
+from invman.residual.checkpoint import save_checkpoint
+from invman.residual.train import curriculum_radius
 
 
 def test_checkpoint_swap_leaves_a_loadable_model(tmp_path):
@@ -10,16 +11,18 @@ def test_checkpoint_swap_leaves_a_loadable_model(tmp_path):
     model = SAC("MlpPolicy", gym.make("Pendulum-v1"), learning_starts=10, buffer_size=200, seed=0, device="cpu")
     model.learn(20)
     target = tmp_path / "checkpoint"
-    _save_checkpoint(model, target, {"steps": 20})
-    _save_checkpoint(model, target, {"steps": 40})  # the second save replaces the first whole
+    save_checkpoint(model, target, {"steps": 20})
+    save_checkpoint(model, target, {"steps": 40})  # the second save replaces the first whole
     assert json.loads((target / "state.json").read_text()) == {"steps": 40}
     again = SAC.load(target / "model.zip", device="cpu")
     again.load_replay_buffer(target / "replay_buffer.pkl")
     assert again.replay_buffer.size() == model.replay_buffer.size()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint"]  # no temporary folders left
+    # the previous checkpoint is kept beside the newest one; no temporary folder is left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint", "checkpoint.prev"]
+    assert json.loads((tmp_path / "checkpoint.prev" / "state.json").read_text()) == {"steps": 20}
 
 
-def test_curricula_ramp_to_the_real_handoff(pushcube):
-    assert curriculum_radius(pushcube, 0, 1000) == pushcube.residual.curriculum_start
-    assert curriculum_radius(pushcube, 10**6, 1000) == pushcube.residual.perturbation
-    assert curriculum_blend(pushcube, 10**6, 1000) == 1.0
+def test_curriculum_ramps_to_the_full_radius(pushcube):
+    settings = pushcube.residual
+    assert curriculum_radius(settings, 0, 1000) == settings.curriculum_start
+    assert curriculum_radius(settings, 10**6, 1000) == settings.perturbation

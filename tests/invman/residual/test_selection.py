@@ -1,7 +1,7 @@
 """Ranking trained policies on validation episodes: the order, and bad input before any simulator."""
 
 from invman.cli import main
-from invman.residual.select import VALIDATION_SEED, copy_best, rank_key
+from invman.residual.selection import VALIDATION_SEED, copy_best, rank_key
 from invman.residual.train import EVAL_SEED
 
 
@@ -37,4 +37,4 @@ def test_select_bad_input(capsys, tmp_path):
     assert main(["select", "--task", "pushcube", "--policies", missing]) == 2
     assert "none.zip" in capsys.readouterr().err
     assert main(["select", "--task", "pushcube", "--policies", missing, "--episodes", "0"]) == 2
-    assert "--episodes must be >= 1, got 0" in capsys.readouterr().err
+    assert "--episodes must lie in [1, 100000], got 0" in capsys.readouterr().err

@@ -1,7 +1,7 @@
 """Choose among trained policies on validation episodes drawn from the training handoffs only.
 
-Training seeds differ in the policy they give (ours: 0.72-1.09 mm on the held-out seeds). Choosing the
-shipped one by its held-out score would tune on the evaluation seeds; this ranks them on episodes from
+Training seeds differ in the policy they give. Choosing the shipped one by its held-out score would
+tune on the evaluation seeds; this ranks them on episodes from
 the training handoff pool with offsets from VALIDATION_SEED (neither the periodic evaluation's nor any
 training episode's offsets), so the held-out seeds stay unseen until ``invman eval``.
 """
@@ -16,10 +16,10 @@ from typing import Any
 from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
-from invman.residual.env import ResidualEnv
+from invman.pipeline import forward_operator, target_for
+from invman.residual.env import ResidualEnv, observation_space_for
 from invman.residual.handoffs import training_handoffs
-from invman.residual.train import evaluate_policy_on
-from invman.sim.episode import forward_operator, target_for
+from invman.residual.policy import acting, evaluate_policy_on, load_policy
 from invman.sim.world import World
 
 VALIDATION_SEED = 31_337  # not train.EVAL_SEED (tested)
@@ -34,10 +34,6 @@ def validate(
     config: TaskConfig, policies: Sequence[str | Path], episodes: int, handoffs: str | Path | None = None
 ) -> list[dict[str, Any]]:
     """Each policy on the same ``episodes`` validation episodes; best first (``rank_key``)."""
-    from invman.evaluation.methods import load_policy
-
-    if config.residual is None:
-        raise ConfigError(f"task {config.name} has no [residual] section in task.toml")
     if episodes < 1:
         raise ConfigError(f"--episodes must be >= 1, got {episodes}")
     if not policies:
@@ -45,14 +41,18 @@ def validate(
     missing = [str(p) for p in policies if not Path(p).is_file()]
     if missing:
         raise PolicyError(f"policy files {missing} do not exist; train them with invman train")
+    if handoffs is not None and not Path(handoffs).is_file():
+        raise ConfigError(f"--handoffs {str(handoffs)!r} is not a file; give a training run's handoffs.pt")
+    target = target_for(config, forward_operator(config))
+    models = [load_policy(path, observation_space_for(config, target)) for path in policies]
     world = World(config)
     try:
         pool = training_handoffs(config, world, Path(handoffs) if handoffs else None)
-        env = ResidualEnv(config, world, pool, target_for(config, forward_operator(config)))
+        env = ResidualEnv(config, world, pool, target)
         results = []
-        for path in policies:
-            model = load_policy(path, env)
-            results.append({"policy": str(path), **evaluate_policy_on(env, model, episodes, VALIDATION_SEED)})
+        for path, model in zip(policies, models, strict=True):
+            metrics = evaluate_policy_on(env, acting(model), episodes, VALIDATION_SEED)
+            results.append({"policy": str(path), **metrics})
     finally:
         world.close()
     return sorted(results, key=rank_key)

@@ -1,11 +1,11 @@
-"""A demonstrator in the residual's own action space, and the episodes it puts in SAC's replay buffer.
+"""The teacher: a demonstrator in the residual's own action space, and the episodes it puts in SAC's replay buffer.
 
 SAC from scratch does not find the residual within the budget: exploring near the object knocks it
-away, and the critic learns to keep the hand away from it (measured, see the README). The
+away, and the critic learns to keep the hand away from it (results/NOTES.md). The
 demonstrator is a function of the observation alone: it grasps the object where it is
 (``achieved_goal``), carries it to the goal pose (``desired_goal``) and lets go, all in the unchanged
 4-D ``pd_ee_delta_pos`` action. Its episodes seed the replay buffer and are cloned into the actor;
-because it needs no memory it also labels the states the learner visits (DAgger, ``demo_sac.py``).
+because it needs no memory it also labels the states the learner visits (DAgger, ``learner.py``).
 """
 
 from __future__ import annotations
@@ -14,19 +14,18 @@ from typing import Any
 
 import numpy as np
 
-from invman.residual.env import GOAL_SCALE, TIME_LEFT, TOOL_SCALE, ResidualEnv
+from invman.residual.env import ObservationLayout, ResidualEnv
 
 GAIN = 30.0  # action per metre of TCP error (1.0 = a 10 cm target step)
-# the carried object is this close to the goal pose in xy: let go. 0.4 mm gave 0.24 mm noise-free but
-# 30 % success with 0.05 action noise (it never came that close and never let go); 1 mm: 0.51 mm, 90 %
+# the carried object is this close to the goal pose in xy: let go. Tighter, under action noise it never
+# comes that close and never lets go
 AT_GOAL = 0.001
 PLACED = 0.005  # an open hand with the object this close to the goal backs off instead of regrasping
 NEAR = 0.006  # the TCP this close to the object's centre: the fingers are around it
 HOLD_WIDTH = 0.7  # normalised gripper width below which fingers around the object hold it
 LIFT = 0.05  # back off this far above the object once it is released
 # in the last fifth of the budget (10 of 50 steps) let go and back off wherever the object is: the fences
-# (gripper_open) are judged when the budget ends. Noise-free the demonstrator is done by step 17; under
-# N(0, 0.05) action noise (40 training episodes) 90 % -> 100 % success, all four failures were a late release
+# (gripper_open) are judged when the budget ends, and under action noise a late release is what fails
 LET_GO = 0.2
 
 
@@ -39,14 +38,14 @@ def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
     close; released near the goal: back off upwards; anywhere else: descend onto the object. Near the
     end of the budget (``LET_GO``) it opens and backs off whatever the state.
     """
-    obj = obs["achieved_goal"].astype(np.float64) * GOAL_SCALE
-    goal = obs["desired_goal"].astype(np.float64) * GOAL_SCALE
-    relative = obs["observation"][:3].astype(np.float64) * TOOL_SCALE
+    obj = ObservationLayout.object_position(obs)
+    goal = ObservationLayout.goal_position(obs)
+    relative = ObservationLayout.tool_relative(obs)
     tcp = obj + relative
-    width = float(obs["observation"][3])
+    width = ObservationLayout.gripper_width(obs)
     off = float(np.linalg.norm((goal - obj)[:2]))
     near = float(np.linalg.norm(relative)) < NEAR
-    late = float(obs["observation"][TIME_LEFT]) < LET_GO
+    late = ObservationLayout.time_left(obs) < LET_GO
     if near and width < HOLD_WIDTH:  # open in place first: rising while closed would lift and drop the object
         target, gripper = (tcp, 1.0) if late or off < AT_GOAL else (tcp + (goal - obj), -1.0)
     elif late or off < PLACED:

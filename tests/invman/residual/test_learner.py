@@ -1,6 +1,5 @@
-"""DemoSAC's critic-only step is SAC's step with the actor's rate at zero and alpha held, minus the
-wasted actor pass;
-its combined actor step (cloning + normalised SAC objective) does not depend on the reward's scale."""
+"""DemoSAC's critic step is SAC's step with the actor's rate at zero and alpha held, minus the
+wasted actor pass; its combined actor step (cloning + normalised -Q) does not depend on the reward's scale."""
 
 import copy
 
@@ -9,7 +8,7 @@ import numpy as np
 import torch as th
 from stable_baselines3 import SAC
 
-from invman.residual.demo_sac import DemoSAC
+from invman.residual.learner import DemoSAC
 
 
 def _trained(critic_only: bool) -> DemoSAC:
@@ -22,7 +21,6 @@ def _trained(critic_only: bool) -> DemoSAC:
         seed=0,
         device="cpu",
         bc_weight=0.0,
-        rl_actor_scale=0.0,
         policy_kwargs={"net_arch": [32, 32]},
     )
     if critic_only:  # SAC draws the actor loss's actions first: the same draw, unused, keeps the streams aligned
@@ -34,6 +32,13 @@ def _trained(critic_only: bool) -> DemoSAC:
         model.train = train  # type: ignore[method-assign]
     else:  # SAC's own step; its actor step then runs at a zero rate, its alpha held
         model.train = lambda gradient_steps, batch_size=64: SAC.train(model, gradient_steps, batch_size)  # type: ignore[method-assign]
+
+        def frozen_actor(optimizers: list) -> None:
+            SAC._update_learning_rate(model, optimizers)
+            for group in model.actor.optimizer.param_groups:
+                group["lr"] = 0.0
+
+        model._update_learning_rate = frozen_actor  # type: ignore[method-assign]
         model.ent_coef_optimizer = None
         model.ent_coef_tensor = th.exp(model.log_ent_coef.detach())
     model.learn(150)
@@ -77,7 +82,7 @@ def _actor_after_one_step(model: DemoSAC, q_scale: float, q_weight: float) -> di
 
 def test_combined_actor_step_is_invariant_to_the_reward_scale():
     env = _DictObservation(gym.make("Pendulum-v1"))
-    model = DemoSAC("MultiInputPolicy", env, seed=0, device="cpu", bc_weight=1.0, bc_filter=False)
+    model = DemoSAC("MultiInputPolicy", env, seed=0, device="cpu", bc_weight=1.0)
     rng = np.random.default_rng(0)
     model.set_demonstrations({"obs": rng.uniform(-1, 1, (64, 3))}, rng.uniform(-1, 1, (64, 1)))
     before = {k: v.clone() for k, v in model.actor.state_dict().items()}

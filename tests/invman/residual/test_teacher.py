@@ -1,11 +1,19 @@
-"""The demonstrator as a function of the observation, and the growing cloning set (no simulator)."""
+"""The teacher as a function of the observation; on the simulator, its episodes fill the buffer and are cloned."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from invman.residual.demos import AT_GOAL, LET_GO, PLACED, restoring_action
-from invman.residual.env import GOAL_SCALE, TIME_LEFT, TOOL_SCALE
+from invman.residual.env import ObservationLayout, ResidualEnv
+from invman.residual.teacher import AT_GOAL, LET_GO, PLACED, restoring_action
+from invman.residual.train import replay_buffer
+
+GOAL_SCALE, TIME_LEFT, TOOL_SCALE = (
+    ObservationLayout.GOAL_SCALE,
+    ObservationLayout.TIME_LEFT,
+    ObservationLayout.TOOL_SCALE,
+)
 
 
 def _obs(tcp_minus_obj, width, obj, goal=(0.0, 0.0, 0.02), time_left=1.0):
@@ -70,3 +78,44 @@ def test_actions_stay_in_the_action_box():
         action = restoring_action(obs)
         assert action.shape == (4,) and action.dtype == np.float32
         assert np.all(np.abs(action) <= 1.0)
+
+
+@pytest.mark.sim
+def test_scripted_demonstrations_restore_fill_the_buffer_and_are_cloned(pushcube, handoff_setup, tmp_path):
+    from invman.residual.learner import DemoSAC
+    from invman.residual.teacher import seed_replay_buffer
+
+    world, handoffs, target = handoff_setup
+    env = ResidualEnv(pushcube, world, handoffs, target)
+    model = DemoSAC("MultiInputPolicy", env, seed=0, device="cpu", bc_weight=1.0, **replay_buffer(4))
+    summary, observations, actions = seed_replay_buffer(model, env, 4, seed=1)
+    assert summary["steps"] == 4 * pushcube.residual.episode_steps == model.replay_buffer.size() == len(actions)
+    assert summary["success"] >= 0.75  # the script grasps, carries and lets go within the budget
+    assert set(observations) == {"observation", "achieved_goal", "desired_goal"}
+    model.replay_buffer.sample(8)  # relabelled samples get their rewards from env.compute_reward
+    model.set_demonstrations(observations, actions)
+    first = model.pretrain(1)
+    assert model.pretrain(300, learning_rate=1e-3) < first / 2  # the actor clones the script ...
+    assert model.clone_optimizer.param_groups[0]["lr"] == model.learning_rate  # ... at SAC's rate after
+    import torch as th
+
+    batch = {k: th.as_tensor(v[:64]) for k, v in observations.items()}
+    spread = model.actor.get_action_dist_params(batch)[1].exp().mean().item()
+    assert 0.05 < spread < 0.3  # ... and its spread is pulled to PRETRAIN_STD (0.1), not left at ~1
+    # DAgger pairs grow the cloning set; what was there stays
+    model.add_demonstrations({k: v[:3] for k, v in observations.items()}, actions[:3])
+    for _ in range(3):
+        model.add_demonstrations(observations, actions)
+    grown, grown_actions = model.demonstrations()
+    assert len(grown_actions) == 4 * len(actions) + 3
+    np.testing.assert_array_equal(grown["achieved_goal"][: len(actions)], observations["achieved_goal"])
+    np.testing.assert_array_equal(grown_actions[-len(actions) :], actions)
+    model.save(tmp_path / "policy.zip")
+    assert "demo_actions" not in _saved_attributes(tmp_path / "policy.zip")  # demonstrations stay out of policies
+
+
+def _saved_attributes(path):
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    data, _, _ = load_from_zip_file(path, device="cpu")
+    return data

@@ -1,4 +1,5 @@
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -61,7 +62,7 @@ def test_command_planner_errors(pushcube):
     directory = pushcube.directory / "generated"
     with pytest.raises(PlannerError, match="lacks placeholder"):
         get_planner("cmd:echo {domain}")
-    with pytest.raises(PlannerError, match="timed out"):
+    with pytest.raises(PlannerError, match="did not finish within the --timeout"):
         get_planner("cmd:sleep 5; echo {domain} {problem} {plan}").solve(
             directory / "domain.pddl", directory / "problem.pddl", timeout_s=0.5
         )
@@ -88,3 +89,32 @@ def test_unsolvable_problem(tmp_path):
     )
     result = get_planner("bfs").solve(PDDL / "grid-domain.pddl", problem)
     assert result.status is PlanStatus.UNSOLVABLE or [str(u) for u in result.unreachable] == ["not at(a)"]
+
+
+def test_a_timeout_kills_the_planners_whole_process_group(tmp_path):
+    import subprocess
+    import time
+
+    marker = tmp_path / "still-running"
+    # the shell starts a child that would write the marker after 2 s; killing only the shell would leave it
+    command = f"cmd:(sleep 2; touch {marker}) & wait; true {{domain}} {{problem}} {{plan}}"
+    with pytest.raises(PlannerError, match="process group was killed"):
+        get_planner(command).solve(PDDL / "hanoi-domain.pddl", PDDL / "hanoi-3.pddl", timeout_s=0.5)
+    time.sleep(2.5)
+    assert not marker.exists()
+    assert subprocess.run(["pgrep", "-f", str(marker)], capture_output=True).returncode == 1
+
+
+def test_pyperplan_honours_the_timeout(tmp_path):
+    balls = [f"b{i}" for i in range(14)]  # breadth-first search on 14 balls runs for minutes
+    problem = tmp_path / "gripper-14.pddl"
+    problem.write_text(
+        f"(define (problem gripper-14) (:domain gripper)\n"
+        f"  (:objects rooma roomb - room {' '.join(balls)} - ball left right - gripper)\n"
+        f"  (:init (at-robby rooma) (free left) (free right) {' '.join(f'(at {b} rooma)' for b in balls)})\n"
+        f"  (:goal (and {' '.join(f'(at {b} roomb)' for b in balls)})))\n"
+    )
+    started = time.monotonic()
+    with pytest.raises(PlannerError, match="did not finish within the --timeout"):
+        get_planner("pyperplan").solve(PDDL / "gripper-domain.pddl", problem, timeout_s=4.0)
+    assert time.monotonic() - started < 8.0

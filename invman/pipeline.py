@@ -1,7 +1,14 @@
-"""One plan-then-refine episode: reset, forward skill, emit, plan, execute, hand off (and refine)."""
+"""One plan-then-refine episode: forward demos -> operator -> I(o) -> emit -> plan -> execute -> handoff.
+
+This is where the symbolic side (``pddl``, ``planners``) and the physical side (``sim``) meet: they
+never import each other, and the pipeline passes plain data between them (the plan's steps, the
+bindings sidecar, scene graphs).
+"""
 
 from __future__ import annotations
 
+import hashlib
+import os
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -10,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from grounding import SceneGraph
+from grounding import ObjectState, SceneGraph
 from invman.config import TaskConfig
 from invman.demos import load_demos, save_demos
 from invman.extraction import Extraction, extract_operator
@@ -33,14 +40,65 @@ def demos_path(config: TaskConfig) -> Path:
     return config.directory / "generated" / "demos.json"
 
 
+def _cache_dir() -> Path:
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "invman"
+
+
+def recorded_demos_path(config: TaskConfig) -> Path:
+    """The task's demos: the committed ones, or where invman records them (a user cache, never the task folder).
+
+    Recording into the cache keeps an installed package read-only; the cache key is the task folder's
+    path, so two tasks of the same name never share demos.
+    """
+    committed = demos_path(config)
+    if committed.is_file():
+        return committed
+    key = hashlib.sha256(str(config.directory.resolve()).encode()).hexdigest()[:12]
+    return _cache_dir() / f"{config.name}-{key}" / "demos.json"
+
+
 def forward_operator(config: TaskConfig, demos_file: str | Path | None = None) -> Extraction:
     """Extract the forward operator from the task's demos (recorded once, then read from disk)."""
-    path = Path(demos_file) if demos_file else demos_path(config)
+    path = Path(demos_file) if demos_file else recorded_demos_path(config)
     if not path.is_file():
         save_demos(path, config.name, record_demos(config, DEMO_SEEDS[1], DEMO_SEEDS[0], progress=False))
     _, demos = load_demos(path)
     order = [p.name for p in config.skill(config.forward_skill)]
     return extract_operator(demos, config.predicates, config.forward_skill, config.extraction_theta, order)
+
+
+def target_for(config: TaskConfig, extraction: Extraction) -> InverseTarget:
+    """I(o) of the task's forward operator, ground with its demo binding."""
+    return inverse_target(extraction.operator, dict(extraction.binding), config.predicates)
+
+
+def plan_and_execute(
+    config: TaskConfig,
+    extraction: Extraction,
+    target: InverseTarget,
+    state: SceneGraph,
+    planner: str,
+    primitives: Primitives,
+    workdir: str | Path | None = None,
+) -> tuple[PlanResult, list[ExecutedStep], dict[str, Path]]:
+    """Emit the inverse task at ``state``, plan it from the files, execute a solved plan on the primitives."""
+    task = inverse_task(
+        config.name,
+        config.primitives_pddl,
+        config.predicates,
+        extraction.operator,
+        dict(extraction.binding),
+        state,
+        target,
+        config.handoff.theta,
+    )
+    with tempfile.TemporaryDirectory(prefix="invman-run-") as tmp:
+        directory = Path(workdir) if workdir else Path(tmp)
+        files = emit(task, state, directory)
+        plan = get_planner(planner).solve(files["domain"], files["problem"])
+        bindings = load_bindings(files["bindings"])
+    executed = execute_plan(list(plan.plan), bindings, primitives) if plan.status is PlanStatus.SOLVED else []
+    return plan, executed, files if workdir else {}
 
 
 @dataclass
@@ -76,10 +134,10 @@ def run_prefix(
     on_start: Callable[[World], None] | None = None,
 ) -> Prefix:
     """Reset, run the forward skill, emit the inverse files, plan, execute; retry invalid handoffs."""
-    planner_impl = get_planner(planner)
+    get_planner(planner)  # an unknown name fails before any simulation
     retries = 0
     while True:
-        episode_seed = seed + retries * RETRY_SEED_STRIDE
+        episode_seed = (seed + retries * RETRY_SEED_STRIDE) % 2**32  # ManiSkill's seeds are 32-bit
         start = world.reset(episode_seed)
         if on_start:
             on_start(world)
@@ -88,40 +146,31 @@ def run_prefix(
         after = world.scene()
         if on_forward:
             on_forward(world)
-        with tempfile.TemporaryDirectory(prefix="invman-run-") as tmp:
-            directory = Path(workdir) if workdir else Path(tmp)
-            task = inverse_task(
-                config, extraction.operator, dict(extraction.binding), after, target, config.handoff.theta
-            )
-            files = emit(task, after, directory)
-            plan = planner_impl.solve(files["domain"], files["problem"])
-            bindings = load_bindings(files["bindings"])
-        executed = execute_plan(list(plan.plan), bindings, primitives) if plan.status is PlanStatus.SOLVED else []
+        plan, executed, files = plan_and_execute(config, extraction, target, after, planner, primitives, workdir)
         primitives.upright()
         scene = world.scene()
         handoff = split_handoff(target, scene, config.predicates, config.handoff.theta, config.handoff.check)
         if handoff.valid or retries >= config.handoff.max_retries:
-            return Prefix(
-                episode_seed,
-                start,
-                after,
-                plan,
-                executed,
-                handoff,
-                scene,
-                retries,
-                forward.success,
-                files if workdir else {},
-            )
+            return Prefix(episode_seed, start, after, plan, executed, handoff, scene, retries, forward.success, files)
         retries += 1
 
 
-def target_for(config: TaskConfig, extraction: Extraction) -> InverseTarget:
-    """I(o) of the task's forward operator, ground with its demo binding."""
-    return inverse_target(extraction.operator, dict(extraction.binding), config.predicates)
+def replan(config: TaskConfig, world: World, planner: str, extraction: Extraction, target: InverseTarget) -> int:
+    """Close the loop symbolically: name the object's current place as a pose, plan I(o) again, execute.
+
+    Returns the simulator steps the second plan took. The residual step budget does not bind it.
+    """
+    scene = world.scene()
+    cube = scene.get("cube")
+    here = ObjectState("here", "pose", cube.position)
+    state = SceneGraph(objects=(*scene.objects, here), robot=scene.robot, meta=scene.meta)
+    primitives = Primitives(world)
+    plan_and_execute(config, extraction, target, state, planner, primitives)
+    primitives.upright()
+    return primitives.arm.steps
 
 
-def prefix_summary(config: TaskConfig, world: World, prefix: Prefix) -> dict[str, Any]:
+def prefix_summary(world: World, prefix: Prefix) -> dict[str, Any]:
     """The ``invman run --json`` shape."""
     status = {str(s.literal): s.to_dict() for s in prefix.handoff.statuses}
     distance = final_distance_mm(world)

@@ -64,20 +64,16 @@ def test_eval_and_train_bad_input(capsys, tmp_path):
         errors.append(capsys.readouterr().err)
         assert "error:" in errors[-1]
     assert "no checkpoint" in errors[-2]
-    assert "leaves nothing to learn after 5000 demonstration steps" in errors[-1]
+    assert "leaves nothing to learn after 5000 teacher steps" in errors[-1]
 
 
-def test_task_without_residual_section(pushcube):
-    import dataclasses
+def test_a_task_without_residual_section_gets_the_shipped_settings(tmp_path, pushcube):
+    from invman.config import ResidualSettings, load_task
 
-    from invman.evaluation.methods import evaluate
-    from invman.residual.train import train
-
-    bare = dataclasses.replace(pushcube, residual=None)
-    with pytest.raises(ConfigError, match=r"no \[residual\]"):
-        train(bare, 10, 0, "/nonexistent")
-    with pytest.raises(ConfigError, match=r"no \[residual\]"):
-        evaluate(bare, "prefix", range(0, 2))
+    text = (pushcube.directory / "task.toml").read_text()
+    (tmp_path / "task.toml").write_text(text[: text.index("[residual]")])
+    (tmp_path / "primitives.pddl").write_text((pushcube.directory / "primitives.pddl").read_text())
+    assert load_task(tmp_path / "task.toml").residual == ResidualSettings() == pushcube.residual
 
 
 def test_table2_and_the_short_protocol_table(tmp_path):

@@ -1,6 +1,6 @@
 import pytest
 
-from invman.errors import ExecutionError
+from invman.errors import ExecutionError, PddlError
 from invman.pddl.emit import load_bindings
 from invman.sim.executor import resolve
 
@@ -13,8 +13,8 @@ def test_resolve_goes_through_the_sidecar(pushcube):
 def test_bindings_missing_an_object(tmp_path):
     with pytest.raises(ExecutionError, match="lacks; it has"):
         resolve("(place cube src)", {"objects": {"cube": {"scene": "cube"}}})
-    with pytest.raises(ExecutionError, match="does not exist"):
+    with pytest.raises(PddlError, match="does not exist"):
         load_bindings(tmp_path / "none.json")
     (tmp_path / "b.json").write_text("[]")
-    with pytest.raises(ExecutionError, match="no 'objects' map"):
+    with pytest.raises(PddlError, match="no 'objects' map"):
         load_bindings(tmp_path / "b.json")

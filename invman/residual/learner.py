@@ -1,19 +1,17 @@
-"""SAC with a behaviour-cloning term on demonstrations, for the scripted restorations of ``demos.py``.
+"""The learner: SAC's critic on the derived reward, an actor that clones the teacher and follows the critic.
 
-``pretrain`` clones the demonstrations into the actor before any RL. After each SAC gradient step the
-actor takes one more step on a batch of demonstration pairs, pulling its mean action toward the
-demonstrated one, optionally only where the critic rates the demonstrated action higher than the
-actor's own (the Q filter of Nair et al. 2018, "Overcoming exploration in RL with demonstrations";
-measured worse here, so task.toml turns it off). ``add_demonstrations`` grows the set while training:
-the states the learner visits, labelled by the demonstrator (DAgger, Ross et al. 2011), so the
-cloning term covers the states the learner's own mistakes lead to, not only the demonstrator's.
+``pretrain`` clones the teacher's episodes (``teacher.py``) into the actor before any RL.
+``add_demonstrations`` grows the cloning set while training: the states the learner visits, labelled
+by the teacher (DAgger, Ross et al. 2011), so the cloning term covers the states the learner's own
+mistakes lead to, not only the teacher's.
 
-With ``q_weight`` > 0 the actor takes one step on one loss instead: the cloning term plus
-``q_weight`` x (-Q of the policy's mean action) divided by the batch's mean |Q| (TD3+BC, Fujimoto &
-Gu 2021), so the derived reward steers the policy at a share that does not depend on the reward's
-scale. Two Adams stepping one actor each take steps of the learning rate's size whatever their
-losses' weights, which is why SAC's own actor step beside the cloning one undid the clone
-(``rl_actor_scale``).
+Each gradient step trains SAC's critic (soft Q of the derived reward, HER-relabelled, the entropy
+coefficient held) and then the actor on one loss: the cloning term plus ``q_weight`` x (-Q of the
+policy's mean action) divided by the batch's mean |Q| (TD3+BC, Fujimoto & Gu 2021), so the reward
+steers the policy at a share that does not depend on the reward's scale. With ``q_weight`` 0 the
+actor only clones. There is no second actor step (SAC's own, with an Adam of its own): two Adams
+stepping one actor each take steps of the learning rate's size whatever their losses' weights, and
+SAC's step beside the cloning one undoes the clone (results/NOTES.md).
 """
 
 from __future__ import annotations
@@ -23,9 +21,9 @@ from typing import Any
 import numpy as np
 from stable_baselines3 import SAC
 
-# Cloning weighs each action dimension's error by ((1 + f) / (|a_demo| + f))^2: the demonstrator's last
-# millimetres are small actions (0.03-0.1), and a plain squared error let the clone answer them with 0
-# and stall 1.5-3 mm short of the goal, still holding the object (measured on 20 training episodes)
+# Cloning weighs each action dimension's error by ((1 + f) / (|a_demo| + f))^2: the teacher's last
+# millimetres are small actions (0.03-0.1), and a plain squared error lets the clone answer them with 0
+# and stall short of the goal, still holding the object
 ACTION_FLOOR = 0.1
 PRETRAIN_STD = 0.1  # the cloned policy's spread before the squashing: about SAC's target entropy (-dim A)
 
@@ -38,22 +36,12 @@ def _grown(array: np.ndarray, size: int) -> np.ndarray:
 
 
 class DemoSAC(SAC):
-    """SAC plus ``bc_weight`` x (optionally Q-filtered) behaviour cloning on (observation, action) pairs."""
+    """SAC's critic plus an actor trained on ``bc_weight`` x cloning + ``q_weight`` x the normalised -Q."""
 
-    def __init__(
-        self,
-        *args: Any,
-        bc_weight: float = 1.0,
-        bc_filter: bool = True,
-        rl_actor_scale: float = 1.0,
-        q_weight: float = 0.0,
-        **kwargs: Any,
-    ) -> None:
+    def __init__(self, *args: Any, bc_weight: float = 1.0, q_weight: float = 0.0, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.bc_weight = bc_weight
-        self.bc_filter = bc_filter
-        self.rl_actor_scale = rl_actor_scale  # SAC's actor steps at this share of its learning rate (0: none)
-        self.q_weight = q_weight  # > 0: one actor loss, cloning + q_weight x normalised SAC objective
+        self.q_weight = q_weight
         self.clone_optimizer: Any = None  # cloning has its own Adam: SAC's actor gradients must not steer it
         self.demo_observations: dict[str, np.ndarray] = {}
         self.demo_actions = np.zeros((0, 4), dtype=np.float32)
@@ -98,7 +86,7 @@ class DemoSAC(SAC):
         loss = float("nan")
         try:
             for _ in range(steps):
-                loss, _ = self._clone(batch_size, weight=1.0, use_filter=False, fit_spread=True)
+                loss = self._clone(batch_size, weight=1.0, fit_spread=True)
         finally:
             for group in optimizer.param_groups:
                 group["lr"] = self.lr_schedule(1.0)
@@ -111,24 +99,22 @@ class DemoSAC(SAC):
             self.clone_optimizer = th.optim.Adam(self.actor.parameters(), lr=self.lr_schedule(1.0))
         return self.clone_optimizer
 
-    def _clone(self, batch_size: int, weight: float, use_filter: bool, fit_spread: bool = False) -> tuple[float, float]:
-        """One cloning step; returns its loss and the share of the batch the Q filter kept."""
-        loss, kept = self._clone_loss(batch_size, weight, use_filter, fit_spread)
+    def _clone(self, batch_size: int, weight: float, fit_spread: bool = False) -> float:
+        """One cloning step; returns its loss."""
+        loss = self._clone_loss(batch_size, weight, fit_spread)
         optimizer = self._clone_optimizer()
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
-        return float(loss.detach()), kept
+        return float(loss.detach())
 
-    def _clone_loss(
-        self, batch_size: int, weight: float, use_filter: bool, fit_spread: bool = False
-    ) -> tuple[Any, float]:
-        """The cloning loss on a batch of demonstration pairs, and the share the Q filter kept.
+    def _clone_loss(self, batch_size: int, weight: float, fit_spread: bool = False) -> Any:
+        """The cloning loss on a batch of demonstration pairs.
 
         ``fit_spread`` also pulls the policy's log standard deviation to log(PRETRAIN_STD): cloning
         only the mean would leave the untrained spread (std ~1 before the squashing, nearly uniform
         actions), and SAC's first episodes would explore with a policy that no longer resembles the
-        demonstrations (training success 0-2 % right after 95 % cloned, measured).
+        demonstrations.
         """
         import torch as th
 
@@ -138,29 +124,23 @@ class DemoSAC(SAC):
         demo = th.as_tensor(self.demo_actions[index], device=self.device)
         pre_tanh, log_std, _ = self.actor.get_action_dist_params(obs)
         mean = th.tanh(pre_tanh)
-        keep = th.ones(len(index), device=self.device)
-        if use_filter:
-            with th.no_grad():
-                q_demo, q_actor = self.min_q(obs, demo), self.min_q(obs, mean.detach())
-                keep = (q_demo > q_actor).float()
         # relative error: a 0.02 miss on a 0.08 fine-positioning action matters as much as 0.25 on a full one
         scale = ((1.0 + ACTION_FLOOR) / (demo.abs() + ACTION_FLOOR)) ** 2
-        loss = weight * (keep * (scale * (mean - demo) ** 2).sum(dim=1)).mean()
+        loss = weight * (scale * (mean - demo) ** 2).sum(dim=1).mean()
         if fit_spread:
             loss = loss + ((log_std - np.log(PRETRAIN_STD)) ** 2).sum(dim=1).mean()
-        return loss, float(keep.mean())
+        return loss
 
     def _actor_step(self, observations: Any, batch_size: int) -> tuple[float, float]:
         """Cloning plus ``q_weight`` x (-Q of the mean action) over mean |Q|, one step; both losses' values.
 
         The mean action, as TD3+BC's deterministic actor: SAC's sampled objective also trains the spread,
-        and its entropy term (alpha grew 0.05 -> 0.18 in 5 000 steps) made the training episodes knock the
-        cube away (training success 6 %, 131 mm; measured, 6 000-step run). The spread stays where the
-        cloning set it.
+        and its entropy term widens it until the training episodes knock the object away. The spread
+        stays where the cloning set it.
         """
         import torch as th
 
-        clone, _ = self._clone_loss(batch_size, self.bc_weight, self.bc_filter)
+        clone = self._clone_loss(batch_size, self.bc_weight)
         pre_tanh, _, _ = self.actor.get_action_dist_params(observations)
         q = self.min_q(observations, th.tanh(pre_tanh))
         objective = -q.mean() / q.abs().mean().detach().clamp(min=1e-6)
@@ -183,14 +163,12 @@ class DemoSAC(SAC):
 
         return th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
 
-    def _train_critic(self, gradient_steps: int, batch_size: int) -> None:
-        """SAC's critic step without its own actor step (``rl_actor_scale`` 0) or entropy tuning.
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        """SAC's critic step without SAC's actor step or entropy tuning, then the actor's step.
 
-        The critic still learns the soft Q of the derived reward for the current (cloned) policy, as
-        in ``SAC.train`` with the entropy coefficient held at its start; the actor loss, whose step
-        would have a zero rate, is not computed (its pass through both critics and its backward pass).
-        With ``her.py``: 156 s -> 110 s for a 6 000-step run.
-        With ``q_weight`` > 0 the actor's combined step (``_actor_step``) follows each critic step.
+        The critic learns the soft Q of the derived reward for the current policy, as in ``SAC.train``
+        with the entropy coefficient held at its start. With ``q_weight`` > 0 the actor's combined step
+        (``_actor_step``) follows each critic step; with 0 the actor clones (``_clone``).
         """
         import torch as th
         import torch.nn.functional as F
@@ -200,9 +178,8 @@ class DemoSAC(SAC):
         self._update_learning_rate([self.critic.optimizer])
         critic_losses, clone_losses, objectives = [], [], []
         # no entropy tuning: no step on this path trains the spread, so it stays below SAC's target
-        # entropy and the tuning raises log(alpha) by about the learning rate every step (0.05 -> 61 000 in
-        # 50k steps, critic loss 2.7e12: the soft Q became the entropy bonus's, measured); alpha is held
-        # at its start instead
+        # entropy and the tuning would raise log(alpha) by about the learning rate every step until the
+        # soft Q is the entropy bonus's; alpha is held at its start instead
         ent_coef = self.held_ent_coef()
         for gradient_step in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
@@ -233,18 +210,7 @@ class DemoSAC(SAC):
         if objectives:
             self.logger.record("train/bc_loss", float(np.mean(clone_losses)))
             self.logger.record("train/actor_objective", float(np.mean(objectives)))
-
-    def _update_learning_rate(self, optimizers: Any) -> None:
-        super()._update_learning_rate(optimizers)
-        for group in self.actor.optimizer.param_groups:  # a young critic's gradient undoes the cloning
-            group["lr"] *= self.rl_actor_scale
-
-    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        if self.rl_actor_scale > 0 and self.q_weight <= 0:
-            super().train(gradient_steps, batch_size)
-        else:
-            self._train_critic(gradient_steps, batch_size)
-        if self.bc_weight <= 0 or self._demo_count == 0 or self.q_weight > 0:
+        if self.q_weight > 0 or self.bc_weight <= 0 or self._demo_count == 0:
             return
-        kept = [self._clone(batch_size // 2, self.bc_weight, self.bc_filter)[1] for _ in range(gradient_steps)]
-        self.logger.record("train/bc_kept", float(np.mean(kept)))
+        losses = [self._clone(batch_size // 2, self.bc_weight) for _ in range(gradient_steps)]
+        self.logger.record("train/bc_loss", float(np.mean(losses)))

@@ -1,0 +1,121 @@
+"""Training checkpoints: written whole into a fresh folder, swapped in, the previous one kept.
+
+A run folder holds ``checkpoint/`` (the newest) and ``checkpoint.prev/`` (the one before). A save
+writes ``checkpoint.tmp/`` completely (``state.json`` last), then moves ``checkpoint/`` to
+``checkpoint.prev/`` and ``checkpoint.tmp/`` to ``checkpoint/``. A kill at any moment leaves at least
+one complete folder; ``resumable`` finds the newest one whose files load, and says which files of the
+others are damaged.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+
+from invman.errors import PolicyError
+
+T = TypeVar("T")
+STATE = "state.json"
+FILES = ("model.zip", "replay_buffer.pkl", STATE)
+
+
+def _siblings(directory: Path) -> tuple[Path, Path]:
+    return directory.with_name(directory.name + ".tmp"), directory.with_name(directory.name + ".prev")
+
+
+def save_checkpoint(model: Any, directory: Path, state: dict[str, Any]) -> None:
+    """Write model, replay buffer, cloning pairs and state into a fresh folder, then swap it in."""
+    tmp, previous = _siblings(directory)
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    model.save(tmp / "model.zip")
+    model.save_replay_buffer(tmp / "replay_buffer.pkl")
+    demonstrations = getattr(model, "demonstrations", None)
+    if demonstrations is not None:
+        observations, actions = demonstrations()
+        arrays = {"actions": actions, **{f"obs_{k}": v for k, v in observations.items()}}
+        np.savez(tmp / "demos.npz", **arrays)  # type: ignore[arg-type]
+    (tmp / STATE).write_text(json.dumps(state))  # last: a folder with state.json is complete
+    if directory.exists():
+        shutil.rmtree(previous, ignore_errors=True)
+        directory.rename(previous)
+    tmp.rename(directory)
+
+
+@dataclass(frozen=True)
+class Resumable:
+    """A checkpoint folder that passed the checks, its state, and what was wrong with newer ones."""
+
+    directory: Path
+    state: dict[str, Any]
+    skipped: tuple[str, ...]
+
+
+def _damage(folder: Path) -> str | None:
+    """Why ``folder`` cannot be resumed from (a file named), or None when its files look whole."""
+    for name in FILES:
+        if not (folder / name).is_file():
+            return f"{folder / name} is missing"
+    try:
+        state = json.loads((folder / STATE).read_text())
+        if not isinstance(state, dict) or not isinstance(state.get("steps"), int):
+            return f"{folder / STATE} has no step count"
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        return f"{folder / STATE} is damaged ({exc})"
+    try:
+        with zipfile.ZipFile(folder / "model.zip") as archive:
+            bad = archive.testzip()
+        if bad is not None:
+            return f"{folder / 'model.zip'} is damaged (member {bad})"
+    except (OSError, zipfile.BadZipFile) as exc:
+        return f"{folder / 'model.zip'} is damaged ({exc})"
+    demos = folder / "demos.npz"
+    if demos.exists():
+        try:
+            with np.load(demos) as data:
+                _ = [data[k].shape for k in data.files]
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+            return f"{demos} is damaged ({exc})"
+    return None
+
+
+def has_checkpoint(directory: Path) -> bool:
+    """Whether any checkpoint folder of ``directory`` exists (whole or not)."""
+    return any(folder.exists() for folder in (directory, *_siblings(directory)))
+
+
+def resume(directory: Path, load: Callable[[Path], T]) -> tuple[T, Resumable]:
+    """Load the newest complete checkpoint with ``load``: ``checkpoint/``, else a finished ``.tmp``
+    (a kill mid-swap), else ``.prev``; a folder whose files are damaged or fail to load is skipped."""
+    tmp, previous = _siblings(directory)
+    skipped: list[str] = []
+    for folder in (directory, tmp, previous):
+        if not folder.exists():
+            continue
+        why = _damage(folder)
+        if why is None:
+            try:
+                loaded = load(folder)
+            except Exception as exc:  # SB3 and pickle raise many kinds on a damaged file
+                why = f"{folder} does not load ({type(exc).__name__}: {exc})"
+            else:
+                return loaded, Resumable(folder, json.loads((folder / STATE).read_text()), tuple(skipped))
+        skipped.append(why)
+    detail = f": {'; '.join(skipped)}" if skipped else ""
+    raise PolicyError(f"--resume: no usable checkpoint in {directory.parent}{detail}; train without --resume")
+
+
+def load_demonstrations(folder: Path) -> tuple[dict[str, np.ndarray], np.ndarray] | None:
+    """The cloning pairs saved with a checkpoint, if it has them."""
+    path = folder / "demos.npz"
+    if not path.is_file():
+        return None
+    with np.load(path) as data:
+        return {k[4:]: data[k] for k in data.files if k.startswith("obs_")}, data["actions"]

@@ -1,0 +1,39 @@
+"""The evaluation methods on real held-out episodes: each method's end state, and episodes independent of order."""
+
+from __future__ import annotations
+
+import pytest
+
+from invman.errors import ConfigError
+from invman.evaluation.methods import METHODS, evaluate, get_method, summarise
+
+
+def test_the_registry_names_every_method_and_refuses_others():
+    assert set(METHODS) == {"prefix", "random", "ours", "scripted", "replan", "rewind", "rl_only"}
+    assert {name for name, m in METHODS.items() if m.needs_policy} == {"ours", "rl_only"}
+    with pytest.raises(ConfigError, match=r"unknown method 'nope'; valid are \['prefix'"):
+        get_method("nope")
+
+
+@pytest.mark.sim
+def test_evaluation_methods_on_one_held_out_seed(pushcube):
+    prefix = evaluate(pushcube, "prefix", range(3, 4), progress=False)[0]
+    assert prefix.steps == 0 and prefix.distance_mm > 5.0  # seed 3's perturbation moves the cube ~2 cm
+    assert prefix.failing == ["at_pose(cube,src)"]  # the episode records which literals fail at the end
+    replan = evaluate(pushcube, "replan", range(3, 4), progress=False)[0]
+    assert replan.success and replan.distance_mm < 5.0
+    rewind = summarise("rewind", evaluate(pushcube, "rewind", range(3, 4), progress=False))
+    assert rewind["success_at_1cm"] == 0.0  # reversing a non-prehensile push does not pull the cube back
+    scripted = evaluate(pushcube, "scripted", range(3, 4), progress=False)[0]
+    assert scripted.success and scripted.distance_mm < prefix.distance_mm  # the demonstrator restores it
+    assert scripted.failing == []
+
+
+@pytest.mark.sim
+def test_an_episode_does_not_depend_on_the_episodes_before_it(pushcube):
+    """The same held-out seed gives the same outcome alone and after another episode in the process."""
+    policy = pushcube.directory / "policy.zip"
+    alone = evaluate(pushcube, "ours", [25], policy=policy, progress=False)[0]
+    after = evaluate(pushcube, "ours", [24, 25], policy=policy, progress=False)[1]
+    assert after.seed == alone.seed == 25
+    assert after.distance_mm == alone.distance_mm

@@ -1,0 +1,53 @@
+"""Policies: the shipped one fits the env; run and eval check a policy before any simulation."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from invman.residual.env import ResidualEnv, observation_space_for
+from invman.residual.policy import load_policy
+from invman.residual.train import replay_buffer
+
+pytestmark = pytest.mark.sim
+
+
+def test_run_with_a_policy_and_a_mismatched_policy(pushcube, handoff_setup, tmp_path, capsys):
+    import gymnasium as gym
+    from stable_baselines3 import SAC
+
+    from invman.cli import main
+
+    world, handoffs, target = handoff_setup
+    env = ResidualEnv(pushcube, world, handoffs, target)
+    model = SAC("MultiInputPolicy", env, seed=0, learning_starts=10, device="cpu", **replay_buffer(4))
+    model.save(tmp_path / "policy.zip")
+    assert main(["run", "--task", "pushcube", "--seed", "7", "--policy", str(tmp_path / "policy.zip"), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["residual_steps"] == pushcube.residual.episode_steps
+    assert data["residual_active"] == ["at_pose(cube,src)"] or data["perturbed_distance_mm"] < 10.0
+    assert set(data["final_literals"]) == set(data["literals"])
+    SAC("MlpPolicy", gym.make("Pendulum-v1"), device="cpu").save(tmp_path / "pendulum.zip")
+    argv = [
+        "eval",
+        "--task",
+        "pushcube",
+        "--method",
+        "ours",
+        "--seeds",
+        "0:1",
+        "--policy",
+        str(tmp_path / "pendulum.zip"),
+    ]
+    assert main(argv) == 2
+    assert "expects observations (3,)" in capsys.readouterr().err
+
+
+def test_the_shipped_policy_fits_the_env(pushcube, handoff_setup):
+    world, handoffs, target = handoff_setup
+    env = ResidualEnv(pushcube, world, handoffs, target)
+    # raises if it was made for another env
+    model = load_policy(pushcube.directory / "policy.zip", observation_space_for(pushcube, target))
+    obs, _ = env.reset(options={"handoff": 0, "offset": [0.01, 0.0]})
+    assert env.action_space.contains(model.predict(obs, deterministic=True)[0])

@@ -1,0 +1,69 @@
+"""Training on the real simulator: SAC is deterministic for a seed; teacher, cloning, DAgger, checkpoints, resume."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from invman.residual.env import ResidualEnv
+from invman.residual.train import replay_buffer
+from invman.sim.world import World
+
+pytestmark = pytest.mark.sim
+
+
+def test_sac_is_deterministic_for_a_seed(pushcube, handoff_setup):
+    import torch
+    from stable_baselines3 import SAC
+
+    _, handoffs, target = handoff_setup
+    torch.set_num_threads(1)
+    actions = []
+    for _ in range(2):
+        # a World of its own, as each `invman train` has: a second training in the scene the first one
+        # used gave other actions (measured; snapshot restores do not undo all the simulator's history)
+        world = World(pushcube)
+        env = ResidualEnv(pushcube, world, handoffs, target)
+        model = SAC(
+            "MultiInputPolicy", env, seed=3, learning_starts=100, batch_size=64, device="cpu", **replay_buffer(4)
+        )
+        model.learn(250)
+        obs, _ = env.reset(options={"handoff": 1, "offset": [0.01, 0.01]})
+        actions.append(model.predict(obs, deterministic=True)[0])
+        world.close()
+    np.testing.assert_allclose(actions[0], actions[1], atol=1e-6)
+
+
+def test_training_with_dagger_checkpoints_and_resumes(pushcube, tmp_path):
+    """A tiny real training: demonstrations, cloning, DAgger labels, a checkpoint, then --resume."""
+    import dataclasses
+
+    from invman.residual.train import train
+
+    small = dataclasses.replace(
+        pushcube.residual,
+        handoff_pool=2,
+        demo_episodes=2,
+        demo_pretrain_steps=20,
+        eval_episodes=1,
+        eval_every=100,
+        checkpoint_every=100,
+    )
+    config = dataclasses.replace(pushcube, residual=small)
+    out = tmp_path / "run"
+    first = train(config, 250, 0, out, progress=False)
+    demo_steps = 2 * small.episode_steps
+    assert first["steps"] == 250 and first["demos"]["steps"] == demo_steps
+    assert first["curve"][0]["steps"] == demo_steps  # the cloned policy, before any RL
+    with np.load(out / "checkpoint" / "demos.npz") as data:
+        # the demonstrations, then one demonstrator label per state the learner visited
+        assert len(data["actions"]) == demo_steps + (250 - demo_steps)
+        assert set(data) == {"actions", "obs_observation", "obs_achieved_goal", "obs_desired_goal"}
+    again = train(config, 350, 0, out, progress=False, resume_run=True)
+    assert again["steps"] == 350
+    with np.load(out / "checkpoint" / "demos.npz") as data:
+        assert len(data["actions"]) == 350  # the resumed run kept the pairs and went on labelling
+    assert [c["steps"] for c in json.loads((out / "curve.json").read_text())] == [100, 200, 250, 300, 350]
+    assert again["curve"] == json.loads((out / "curve.json").read_text())

@@ -1,0 +1,36 @@
+"""One plan-then-refine episode on the real simulator; demos recorded into a cache, never the task folder."""
+
+from __future__ import annotations
+
+import pytest
+
+from invman.pipeline import forward_operator, prefix_summary, recorded_demos_path, run_prefix, target_for
+from invman.sim.world import World
+
+
+@pytest.fixture(scope="module")
+def world(pushcube):
+    w = World(pushcube)
+    yield w
+    w.close()
+
+
+@pytest.mark.sim
+def test_one_episode_hands_off(world, pushcube):
+    extraction = forward_operator(pushcube)
+    prefix = run_prefix(pushcube, world, 11, "bfs", extraction, target_for(pushcube, extraction))
+    summary = prefix_summary(world, prefix)
+    assert summary["plan"] == ["(pick cube goal_)", "(place cube src)"]
+    assert summary["valid"]
+    assert set(summary["fence"]) | set(summary["active"]) == set(summary["literals"])
+    assert world.unwrapped.agent.control_mode == "pd_ee_delta_pos"  # handed back to the residual's mode
+
+
+def test_demos_of_a_task_without_committed_ones_go_to_the_user_cache(tmp_path, monkeypatch, pushcube):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    assert recorded_demos_path(pushcube) == pushcube.directory / "generated" / "demos.json"
+    import dataclasses
+
+    bare = dataclasses.replace(pushcube, directory=tmp_path / "mytask")
+    path = recorded_demos_path(bare)
+    assert path.is_relative_to(tmp_path / "cache" / "invman") and path.name == "demos.json"
