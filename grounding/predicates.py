@@ -109,7 +109,6 @@ class SoftPredicate:
     temperature: float
     scale: float
     tolerance: float
-    unit: str = "m"
 
     def __post_init__(self) -> None:
         for field_name in ("temperature", "scale", "tolerance"):
@@ -129,7 +128,7 @@ class SoftPredicate:
             )
 
     def margin(self, state: SceneArrays | SceneGraph, args: tuple[str, ...]) -> Array:
-        """Signed margin m_p: > 0 where the predicate holds, in the predicate's unit."""
+        """Signed margin m_p: > 0 where the predicate holds, in metres or the predicate's own unit."""
         self._check_args(args)
         arrays = SceneArrays.from_scene(state) if isinstance(state, SceneGraph) else state
         return self.margin_fn(arrays, args, self.params)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -104,9 +105,9 @@ class SceneGraph:
                 tcp_orientation=_vec(
                     robot_data.get("tcp_orientation", [1.0, 0.0, 0.0, 0.0]), 4, "robot.tcp_orientation"
                 ),
-                gripper_width=float(robot_data["gripper_width"]),
+                gripper_width=_number(robot_data["gripper_width"], "robot.gripper_width"),
             )
-        except (KeyError, TypeError) as exc:
+        except (KeyError, TypeError, AttributeError) as exc:
             raise GroundingError(f"scene graph misses or mistypes field {exc}; expected objects[] and robot") from exc
         return cls(objects=objects, robot=robot, meta=dict(data.get("meta", {})))
 
@@ -123,8 +124,23 @@ class SceneGraph:
             raise GroundingError(f"scene graph is not valid JSON: {exc}") from exc
 
 
+def _number(value: Any, where: str) -> float:
+    """A finite float: NaN or infinity in a scene would score every predicate as false."""
+    if isinstance(value, bool) or not isinstance(value, int | float | str):
+        raise GroundingError(f"{where} must be a number, got {value!r}")
+    try:
+        number = float(value)
+    except ValueError:
+        raise GroundingError(f"{where} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise GroundingError(f"{where} must be finite, got {value!r}")
+    return number
+
+
 def _vec(values: Any, length: int, where: str) -> Any:
-    items = tuple(float(v) for v in values)
+    if isinstance(values, str | bytes) or not hasattr(values, "__iter__"):
+        raise GroundingError(f"{where} must be a list of {length} numbers, got {values!r}")
+    items = tuple(_number(v, f"{where}[{i}]") for i, v in enumerate(values))
     if len(items) != length:
         raise GroundingError(f"{where} has {len(items)} numbers, expected {length}")
     return items

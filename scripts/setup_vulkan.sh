@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Install a software Vulkan driver (Mesa lavapipe >= 24.3) only where SAPIEN finds no rendering device.
-# Why: ManiSkill builds render materials even for state observations (see ENVIRONMENT.md).
+# Why: ManiSkill builds render materials even for state observations, and SAPIEN accepts lavapipe only
+# from Mesa 24.3 (it needs VK_KHR_external_semaphore_fd and VK_KHR_external_memory_fd).
 set -euo pipefail
 PY="${1:-python3}"
 if "$PY" - <<'PY' 2>/dev/null; then

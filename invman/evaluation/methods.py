@@ -75,6 +75,12 @@ class Evaluation:
         run_skill(primitives, self.config, self.config.forward_skill)
         return primitives
 
+    def policy(self) -> Act:
+        """The loaded policy (``evaluate`` loads one for every method that needs it)."""
+        if self.act is None:
+            raise ConfigError("this method needs --policy")
+        return self.act
+
     @property
     def budget(self) -> int:
         """The residual's step budget."""
@@ -98,8 +104,7 @@ def _random(run: Evaluation, seed: int) -> Outcome:
 
 def _policy(run: Evaluation, seed: int) -> Outcome:
     env, obs, _ = run.after_prefix(seed)
-    assert run.act is not None  # evaluate() loads the policy of every method that needs one
-    info, steps = rollout(env, obs, run.act, run.budget)
+    info, steps = rollout(env, obs, run.policy(), run.budget)
     return env, info, steps
 
 
@@ -130,8 +135,7 @@ def _rewind(run: Evaluation, seed: int) -> Outcome:
 def _rl_only(run: Evaluation, seed: int) -> Outcome:
     run.after_forward(seed).upright()
     env, obs, _ = episode_from_here(run.config, run.world, run.target, run.offset(seed), settle=False)
-    assert run.act is not None
-    info, steps = rollout(env, obs, run.act, run.budget)
+    info, steps = rollout(env, obs, run.policy(), run.budget)
     return env, info, steps
 
 

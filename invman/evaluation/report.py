@@ -90,45 +90,37 @@ def _first(curve: list[dict[str, Any]], level: float) -> str:
     return f"{point['steps']} ({point['wall_s']:.0f} s)" if "wall_s" in point else str(point["steps"])
 
 
-def write_report(run: str | Path) -> Path:
-    """Write RUN/REPORT.md and RUN/figures/*.png from the run folder's eval and train files."""
-    run = Path(run)
-    if not (run / "eval").is_dir():
-        raise ConfigError(
-            f"{run} has no eval/ folder; write evaluations there with invman eval --out {run}/eval/METHOD.json"
-        )
-    evals = _load_evals(run)
-    figures = run / "figures"
-    lines = ["# invman on PushCube-v1: results", ""]
-    meta_path = run / "meta.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
-    lines += [
-        f"Machine: {platform.machine()}; {meta.get('machine', '')}".rstrip("; "),
-        f"Evaluation seeds: {meta.get('eval_seeds', 'see eval/*.json')}; training seeds: {meta.get('train_seeds', 'see train/*/train.json')}.",
-        *([f"Protocol: {meta['protocol']}."] if "protocol" in meta else []),
-        "",
+TABLE1_ROWS = ("prefix", "random", "ours", "ours_clone", "rewind", "rl_only", "rl_only_clone", "replan", "scripted")
+NOT_IN_PAPER = {
+    "rl_only": "not reported",
+    "rl_only_clone": "not reported",
+    "ours_clone": "not in the paper",
+    "rewind": "inapplicable",
+    "replan": "not in the paper",
+    "scripted": "not in the paper",
+}
+TABLE2_HEADER = [
+    "| Reward | Distance (mm) | Success @ 1 cm | Fence violations | episodes | paper: success | failing at the end (episodes) |",
+    "|---|---|---|---|---|---|---|",
+]
+
+
+def _table1(evals: dict[str, list[dict[str, Any]]]) -> list[str]:
+    lines = [
         "## Table 1 — methods (±2 cm handoff perturbation, held-out seeds)",
         "",
         "| Method | Distance (mm, mean ± std) | Success @ 1 cm | Fence violations | episodes | paper: distance | paper: success |",
         "|---|---|---|---|---|---|---|",
     ]
-    for label in ("prefix", "random", "ours", "ours_clone", "rewind", "rl_only", "rl_only_clone", "replan", "scripted"):
+    for label in TABLE1_ROWS:
         if label in evals:
-            missing = {
-                "rl_only": "not reported",
-                "rl_only_clone": "not reported",
-                "ours_clone": "not in the paper",
-                "rewind": "inapplicable",
-                "replan": "not in the paper",
-                "scripted": "not in the paper",
-            }
-            paper = PAPER_TABLE1.get(label, (missing.get(label, "—"), "—"))
+            paper = PAPER_TABLE1.get(label, (NOT_IN_PAPER.get(label, "—"), "—"))
             lines.append(_row(label, evals[label])[:-1] + f"| {paper[0]} | {paper[1]} |")
-    header = [
-        "| Reward | Distance (mm) | Success @ 1 cm | Fence violations | episodes | paper: success | failing at the end (episodes) |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    lines += ["", "## Table 2 — reward ablations, each trained like ours", "", *header]
+    return lines
+
+
+def _table2(run: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
+    lines = ["", "## Table 2 — reward ablations, each trained like ours", "", *TABLE2_HEADER]
     for label in ABLATION_ROWS:
         if label in evals:
             lines.append(_ablation_row(label, evals[label]))
@@ -141,7 +133,7 @@ def write_report(run: str | Path) -> Path:
     if any(label in ablation_evals for label in ABLATION_ROWS):
         # every row of this table from the ablation run: one protocol for the whole table
         ablation_meta = json.loads((ablation / "meta.json").read_text()) if (ablation / "meta.json").is_file() else {}
-        lines += ["", "### Table 2b — the same ablations in a shorter protocol †", "", *header]
+        lines += ["", "### Table 2b — the same ablations in a shorter protocol †", "", *TABLE2_HEADER]
         for label in ABLATION_ROWS:
             if label in ablation_evals:
                 lines.append(_ablation_row(label, ablation_evals[label], mark="† "))
@@ -149,37 +141,46 @@ def write_report(run: str | Path) -> Path:
             "",
             f"† from [ablation/REPORT.md](ablation/REPORT.md): {ablation_meta.get('protocol', 'see ablation/meta.json')}.",
         ]
+    return lines
+
+
+def _training_runs(run: Path) -> tuple[list[str], dict[str, Any]]:
+    """The training-runs table and every run's learning curve."""
     curves = {}
     trains = []
     for train_json in sorted((run / "train").glob("*/train.json")):
-        summary = json.loads(train_json.read_text())
-        trains.append((train_json.parent.name, summary))
+        trains.append((train_json.parent.name, json.loads(train_json.read_text())))
         curve_path = train_json.parent / "curve.json"
         if curve_path.is_file():
             curves[train_json.parent.name] = json.loads(curve_path.read_text())
-    if trains:
-        lines += [
-            "",
-            "## Training runs",
-            "",
-            "| run | steps | wall (s) | first 90 % (steps) | first 98 % (steps) | final periodic eval "
-            "| critic loss: last (max) | entropy coef.: last |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        for name, s in trains:
-            final = s.get("final_eval") or {}
-            logged = training_diagnostics(run / "train" / name) or {}
-            critic, alpha = logged.get("critic_loss"), logged.get("ent_coef")
-            critic_cell = f"{critic['last']:.3g} ({critic['max']:.3g})" if critic else "not logged"
-            alpha_cell = f"{alpha['last']:.3g}" if alpha else "not logged"
-            lines.append(
-                f"| {name} | {s['steps']} | {s['wall_s']} | {_first(curves.get(name, []), 0.9)} | "
-                f"{_first(curves.get(name, []), 0.98)} | "
-                f"{100 * final.get('success', float('nan')):.0f} %, {final.get('distance_mm', float('nan')):.1f} mm | "
-                f"{critic_cell} | {alpha_cell} |"
-            )
+    if not trains:
+        return [], curves
+    lines = [
+        "",
+        "## Training runs",
+        "",
+        "| run | steps | wall (s) | first 90 % (steps) | first 98 % (steps) | final periodic eval "
+        "| critic loss: last (max) | entropy coef.: last |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, s in trains:
+        final = s.get("final_eval") or {}
+        logged = training_diagnostics(run / "train" / name) or {}
+        critic, alpha = logged.get("critic_loss"), logged.get("ent_coef")
+        critic_cell = f"{critic['last']:.3g} ({critic['max']:.3g})" if critic else "not logged"
+        alpha_cell = f"{alpha['last']:.3g}" if alpha else "not logged"
+        lines.append(
+            f"| {name} | {s['steps']} | {s['wall_s']} | {_first(curves.get(name, []), 0.9)} | "
+            f"{_first(curves.get(name, []), 0.98)} | "
+            f"{100 * final.get('success', float('nan')):.0f} %, {final.get('distance_mm', float('nan')):.1f} mm | "
+            f"{critic_cell} | {alpha_cell} |"
+        )
+    return lines, curves
+
+
+def _figures(figures: Path, evals: dict[str, list[dict[str, Any]]], curves: dict[str, Any]) -> list[str]:
     reward_shape_png(0.02, figures / "reward_shape.png")
-    lines += ["", "## Figures", "", "![reward shape](figures/reward_shape.png)"]
+    lines = ["", "## Figures", "", "![reward shape](figures/reward_shape.png)"]
     if curves:
         learning_curve_png(curves, figures / "learning_curves.png")
         lines.append("![learning curves](figures/learning_curves.png)")
@@ -189,6 +190,31 @@ def write_report(run: str | Path) -> Path:
         lines.append("![final distances](figures/distances.png)")
     if (figures / "fig3_run.png").is_file():
         lines.append("![four moments of one episode](figures/fig3_run.png)")
+    return lines
+
+
+def write_report(run: str | Path) -> Path:
+    """Write RUN/REPORT.md and RUN/figures/*.png from the run folder's eval and train files."""
+    run = Path(run)
+    if not (run / "eval").is_dir():
+        raise ConfigError(
+            f"{run} has no eval/ folder; write evaluations there with invman eval --out {run}/eval/METHOD.json"
+        )
+    evals = _load_evals(run)
+    meta_path = run / "meta.json"
+    meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    lines = [
+        f"# invman on {meta.get('task', 'PushCube-v1')}: results",
+        "",
+        f"Machine: {platform.machine()}; {meta.get('machine', '')}".rstrip("; "),
+        f"Evaluation seeds: {meta.get('eval_seeds', 'see eval/*.json')}; training seeds: {meta.get('train_seeds', 'see train/*/train.json')}.",
+        *([f"Protocol: {meta['protocol']}."] if "protocol" in meta else []),
+        "",
+        *_table1(evals),
+        *_table2(run, evals),
+    ]
+    training, curves = _training_runs(run)
+    lines += [*training, *_figures(run / "figures", evals, curves)]
     commands = meta.get("commands", [])
     if commands:
         lines += ["", "## Commands", "", "```", *commands, "```"]

@@ -1,8 +1,8 @@
 """What a training run logged to TensorBoard, read back for the report: whether its values diverged.
 
 The critic's loss and the entropy coefficient are where a reward that lets values grow without bound
-shows itself (the paper's "unbounded" failure mode), and where a runaway entropy tuning did (alpha
-0.05 -> 61 000 in 50k steps before ``DemoSAC`` held it). ``tb/`` is not committed, so the figures are
+shows itself (the paper's "unbounded" failure mode), and where a runaway entropy tuning would.
+``tb/`` is not committed, so the figures are
 kept beside ``train.json`` as ``diagnostics.json`` and read from there when the logs are gone.
 """
 

@@ -147,7 +147,12 @@ class ResidualEnv(gym.Env):
         self.handoffs = handoffs
         self.target = target
         self.obj = obj
-        self.obj_actor = next(o.actor for o in config.objects if o.name == obj)
+        actors = {o.name: o.actor for o in config.objects}
+        if obj not in actors:
+            raise ConfigError(
+                f"the residual restores object {obj!r}, which task {config.name} lacks; objects are {sorted(actors)}"
+            )
+        self.obj_actor = actors[obj]
         self.source_pose = source_pose
         self.radius = self.settings.perturbation if radius is None else radius
         self.reward_name = reward

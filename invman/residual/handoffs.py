@@ -16,6 +16,7 @@ from tqdm import tqdm
 
 from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
+from invman.errors import ConfigError
 from invman.pipeline import forward_operator, run_prefix, target_for
 from invman.sim.forward import run_skill
 from invman.sim.primitives import Primitives
@@ -73,15 +74,48 @@ def make_handoffs(
     return snaps
 
 
-def _cached(cache: Path | None, make: Callable[[], list[HandoffSnapshot]]) -> list[HandoffSnapshot]:
-    """Load snapshots from ``cache`` if it exists, else make and store them (atomically)."""
+def cache_key(config: TaskConfig, kind: str) -> dict[str, Any]:
+    """What a snapshot pool depends on: the task, the kind of start, the seeds and the settings that shape it."""
+    return {
+        "task": config.name,
+        "directory": str(config.directory),
+        "kind": kind,
+        "seeds": [TRAIN_SEED_BASE, config.residual.handoff_pool],
+        "handoff_height": config.residual.handoff_height,
+        "handoff": [config.handoff.theta, list(config.handoff.check), config.handoff.max_retries],
+        "predicates": {k: dict(v) for k, v in config.predicate_config.items()},
+        "primitives": repr(config.primitives),
+        "forward": {k: dict(v) for k, v in config.forward.items()},
+    }
+
+
+def _cached(
+    cache: Path | None, key: dict[str, Any], make: Callable[[], list[HandoffSnapshot]]
+) -> list[HandoffSnapshot]:
+    """Load snapshots from ``cache`` when it was made with ``key``, else make and store them (atomically).
+
+    A cache made with other settings is remade, never reused; an empty pool is an error, never cached.
+    """
     import torch
 
     if cache is not None and cache.is_file():
-        return list(torch.load(cache, weights_only=False))
+        try:
+            stored = torch.load(cache, weights_only=False)
+        except Exception as exc:  # torch raises pickle, zip and EOF errors on a damaged file
+            raise ConfigError(
+                f"handoff cache {cache} is damaged ({type(exc).__name__}); delete it to remake it"
+            ) from exc
+        if isinstance(stored, dict) and stored.get("key") == key and stored.get("snapshots"):
+            return list(stored["snapshots"])
+        print(f"invman: {cache} was made with other settings or seeds; making the pool again")
     snaps = make()
+    if not snaps:
+        raise ConfigError(
+            f"no valid handoff among training seeds {TRAIN_SEED_BASE}..{TRAIN_SEED_BASE + key['seeds'][1] - 1}: "
+            "the symbolic prefix never met the [handoff] checks; see invman run --task ... --seed 1000000"
+        )
     if cache is not None:
-        write_bytes_via(cache, lambda tmp: torch.save(snaps, tmp))
+        write_bytes_via(cache, lambda tmp: torch.save({"key": key, "snapshots": snaps}, tmp))
     return snaps
 
 
@@ -93,7 +127,8 @@ def training_handoffs(
     config: TaskConfig, world: World, cache: Path | None, progress: bool = True
 ) -> list[HandoffSnapshot]:
     """The training pool (seeds from TRAIN_SEED_BASE), cached in ``cache`` when given."""
-    return _cached(cache, lambda: make_handoffs(config, world, _training_seeds(config), progress=progress))
+    key = cache_key(config, "handoff")
+    return _cached(cache, key, lambda: make_handoffs(config, world, _training_seeds(config), progress=progress))
 
 
 def post_forward_states(
@@ -111,7 +146,7 @@ def post_forward_states(
             snaps.append(snapshot(world))
         return snaps
 
-    return _cached(cache, make)
+    return _cached(cache, cache_key(config, "post_forward"), make)
 
 
 def perturb(world: World, obj_actor: str, offset_xy: np.ndarray) -> None:

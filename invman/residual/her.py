@@ -1,7 +1,7 @@
 """Hindsight relabelling that reads the stored step infos instead of deep-copying them.
 
 SB3's ``HerReplayBuffer`` with ``copy_info_dict`` deep-copies every sampled transition's info dict
-before recomputing its reward: profiled, that copy was about a quarter of a training step here. The residual
+before recomputing its reward, a large share of a training step. The residual
 env's ``compute_reward`` reads the stored margins without modifying them (it stacks copies), so the
 infos are passed as stored. Everything else is SB3's ``_get_virtual_samples`` (stable-baselines3 2.x).
 """

@@ -42,7 +42,7 @@ class DemoSAC(SAC):
         super().__init__(*args, **kwargs)
         self.bc_weight = bc_weight
         self.q_weight = q_weight
-        self.clone_optimizer: Any = None  # cloning has its own Adam: SAC's actor gradients must not steer it
+        self.clone_optimizer: Any = None  # the actor's one Adam (SAC's own actor optimizer is never stepped)
         self.demo_observations: dict[str, np.ndarray] = {}
         self.demo_actions = np.zeros((0, 4), dtype=np.float32)
         self._demo_count = 0  # rows of demo_actions in use; the rest is room to grow

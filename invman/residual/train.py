@@ -12,6 +12,7 @@ Run folder layout:
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Mapping
 from dataclasses import asdict
@@ -294,12 +295,20 @@ def train(
             model, found = resume(run.checkpoint, lambda folder: load_model(config.residual, env, folder))
             run.state = found.state
             for why in found.skipped:
-                print(f"invman train: skipped a damaged checkpoint: {why}")
+                print(f"invman train: skipped a damaged checkpoint: {why}", file=sys.stderr)
         else:
             model = build_model(config.residual, env, seed, out_dir)
         run.restart_clock()
         if not resume_run and config.residual.demo_episodes:
-            run.state["demos"] = seed_with_teacher(model, env, seed)
+            try:
+                run.state["demos"] = seed_with_teacher(model, env, seed)
+            except KeyboardInterrupt:
+                print(
+                    "invman train: interrupted during the teacher's episodes and cloning, before the first "
+                    "checkpoint: nothing to resume; train again without --resume",
+                    file=sys.stderr,
+                )
+                raise
             run.state["steps"] = run.demo_steps
             run.save(model, run.demo_steps)  # the teacher's phase is not repeated on --resume
         remaining = steps - int(run.state["steps"])

@@ -4,8 +4,8 @@ Why pitch: with the gripper pointing straight down, IK on ``pd_ee_delta_pos`` fa
 x ~ 0.18 m (it silently holds still), but PushCube's goal region reaches x = 0.3 m. The primitives
 therefore drive the arm through ManiSkill's ``pd_ee_delta_pose`` controller (same env, switched per
 step with ManiSkill's ``{"control_mode", "action"}`` form) and pitch the wrist forward about the world
-y axis in proportion to how far out the target lies; a 0.7 rad pitch reached x ~ 0.27 m at table
-height. Fingers still close along y, so grasps are unchanged. Before handing control to the residual
+y axis in proportion to how far out the target lies (``tilt_per_m`` in task.toml). Fingers still
+close along y, so grasps are unchanged. Before handing control to the residual
 policy the arm returns upright and the env back to ``pd_ee_delta_pos``.
 """
 
@@ -75,7 +75,7 @@ class Arm:
 
     @staticmethod
     def _rotation_action(rot_error: np.ndarray) -> np.ndarray:
-        # measured: a rotation action +a about an axis turns the TCP by -a in the world frame
+        # ManiSkill's delta-pose rotation action +a about an axis turns the TCP by -a in the world frame
         return np.clip(-4.0 * rot_error / 0.1, -1.0, 1.0)
 
     def step(self, translation: np.ndarray, rotation: np.ndarray, gripper: float) -> None:

@@ -47,7 +47,7 @@ class Primitives:
         self.arm = Arm(world.env, world.config.primitives, base_mode=world.config.control_mode)
         self._grasp_offset: np.ndarray | None = None  # TCP minus object position, measured at grasp
         # The wrist pitch at grasp time: the object is level in the hand only at this pitch, so it is
-        # carried and released at it (releasing at another pitch drops it tilted: 7-11 mm errors).
+        # carried and released at it (released at another pitch it lands tilted).
         self._grasp_pitch = 0.0
 
     def holds(self, atom: str) -> bool:

@@ -12,15 +12,11 @@ from invman.config import TaskConfig
 from invman.errors import ConfigError
 
 
-def make_env(
-    config: TaskConfig,
-    *,
-    render: bool = False,
-    sim_backend: str = "cpu",
-    num_envs: int = 1,
-    max_episode_steps: int | None = None,
-) -> Any:
-    """Create the task's ManiSkill env (CPU sim and renderer by default; GPU via ``sim_backend``)."""
+def make_env(config: TaskConfig, *, render: bool = False, max_episode_steps: int | None = None) -> Any:
+    """Create the task's ManiSkill env: one scene on the CPU simulator and the CPU renderer.
+
+    One env per process: ManiSkill's CPU simulator has no batched scenes (that is its GPU backend's).
+    """
     import gymnasium as gym
     import mani_skill.envs  # noqa: F401  (registers the envs)
 
@@ -29,9 +25,8 @@ def make_env(
             config.env_id,
             obs_mode="state",
             control_mode=config.control_mode,
-            sim_backend=sim_backend,
-            render_backend="cpu" if sim_backend == "cpu" else "gpu",
-            num_envs=num_envs,
+            sim_backend="cpu",
+            render_backend="cpu",
             render_mode="rgb_array" if render else None,
             max_episode_steps=max_episode_steps or config.max_episode_steps,
         )
@@ -56,9 +51,8 @@ class World:
     def reset(self, seed: int) -> SceneGraph:
         """Reset the env with ``seed`` in a fresh physics scene, record the reference poses, return the start scene.
 
-        A fresh scene (ManiSkill's ``reconfigure``, ~0.2 s) because a plain reset keeps some solver
-        state: the same held-out episode ended 3.18 mm from src after 25 others in one process and
-        1.39 mm alone (measured); with it, an episode's outcome no longer depends on what ran before.
+        A fresh scene (ManiSkill's ``reconfigure``) because a plain reset keeps some solver state: an
+        episode's outcome would depend on the episodes simulated before it in the same process.
         """
         self.env.reset(seed=seed, options={"reconfigure": True})
         self.seed = seed

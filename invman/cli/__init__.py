@@ -1,0 +1,74 @@
+"""The ``invman`` command line; ``main(argv)`` is testable and returns the exit code.
+
+Exit codes: 0 success, 1 a planning problem without a plan (``plan``), 2 bad input (one line on
+stderr), 130 interrupted (Ctrl-C or SIGTERM). ``parser.py`` builds the argparse tree from the
+registries, ``commands.py`` holds one function a subcommand.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from invman.errors import USER_ERRORS
+
+
+def _interrupt_on_sigterm() -> None:
+    """SIGTERM ends a run as Ctrl-C does: checkpoints and temporary files are handled on the way out."""
+
+    def handler(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread (e.g. inside a test runner's worker)
+        pass
+
+
+def _os_error_line(exc: OSError) -> str:
+    where = f" {exc.filename!r}" if exc.filename else ""
+    return f"cannot use{where}: {exc.strerror or exc}"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one subcommand; user errors print one line and return 2."""
+    from invman.cli.parser import build_parser
+
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, or a bad option (one line already printed)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+    previous = signal.getsignal(signal.SIGTERM)
+    _interrupt_on_sigterm()
+    try:
+        return int(args.func(args))
+    except USER_ERRORS as exc:
+        print(f"invman {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except UnicodeDecodeError as exc:
+        print(f"invman {args.command}: error: an input file is not UTF-8 text ({exc.reason})", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        # the reader went away (``invman extract --json | head``): stop quietly, and keep the
+        # interpreter's last flush of stdout from failing again
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (lives until exit)
+        return 0
+    except OSError as exc:
+        print(f"invman {args.command}: error: {_os_error_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"invman {args.command}: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,335 @@
+"""One function a subcommand: each reads its checked options, calls the library, prints a table or JSON."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def _print(data: Any, as_json: bool, table: str) -> None:
+    print(json.dumps(data, indent=2, allow_nan=False) if as_json else table)
+    sys.stdout.flush()  # a closed pipe shows here, inside main's handler, not at interpreter exit
+
+
+def _aligned(rows: list[list[str]], header: list[str]) -> str:
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+    lines = ["  ".join(str(c).ljust(w) for c, w in zip(row, widths, strict=True)).rstrip() for row in [header, *rows]]
+    return "\n".join(lines)
+
+
+def _task(args: argparse.Namespace, name: str | None = None) -> Any:
+    """The task named by ``--task`` (or ``name``), with the command's ``--set`` / ``--config-overlay``."""
+    from invman.config import load_task
+
+    return load_task(name or args.task, domains=args.domains or (), overlay=_overlay(args))
+
+
+def _overlay(args: argparse.Namespace) -> dict[str, Any]:
+    from invman.config import merge_overlay, read_overlay, setting_overlay
+
+    overlay: dict[str, Any] = {}
+    if getattr(args, "config_overlay", None):
+        overlay = read_overlay(args.config_overlay)
+    return merge_overlay(overlay, setting_overlay(getattr(args, "set", None) or []))
+
+
+def cmd_ground(args: argparse.Namespace) -> int:
+    from grounding import ground_atoms
+    from invman.sim.forward import run_skill
+    from invman.sim.primitives import Primitives
+    from invman.sim.world import World
+
+    config = _task(args)
+    if args.after:
+        config.skill(args.after)
+    world = World(config)
+    try:
+        scene = world.reset(args.seed)
+        if args.after:
+            run_skill(Primitives(world), config, args.after)
+            scene = world.scene()
+    finally:
+        world.close()
+    atoms = ground_atoms(scene, config.predicates)
+    data = {"atoms": [{"atom": a.atom, "score": round(a.score, 4), "margin": round(a.margin, 6)} for a in atoms]}
+    rows = [[a.atom, f"{a.score:.4f}", f"{a.margin:+.4f}"] for a in atoms]
+    _print(data, args.json, _aligned(rows, ["atom", "score", "margin"]))
+    return 0
+
+
+def cmd_demos(args: argparse.Namespace) -> int:
+    from invman.atomic import check_writable
+    from invman.demos import save_demos
+    from invman.sim.forward import record_demos
+
+    config = _task(args)
+    check_writable(args.out)
+    if args.skill:
+        config.skill(args.skill)
+    demos = record_demos(config, args.n, args.seed, skill=args.skill)
+    path = save_demos(args.out, config.name, demos)
+    ok = sum(bool(d.success) for d in demos)
+    print(f"wrote {len(demos)} demos of {demos[0].skill} to {path} ({ok} successful)")
+    return 0
+
+
+def _extraction(args: argparse.Namespace, demos_file: str | Path, skill: str | None, task_name: str | None) -> Any:
+    from invman.demos import load_demos
+    from invman.extraction import extract_operator
+
+    task, demos = load_demos(demos_file)
+    config = _task(args, task_name or task)
+    skill = skill or demos[0].skill
+    order = [p.name for p in config.skill(skill)] if skill in config.skills else None
+    return config, demos, extract_operator(demos, config.predicates, skill, config.extraction_theta, order)
+
+
+def cmd_extract(args: argparse.Namespace) -> int:
+    _, _, extraction = _extraction(args, args.demos, args.skill, args.task)
+    rows = [
+        [e.to_dict()["atom"], f"{e.start_mean:.3f} ± {e.start_std:.3f}", f"{e.end_mean:.3f} ± {e.end_std:.3f}", e.role]
+        for e in extraction.evidence
+    ]
+    table = extraction.operator.strips_str() + "\n\n" + _aligned(rows, ["atom", "start score", "end score", "role"])
+    _print(extraction.to_dict(), args.json, table)
+    return 0
+
+
+def cmd_emit(args: argparse.Namespace) -> int:
+    from invman.inverse import inverse_target
+    from invman.pddl.emit import emit, inverse_task
+    from invman.pipeline import recorded_demos_path
+
+    task_config = _task(args)
+    demos_file = args.demos or recorded_demos_path(task_config)
+    config, demos, extraction = _extraction(args, demos_file, task_config.forward_skill, args.task)
+    state = demos[0].end  # the post-forward state of the first demo
+    target = inverse_target(extraction.operator, dict(extraction.binding), config.predicates)
+    task = inverse_task(
+        config.name,
+        config.primitives_pddl,
+        config.predicates,
+        extraction.operator,
+        dict(extraction.binding),
+        state,
+        target,
+        config.handoff.theta,
+    )
+    files = emit(
+        task,
+        state,
+        args.out,
+        negations=args.negations,
+        extra={"task": config.name, "operator": extraction.to_dict(), "inverse_target": target.strs()},
+    )
+    for kind, path in files.items():
+        print(f"{kind:9s} {path}")
+    return 0
+
+
+def cmd_planners(args: argparse.Namespace) -> int:
+    from invman.planners.registry import list_planners
+
+    rows = list_planners()
+    table = _aligned(
+        [[str(r["name"]), "yes" if r["available"] else "no", str(r["why"])] for r in rows],
+        ["planner", "available", "why"],
+    )
+    _print({"planners": rows}, args.json, table)
+    return 0
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from invman.planners.registry import get_planner
+
+    result = get_planner(args.planner).solve(args.domain, args.problem, timeout_s=args.timeout)
+    data = result.to_dict()
+    table = "\n".join(
+        [f"planner {data['planner']}: {data['status']} in {data['time_s']:.3f} s"]
+        + [f"  {i + 1}. {s}" for i, s in enumerate(data["plan"])]
+        + (
+            [f"unreachable (left for the residual learner): {', '.join(data['unreachable'])}"]
+            if data["unreachable"]
+            else []
+        )
+    )
+    _print(data, args.json, table)
+    if result.status.value != "solved":
+        print(f"invman plan: unsolvable: {args.planner} found no plan for {args.problem}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _refine(config: Any, world: Any, target: Any, model: Any, seed: int, radius: float) -> dict[str, Any]:
+    """Perturb the handoff by the episode's offset, run the residual policy, report the end."""
+    from invman.evaluation.methods import episode_offset
+    from invman.residual.env import episode_from_here
+    from invman.residual.policy import acting, rollout
+
+    offset = episode_offset(seed, radius)
+    env, obs, info = episode_from_here(config, world, target, offset)
+    start_mm = info["distance_mm"]
+    split = dict(zip(env.literal_names, env.active_mask.tolist(), strict=True))
+    info, steps = rollout(env, obs, acting(model))
+    literals = dict(zip(env.literal_names, info["literals_hold"], strict=True))
+    return {
+        "residual_steps": steps,
+        "perturbation_mm": [round(float(v) * 1000, 2) for v in offset],
+        "perturbed_distance_mm": round(start_mm, 3),
+        "residual_fence": [k for k, active in split.items() if not active],
+        "residual_active": [k for k, active in split.items() if active],
+        "final_distance_mm": round(info["distance_mm"], 3),
+        "success": info["success"],
+        "fence_violations": info["fence_violations"],
+        "final_literals": literals,
+    }
+
+
+def _run_table(summary: dict[str, Any]) -> str:
+    rows = [[s["step"], "ok" if s["success"] else "FAILED", str(s["steps"]), s["reason"]] for s in summary["steps"]]
+    lines = [_aligned(rows, ["step", "result", "sim steps", "why it stopped"]), "", "at the handoff:"]
+    lines += [
+        f"  {k:22s} {'holds' if v['holds'] else 'FAILS'}  margin {v['margin']:+.4f}"
+        for k, v in summary["literals"].items()
+    ]
+    lines += [
+        f"  fence  {summary['fence']}",
+        f"  active {summary['active']}",
+        f"  valid {summary['valid']} after {summary['retries']} retries; "
+        f"object {summary['handoff_distance_mm']:.2f} mm from its source pose",
+    ]
+    if "residual_steps" in summary:
+        lines += [
+            f"residual: handoff perturbed by {summary['perturbation_mm']} mm "
+            f"({summary['perturbed_distance_mm']:.1f} mm from the source pose): active {summary['residual_active']}, "
+            f"{summary['residual_steps']} policy steps",
+            *(f"  {k:22s} {'holds' if v else 'FAILS'}" for k, v in summary["final_literals"].items()),
+        ]
+    lines.append(f"final: {summary['final_distance_mm']:.2f} mm from the source pose; success {summary['success']}")
+    return "\n".join(lines)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
+    from invman.planners.registry import get_planner
+    from invman.residual.env import observation_space_for
+    from invman.residual.policy import load_policy
+    from invman.sim.world import World
+
+    config = _task(args)
+    get_planner(args.planner)
+    extraction = forward_operator(config)
+    target = target_for(config, extraction)
+    # the policy is checked before any simulation
+    model = load_policy(args.policy, observation_space_for(config, target)) if args.policy else None
+    world = World(config)
+    try:
+        prefix = run_prefix(config, world, args.seed, args.planner, extraction, target, workdir=args.out)
+        summary = prefix_summary(world, prefix)
+        summary["handoff_distance_mm"] = summary["final_distance_mm"]
+        if model is not None:
+            radius = config.residual.perturbation if args.perturbation is None else args.perturbation
+            summary.update(_refine(config, world, target, model, args.seed, radius))
+    finally:
+        world.close()
+    _print(summary, args.json, _run_table(summary))
+    return 0
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from invman.evaluation.figures import learning_curve_png
+    from invman.residual.train import train
+
+    config = _task(args)
+    summary = train(
+        config,
+        args.steps,
+        args.seed,
+        args.out,
+        reward=args.reward,
+        resume_run=args.resume,
+        prefix=not args.no_prefix,
+        overlay=_overlay(args),
+    )
+    curve = summary.pop("curve")
+    label = args.reward if not args.no_prefix else "rl_only"
+    learning_curve_png({label: curve}, Path(args.out) / "learning_curve.png")
+    print(
+        json.dumps(summary, indent=2, allow_nan=False)
+        if args.json
+        else f"trained {summary['steps']} steps in {summary['wall_s']} s -> {Path(args.out) / 'policy.zip'}"
+    )
+    return 0
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    from invman.atomic import check_writable
+    from invman.evaluation.methods import evaluate, summarise, write_evaluation
+    from invman.options import parse_seeds
+
+    config = _task(args)
+    seeds = parse_seeds(args.seeds)
+    if args.out:
+        check_writable(args.out)
+    results = evaluate(config, args.method, seeds, policy=args.policy, planner=args.planner)
+    summary = write_evaluation(args.out, args.method, results) if args.out else summarise(args.method, results)
+    table = (
+        f"{summary['method']}: n={summary['n']}  distance {summary['distance_mm_mean']:.2f} ± {summary['distance_mm_std']:.2f} mm  "
+        f"success@1cm {summary['success_at_1cm'] * 100:.1f} %  fence violations {summary['fence_violations'] * 100:.1f} %  "
+        f"wall {summary['wall_s']:.0f} s"
+    )
+    _print(summary, args.json, table)
+    return 0
+
+
+def cmd_select(args: argparse.Namespace) -> int:
+    from invman.residual.selection import copy_best, validate
+
+    results = validate(_task(args), args.policies, args.episodes, handoffs=args.handoffs)
+    rows = [
+        [
+            r["policy"],
+            f"{100 * r['success']:.1f} %",
+            f"{r['distance_mm']:.2f}",
+            f"{100 * r['fence_violation_rate']:.1f} %",
+        ]
+        for r in results
+    ]
+    table = _aligned(rows, ["policy", "success @ 1 cm", "distance (mm)", "fence violations"])
+    if args.copy_to:
+        table += f"\ncopied {results[0]['policy']} -> {copy_best(results, args.copy_to)}"
+    _print({"ranked": results, "copied_to": args.copy_to}, args.json, table)
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from invman.evaluation.report import write_report
+
+    print(f"wrote {write_report(args.run_dir)}")
+    return 0
+
+
+def cmd_tasks(args: argparse.Namespace) -> int:
+    from invman.config import load_task, task_folders
+
+    tasks: list[dict[str, Any]] = []
+    for name, folder in task_folders(args.domains or ()).items():
+        config = load_task(folder)
+        tasks.append(
+            {
+                "name": name,
+                "env_id": config.env_id,
+                "objects": [o.name for o in config.objects],
+                "skills": sorted(config.skills),
+                "path": str(folder),
+            }
+        )
+    rows = [
+        [str(t["name"]), str(t["env_id"]), ", ".join(t["objects"]), ", ".join(t["skills"]), str(t["path"])]
+        for t in tasks
+    ]
+    _print({"tasks": tasks}, args.json, _aligned(rows, ["task", "env", "objects", "skills", "folder"]))
+    return 0

@@ -1,0 +1,170 @@
+"""The argparse tree of every subcommand, its choices from the registries, its values checked on parsing."""
+
+from __future__ import annotations
+
+import argparse
+import re
+from typing import Any, NoReturn
+
+from invman.cli import commands
+from invman.errors import ConfigError
+from invman.options import MAX_EPISODES, parse_count, parse_number, parse_seed
+
+EXIT_CODES = "exit codes: 0 success, 1 unsolvable (plan), 2 bad input, 130 interrupted"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the house's error shape: one line on stderr, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        # "argument --steps: --steps must lie in ..." -> "--steps must lie in ..."
+        message = re.sub(r"^argument (\S+): \1 ", r"\1 ", message)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _checked(parse: Any, *bounds: Any) -> Any:
+    """An argparse ``type`` from an ``invman.options`` parser (its ConfigError becomes argparse's error)."""
+
+    def convert(text: str) -> Any:
+        try:
+            return parse(text, *bounds)
+        except ConfigError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return convert
+
+
+SEED = _checked(parse_seed)
+TIMEOUT = _checked(parse_number, "--timeout", 0.0, 86_400.0, False)
+PERTURBATION = _checked(parse_number, "--perturbation", 0.0, 0.2)
+
+
+def _count(what: str, highest: int = MAX_EPISODES) -> Any:
+    return _checked(parse_count, what, 1, highest)
+
+
+def _add_task_options(p: argparse.ArgumentParser, required: bool = True) -> None:
+    p.add_argument("--task", required=required, help="a task name (see invman tasks) or a task folder")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a task.toml setting (repeatable)")
+    p.add_argument("--config-overlay", metavar="FILE", help="a TOML file laid over the task's task.toml")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse tree of every subcommand."""
+    parser = _Parser(prog="invman", description="Learn to undo robot skills.", epilog=EXIT_CODES)
+    parser.add_argument(
+        "--domains", action="append", metavar="DIR", help="a folder of task folders, searched before the shipped ones"
+    )
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _symbolic_commands(sub)
+    _planning_commands(sub)
+    _episode_commands(sub)
+    _reporting_commands(sub)
+    return parser
+
+
+def _symbolic_commands(sub: Any) -> None:
+    """ground, demos, extract, emit: from the scene to the PDDL files."""
+    p = sub.add_parser("ground", help="every ground atom with score and margin")
+    _add_task_options(p)
+    p.add_argument("--seed", type=SEED, required=True)
+    p.add_argument("--after", help="run this skill of the task first (e.g. push)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=commands.cmd_ground)
+
+    p = sub.add_parser("demos", help="record forward-skill demonstrations")
+    _add_task_options(p)
+    p.add_argument("-n", type=_count("-n", 10_000), required=True)
+    p.add_argument("--seed", type=SEED, required=True)
+    p.add_argument("--skill", help="default: the task's forward skill")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=commands.cmd_demos)
+
+    p = sub.add_parser("extract", help="STRIPS operator + evidence from demos")
+    p.add_argument("demos")
+    p.add_argument("--skill", help="default: the skill the demos record")
+    _add_task_options(p, required=False)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=commands.cmd_extract)
+
+    p = sub.add_parser("emit", help="write domain.pddl, problem.pddl and bindings.json")
+    _add_task_options(p)
+    p.add_argument("--demos", help="default: the task's generated/demos.json")
+    p.add_argument("--out", required=True)
+    p.add_argument("--negations", default="compile", choices=["compile", "keep"])
+    p.set_defaults(func=commands.cmd_emit)
+
+
+def _planning_commands(sub: Any) -> None:
+    """planners, plan: the planners by name, on any PDDL files."""
+    from invman.planners.registry import NAME_FORMS
+
+    p = sub.add_parser("planners", help="every planner name, available or why not")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=commands.cmd_planners)
+
+    p = sub.add_parser("plan", help="validated plan for PDDL files", epilog=EXIT_CODES)
+    p.add_argument("domain")
+    p.add_argument("problem")
+    p.add_argument("--planner", default="bfs", help=f"one of {', '.join(NAME_FORMS)}")
+    p.add_argument("--timeout", type=TIMEOUT, default=60.0, help="seconds, > 0")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=commands.cmd_plan)
+
+
+def _episode_commands(sub: Any) -> None:
+    """run, train, eval, select: episodes in the simulator."""
+    from invman.evaluation.methods import METHODS
+    from invman.planners.registry import NAME_FORMS
+    from invman.residual.reward import REWARDS
+
+    p = sub.add_parser("run", help="one plan-then-refine episode")
+    _add_task_options(p)
+    p.add_argument("--seed", type=SEED, required=True)
+    p.add_argument("--planner", default="bfs", help=f"one of {', '.join(NAME_FORMS)}")
+    p.add_argument("--out", help="keep the emitted PDDL files here")
+    p.add_argument("--policy", help="residual policy (.zip) to run after the plan")
+    p.add_argument("--perturbation", type=PERTURBATION, help="handoff perturbation radius in m, [0, 0.2]")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=commands.cmd_run)
+
+    p = sub.add_parser("train", help="train the residual policy")
+    _add_task_options(p)
+    p.add_argument("--steps", type=_count("--steps", 10**8), required=True)
+    p.add_argument("--seed", type=SEED, required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--reward", default="ours", choices=sorted(REWARDS))
+    p.add_argument("--resume", action="store_true")
+    p.add_argument("--no-prefix", action="store_true", help="rl_only baseline: start from the post-forward state")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=commands.cmd_train)
+
+    p = sub.add_parser("eval", help="evaluate a method on held-out seeds")
+    _add_task_options(p)
+    p.add_argument("--method", required=True, choices=list(METHODS))
+    p.add_argument("--seeds", required=True, help="A:B means A, A+1, ..., B-1")
+    p.add_argument("--policy")
+    p.add_argument("--planner", default="bfs", help=f"one of {', '.join(NAME_FORMS)}")
+    p.add_argument("--out", help="also write per-episode results as JSON here")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=commands.cmd_eval)
+
+    p = sub.add_parser("select", help="rank trained policies on validation episodes from the training handoffs")
+    _add_task_options(p)
+    p.add_argument("--policies", nargs="+", required=True)
+    p.add_argument("--episodes", type=_count("--episodes", 100_000), default=100)
+    p.add_argument("--handoffs", help="a training run's handoffs.pt (skips making them)")
+    p.add_argument("--copy-to", help="copy the best policy here (e.g. domains/pushcube/policy.zip)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=commands.cmd_select)
+
+
+def _reporting_commands(sub: Any) -> None:
+    """report, tasks."""
+    p = sub.add_parser("report", help="RUN_DIR/REPORT.md + PNG figures from a run folder")
+    p.add_argument("run_dir")
+    p.set_defaults(func=commands.cmd_report)
+
+    p = sub.add_parser("tasks", help="the task folders found (shipped and the user's)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=commands.cmd_tasks)
