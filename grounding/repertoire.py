@@ -5,6 +5,7 @@ Every margin is in metres. Thresholds are not defaults in code: each task's ``ta
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -99,19 +100,23 @@ def build_repertoire(config: Mapping[str, Mapping[str, Any]]) -> dict[str, SoftP
         types = tuple(str(t) for t in values.get("types", default_types))
         if len(types) != len(default_types):
             raise GroundingError(f"predicate {name} takes {len(default_types)} argument(s), types lists {list(types)}")
-        try:
-            params = {p: float(values[p]) for p in own_params}
-            predicates[name] = SoftPredicate(
-                name=name,
-                param_types=types,
-                margin_fn=margin_fn,
-                params=params,
-                temperature=float(values["temperature"]),
-                scale=float(values["scale"]),
-                tolerance=float(values["tolerance"]),
-            )
-        except (TypeError, ValueError) as exc:
-            if isinstance(exc, GroundingError):
-                raise
-            raise GroundingError(f"predicate {name}: thresholds must be numbers ({exc})") from exc
+        params = {p: _threshold(name, p, values[p]) for p in own_params}
+        predicates[name] = SoftPredicate(
+            name=name,
+            param_types=types,
+            margin_fn=margin_fn,
+            params=params,
+            temperature=_threshold(name, "temperature", values["temperature"]),
+            scale=_threshold(name, "scale", values["scale"]),
+            tolerance=_threshold(name, "tolerance", values["tolerance"]),
+        )
     return predicates
+
+
+def _threshold(predicate: str, key: str, value: Any) -> float:
+    """A threshold: a finite number >= 0 (distances, widths, temperatures); booleans are not numbers."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise GroundingError(f"predicate {predicate}: {key} must be a number, got {value!r}")
+    if not math.isfinite(value) or value < 0:
+        raise GroundingError(f"predicate {predicate}: {key} must be a finite number >= 0, got {value!r}")
+    return float(value)

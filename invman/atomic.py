@@ -33,6 +33,21 @@ def check_writable(path: str | Path) -> Path:
     return path
 
 
+def check_folder(path: str | Path) -> Path:
+    """Fail before any work when ``path`` cannot be an output folder (a file there, no permission)."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"output folder {str(path)!r} is an existing file; give a folder path")
+    ancestor = path
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ConfigError(f"output folder {str(path)!r}: {str(ancestor)!r} is a file, not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise ConfigError(f"output folder {str(path)!r}: {str(ancestor)!r} is not writable")
+    return path
+
+
 def _staged(path: Path, text: str) -> str:
     """Write ``text`` to a temporary file beside ``path``; return its name."""
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -361,7 +361,12 @@ def _dataclass_from(cls: Any, values: Mapping[str, Any], where: str) -> Any:
 def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
     task = _section(raw, "task")
     objects = tuple(
-        ObjectBinding(name, str(o["type"]), str(o["actor"]), tuple(float(v) for v in o["size"]))  # type: ignore[arg-type]
+        ObjectBinding(
+            name,
+            str(o["type"]),
+            str(o["actor"]),
+            tuple(_check_number(f"objects.{name}", "size", v, float, _ABOVE_ZERO) for v in o["size"]),  # type: ignore[arg-type]
+        )
         for name, o in _section(raw, "objects").items()
     )
     poses = tuple(
@@ -369,11 +374,15 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
             name=name,
             from_object=p.get("from_object"),
             actor=p.get("actor"),
-            radius=float(p.get("radius", 0.0)),
-            z=float(p["z"]) if "z" in p else None,
+            radius=_check_number(f"poses.{name}", "radius", p.get("radius", 0.0), float, _AT_LEAST_ZERO),
+            z=_check_number(f"poses.{name}", "z", p["z"], float, None) if "z" in p else None,
         )
         for name, p in _section(raw, "poses").items()
     )
+    for where in ("extraction", "handoff"):
+        theta = _section(raw, where).get("theta")
+        if isinstance(theta, int | float) and not isinstance(theta, bool) and not theta < 1.0:
+            raise ConfigError(f"[{where}] theta is a score threshold in (0, 1), got {theta!r}")
     for pose in poses:
         if (pose.from_object is None) == (pose.actor is None):
             raise ConfigError(f"[poses.{pose.name}] needs exactly one of from_object or actor")
@@ -398,16 +407,18 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
         env_id=str(task["env_id"]),
         control_mode=str(task.get("control_mode", "pd_ee_delta_pos")),
         forward_skill=forward_skill,
-        max_episode_steps=int(task.get("max_episode_steps", 2000)),
+        max_episode_steps=_check_number(
+            "task", "max_episode_steps", task.get("max_episode_steps", 2000), int, (1.0, True)
+        ),
         objects=objects,
         poses=poses,
         skills=MappingProxyType(skills),
         predicate_config=MappingProxyType(predicate_config),
-        extraction_theta=float(_section(raw, "extraction")["theta"]),
+        extraction_theta=_check_number("extraction", "theta", _section(raw, "extraction")["theta"], float, _ABOVE_ZERO),
         handoff=HandoffSettings(
-            theta=float(handoff["theta"]),
+            theta=_check_number("handoff", "theta", handoff["theta"], float, _ABOVE_ZERO),
             check=tuple(str(c) for c in handoff.get("check", ())),
-            max_retries=int(handoff.get("max_retries", 3)),
+            max_retries=_check_number("handoff", "max_retries", handoff.get("max_retries", 3), int, _AT_LEAST_ZERO),
         ),
         primitives=_dataclass_from(PrimitiveSettings, _section(raw, "primitives"), "primitives"),
         forward=MappingProxyType({k: dict(v) for k, v in raw.get("forward", {}).items()}),

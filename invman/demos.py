@@ -44,9 +44,15 @@ def load_demos(path: str | Path) -> tuple[str, list[Demo]]:
     """Read a demo file; a missing file, bad JSON or a missing field raises DemoError."""
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise DemoError(f"demo file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise DemoError(f"demo file {str(path)!r} is a folder; give the JSON file invman demos wrote") from None
+    except UnicodeDecodeError as exc:
+        raise DemoError(f"demo file {str(path)!r} is not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
+    except OSError as exc:
+        raise DemoError(f"demo file {str(path)!r} cannot be read: {exc.strerror or exc}") from exc
     except json.JSONDecodeError as exc:
         raise DemoError(f"demo file {str(path)!r} is not valid JSON: {exc}") from exc
     if not isinstance(data, dict) or not isinstance(data.get("demos"), list) or not data["demos"]:

@@ -99,11 +99,13 @@ def cmd_extract(args: argparse.Namespace) -> int:
 
 
 def cmd_emit(args: argparse.Namespace) -> int:
+    from invman.atomic import check_folder
     from invman.inverse import inverse_target
     from invman.pddl.emit import emit, inverse_task
     from invman.pipeline import recorded_demos_path
 
     task_config = _task(args)
+    check_folder(args.out)
     demos_file = args.demos or recorded_demos_path(task_config)
     config, demos, extraction = _extraction(args, demos_file, task_config.forward_skill, args.task)
     state = demos[0].end  # the post-forward state of the first demo
@@ -213,6 +215,7 @@ def _run_table(summary: dict[str, Any]) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from invman.atomic import check_folder
     from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
     from invman.planners.registry import get_planner
     from invman.residual.env import observation_space_for
@@ -221,6 +224,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     config = _task(args)
     get_planner(args.planner)
+    if args.out:
+        check_folder(args.out)
     extraction = forward_operator(config)
     target = target_for(config, extraction)
     # the policy is checked before any simulation
@@ -286,8 +291,11 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 
 def cmd_select(args: argparse.Namespace) -> int:
+    from invman.atomic import check_writable
     from invman.residual.selection import copy_best, validate
 
+    if args.copy_to:
+        check_writable(args.copy_to)
     results = validate(_task(args), args.policies, args.episodes, handoffs=args.handoffs)
     rows = [
         [

@@ -107,9 +107,11 @@ def emit(
 def load_bindings(path: str | Path) -> dict[str, Any]:
     """Read a bindings sidecar."""
     try:
-        data = json.loads(Path(path).read_text())
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise PddlError(f"bindings file {str(path)!r} does not exist") from None
+    except (IsADirectoryError, UnicodeDecodeError):
+        raise PddlError(f"bindings file {str(path)!r} is not a UTF-8 text file") from None
     except json.JSONDecodeError as exc:
         raise PddlError(f"bindings file {str(path)!r} is not valid JSON: {exc}") from exc
     if not isinstance(data, dict) or not isinstance(data.get("objects"), dict):

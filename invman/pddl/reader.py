@@ -16,7 +16,17 @@ def read_up_problem(domain: str | Path, problem: str | Path | None = None) -> An
 
     for path in (domain, problem):
         if path is not None and not Path(path).is_file():
-            raise PddlError(f"PDDL file {str(path)!r} does not exist")
+            what = "is a folder" if Path(path).is_dir() else "does not exist"
+            raise PddlError(f"PDDL file {str(path)!r} {what}; give a .pddl file")
+        if path is not None:
+            try:
+                Path(path).read_text(encoding="utf-8")
+            except UnicodeDecodeError as exc:
+                raise PddlError(
+                    f"PDDL file {str(path)!r} is not UTF-8 text ({exc.reason} at byte {exc.start})"
+                ) from exc
+            except OSError as exc:
+                raise PddlError(f"PDDL file {str(path)!r} cannot be read: {exc.strerror or exc}") from exc
     reader = PDDLReader()
     try:
         if problem is None:

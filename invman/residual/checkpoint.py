@@ -23,6 +23,7 @@ from invman.errors import PolicyError
 
 T = TypeVar("T")
 STATE = "state.json"
+MANIFEST = "manifest.json"  # each file's size when it was written
 FILES = ("model.zip", "replay_buffer.pkl", STATE)
 
 
@@ -42,6 +43,8 @@ def save_checkpoint(model: Any, directory: Path, state: dict[str, Any]) -> None:
         observations, actions = demonstrations()
         arrays = {"actions": actions, **{f"obs_{k}": v for k, v in observations.items()}}
         np.savez(tmp / "demos.npz", **arrays)  # type: ignore[arg-type]
+    sizes = {f.name: f.stat().st_size for f in tmp.iterdir()}
+    (tmp / MANIFEST).write_text(json.dumps(sizes))  # what a truncated file is told by
     (tmp / STATE).write_text(json.dumps(state))  # last: a folder with state.json is complete
     if directory.exists():
         shutil.rmtree(previous, ignore_errors=True)
@@ -63,6 +66,14 @@ def _damage(folder: Path) -> str | None:
     for name in FILES:
         if not (folder / name).is_file():
             return f"{folder / name} is missing"
+    try:
+        sizes = json.loads((folder / MANIFEST).read_text()) if (folder / MANIFEST).is_file() else {}
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        return f"{folder / MANIFEST} is damaged ({exc})"
+    for name, size in sizes.items():
+        path = folder / name
+        if not path.is_file() or path.stat().st_size != size:
+            return f"{path} is damaged (truncated or replaced: {path.stat().st_size if path.is_file() else 0} of {size} bytes)"
     try:
         state = json.loads((folder / STATE).read_text())
         if not isinstance(state, dict) or not isinstance(state.get("steps"), int):

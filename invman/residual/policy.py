@@ -30,7 +30,8 @@ def load_policy(path: str | Path, observation_space: gym.Space, action_shape: tu
 
     path = Path(path)
     if not path.is_file():
-        raise PolicyError(f"policy file {str(path)!r} does not exist; train one with invman train")
+        what = "is a folder" if path.is_dir() else "does not exist"
+        raise PolicyError(f"policy file {str(path)!r} {what}; give a policy.zip that invman train wrote")
     try:
         # a policy acts without its replay buffer; a HER buffer would insist on an env to load
         no_buffer: dict[str, Any] = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}

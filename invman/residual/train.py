@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from invman.atomic import write_bytes_via, write_json
+from invman.atomic import check_folder, write_bytes_via, write_json
 from invman.config import ResidualSettings, TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.pipeline import forward_operator, target_for
@@ -277,7 +277,7 @@ def train(
     import torch
 
     _check_arguments(config, steps, reward)
-    out_dir = Path(out)
+    out_dir = check_folder(out)
     if resume_run and not has_checkpoint(out_dir / "checkpoint"):
         raise PolicyError(f"--resume: no checkpoint in {out_dir}; train without --resume first")
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,107 @@
+"""Class 5, checkpoints and caches: damaged files name themselves, the previous checkpoint takes over,
+a kill mid-swap is recovered, a handoff cache belongs to the settings that made it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+from stable_baselines3 import SAC
+
+from invman.errors import ConfigError, PolicyError
+from invman.residual.checkpoint import has_checkpoint, resume, save_checkpoint
+
+
+def _model() -> SAC:
+    model = SAC("MlpPolicy", gym.make("Pendulum-v1"), learning_starts=10, buffer_size=200, seed=0, device="cpu")
+    model.learn(20)
+    return model
+
+
+def _load(folder: Path) -> SAC:
+    model = SAC.load(folder / "model.zip", device="cpu")
+    model.load_replay_buffer(folder / "replay_buffer.pkl")
+    return model
+
+
+@pytest.fixture(scope="module")
+def model():
+    return _model()
+
+
+def _two_checkpoints(model, tmp_path) -> Path:
+    target = tmp_path / "checkpoint"
+    save_checkpoint(model, target, {"steps": 100})
+    save_checkpoint(model, target, {"steps": 200})
+    return target
+
+
+@pytest.mark.parametrize("damaged", ["model.zip", "state.json", "replay_buffer.pkl"])
+def test_a_damaged_file_falls_back_to_the_previous_checkpoint(model, tmp_path, damaged):
+    target = _two_checkpoints(model, tmp_path)
+    path = target / damaged
+    path.write_bytes(path.read_bytes()[: len(path.read_bytes()) // 3])  # truncated
+    _, found = resume(target, _load)
+    assert found.state == {"steps": 100} and found.directory.name == "checkpoint.prev"
+    assert any(damaged in why for why in found.skipped)
+
+
+def test_a_kill_between_the_two_renames_is_recovered(model, tmp_path):
+    target = _two_checkpoints(model, tmp_path)
+    save_checkpoint(model, target, {"steps": 300})
+    # as if killed after checkpoint/ moved to checkpoint.prev/ and before checkpoint.tmp/ moved in
+    target.rename(tmp_path / "checkpoint.tmp")
+    assert has_checkpoint(target)
+    _, found = resume(target, _load)
+    assert found.state == {"steps": 300}
+
+
+def test_nothing_usable_names_every_damaged_file(model, tmp_path):
+    target = _two_checkpoints(model, tmp_path)
+    for folder in (target, tmp_path / "checkpoint.prev"):
+        (folder / "model.zip").write_bytes(b"not a zip")
+    with pytest.raises(PolicyError, match=r"no usable checkpoint.*checkpoint/model.zip.*checkpoint.prev/model.zip"):
+        resume(target, _load)
+
+
+def test_resume_without_any_checkpoint_fails_before_the_simulator(refused, tmp_path):
+    refused(
+        ["train", "--task", "pushcube", "--steps", "6000", "--seed", "0", "--out", tmp_path, "--resume"],
+        "no checkpoint",
+    )
+
+
+def test_a_handoff_cache_of_other_settings_is_not_reused(tmp_path, pushcube):
+    import dataclasses
+
+    import torch
+
+    from invman.residual.handoffs import _cached, cache_key
+
+    cache = tmp_path / "handoffs.pt"
+    torch.save({"key": cache_key(pushcube, "handoff"), "snapshots": ["a snapshot"]}, cache)
+    assert _cached(cache, cache_key(pushcube, "handoff"), lambda: pytest.fail("should reuse")) == ["a snapshot"]
+    other = dataclasses.replace(pushcube, residual=dataclasses.replace(pushcube.residual, handoff_height=0.08))
+    assert _cached(cache, cache_key(other, "handoff"), lambda: ["made again"]) == ["made again"]
+    with pytest.raises(ConfigError, match="no valid handoff"):
+        _cached(tmp_path / "empty.pt", cache_key(pushcube, "handoff"), lambda: [])
+    assert not (tmp_path / "empty.pt").exists()  # an empty pool is never cached
+    cache.write_bytes(b"truncated")
+    with pytest.raises(ConfigError, match="damaged"):
+        _cached(cache, cache_key(pushcube, "handoff"), lambda: [])
+
+
+def test_select_with_a_missing_handoff_cache_is_refused(refused, tmp_path, pushcube):
+    missing = tmp_path / "nowhere" / "handoffs.pt"
+    refused(
+        ["select", "--task", "pushcube", "--policies", pushcube.directory / "policy.zip", "--handoffs", missing],
+        "is not a file",
+    )
+    assert not missing.parent.exists()
+
+
+def test_state_json_is_plain_json(model, tmp_path):
+    target = _two_checkpoints(model, tmp_path)
+    assert json.loads((target / "state.json").read_text()) == {"steps": 200}

@@ -1,0 +1,75 @@
+"""Class 1, files: folders where files belong, unreadable or undecodable files, unwritable outputs."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from tests.conftest import PDDL
+
+
+@pytest.fixture
+def undecodable(tmp_path):
+    path = tmp_path / "latin1.json"
+    path.write_bytes(b'{"task": "pushcube", "demos": [\xff\xfe]}')
+    return path
+
+
+def test_folders_where_files_belong(refused, tmp_path):
+    refused(["extract", tmp_path, "--skill", "push"], "is a folder")
+    refused(["emit", "--task", "pushcube", "--demos", tmp_path, "--out", tmp_path / "out"], "is a folder")
+    refused(["plan", tmp_path, PDDL / "hanoi-3.pddl"], "is a folder")
+    refused(["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:1", "--policy", tmp_path], "is a folder")
+    refused(["run", "--task", "pushcube", "--seed", "0", "--policy", tmp_path], "is a folder")
+    refused(["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "0:1", "--out", tmp_path], "is a folder")
+    refused(["--domains", tmp_path, "ground", "--task", tmp_path / "missing", "--seed", "0"], "unknown task")
+
+
+def test_undecodable_files(refused, tmp_path, undecodable):
+    refused(["extract", undecodable, "--skill", "push"], "not UTF-8")
+    bad_pddl = tmp_path / "domain.pddl"
+    bad_pddl.write_bytes(b"(define (domain \xff))")
+    refused(["plan", bad_pddl, PDDL / "hanoi-3.pddl"], "not UTF-8")
+    refused(["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "0:1", "--config-overlay", undecodable])
+
+
+def test_a_plan_file_with_undecodable_bytes(refused, tmp_path):
+    command = "cmd:printf '(move \\377)\\n' > {plan}; true {domain} {problem}"
+    refused(["plan", PDDL / "hanoi-domain.pddl", PDDL / "hanoi-3.pddl", "--planner", command], "not UTF-8")
+
+
+def test_outputs_that_cannot_be_written(refused, tmp_path, pushcube):
+    existing = tmp_path / "a-file"
+    existing.write_text("x")
+    refused(["emit", "--task", "pushcube", "--out", existing], "is an existing file")
+    refused(["train", "--task", "pushcube", "--steps", "6000", "--seed", "0", "--out", existing], "is an existing file")
+    refused(["run", "--task", "pushcube", "--seed", "0", "--out", existing], "is an existing file")
+    refused(["demos", "--task", "pushcube", "-n", "1", "--seed", "0", "--out", existing / "d.json"], "is a file")
+    if os.geteuid() != 0:  # root writes anywhere
+        locked = tmp_path / "locked"
+        locked.mkdir(mode=0o500)
+        refused(["emit", "--task", "pushcube", "--out", locked / "pddl"], "not writable")
+
+
+def test_emit_writes_its_three_files_as_one_set(tmp_path, pushcube, monkeypatch):
+    """A failure part-way leaves the old set whole: every file is staged before any is replaced."""
+    from invman.cli import main
+
+    out = tmp_path / "pddl"
+    assert main(["emit", "--task", "pushcube", "--out", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    import invman.atomic
+
+    real = invman.atomic._staged
+    calls = []
+
+    def fail_third(path, text):
+        calls.append(path)
+        if len(calls) == 3:
+            raise OSError(28, "No space left on device", str(path))
+        return real(path, text + "\n; changed")
+
+    monkeypatch.setattr(invman.atomic, "_staged", fail_third)
+    assert main(["emit", "--task", "pushcube", "--out", str(out), "--negations", "keep"]) == 2
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before

@@ -1,0 +1,83 @@
+"""Class 2, seeds and numbers: checked before any simulation starts; property-based over the validators."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from invman.cli import main
+from invman.config import load_task, setting_overlay
+from invman.errors import ConfigError
+from tests.conftest import PDDL
+
+EVAL = ["eval", "--task", "pushcube", "--method", "prefix"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "--task", "pushcube", "--seed", "-1"],
+        ["run", "--task", "pushcube", "--seed", str(2**32)],
+        [*EVAL, "--seeds", f"{2**32 - 2}:{2**32 + 5}"],
+        [*EVAL, "--seeds", "²:5"],
+        [*EVAL, "--seeds", "0:100000000000"],
+        ["plan", PDDL / "hanoi-domain.pddl", PDDL / "hanoi-3.pddl", "--timeout", "inf"],
+        ["plan", PDDL / "hanoi-domain.pddl", PDDL / "hanoi-3.pddl", "--timeout", "1e20"],
+        ["plan", PDDL / "hanoi-domain.pddl", PDDL / "hanoi-3.pddl", "--timeout", "nan"],
+        ["plan", PDDL / "hanoi-domain.pddl", PDDL / "hanoi-3.pddl", "--timeout", "-5"],
+        ["run", "--task", "pushcube", "--seed", "0", "--perturbation", "nan"],
+        ["run", "--task", "pushcube", "--seed", "0", "--perturbation", "50"],
+        ["demos", "--task", "pushcube", "-n", "0", "--seed", "0", "--out", "x.json"],
+        ["select", "--task", "pushcube", "--policies", "p.zip", "--episodes", "0"],
+        ["train", "--task", "pushcube", "--steps", "-3", "--seed", "0", "--out", "x"],
+    ],
+)
+def test_bad_numbers_on_the_command_line(refused, argv):
+    refused(argv)
+
+
+@pytest.mark.parametrize(
+    "setting",
+    [
+        "checkpoint_every=0",
+        "eval_every=0",
+        "eval_episodes=0",
+        "handoff_pool=0",
+        "episode_steps=true",
+        "perturbation=nan",
+        "perturbation=-0.01",
+        "demo_q_weight=inf",
+        "predicates.at_pose.tau=-0.01",
+        "predicates.at_pose.tau=true",
+        "predicates.gripper_open.temperature=0",
+        "handoff.theta=1.5",
+        "gamma=2",
+        "net_arch=[0]",
+    ],
+)
+def test_bad_settings(refused, setting):
+    refused([*EVAL, "--seeds", "0:1", "--set", setting])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.text(max_size=24), st.text(max_size=24))
+def test_any_setting_is_accepted_or_refused_with_a_config_error(key, value):
+    try:
+        load_task("pushcube", overlay=setting_overlay([f"{key}={value}"]))
+    except ConfigError:
+        pass
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["--seed", "--timeout", "--perturbation", "--seeds", "-n"]), st.text(max_size=16))
+def test_any_option_value_is_exit_2_or_accepted(option, value):
+    """Parsing alone (the command then fails on the missing task or file, before any simulation)."""
+    argv = {
+        "--seed": ["ground", "--task", "nosuch", "--seed", value],
+        "--timeout": ["plan", "nosuch.pddl", "nosuch.pddl", "--timeout", value],
+        "--perturbation": ["run", "--task", "nosuch", "--seed", "0", "--perturbation", value],
+        "--seeds": ["eval", "--task", "nosuch", "--method", "prefix", "--seeds", value],
+        "-n": ["demos", "--task", "nosuch", "-n", value, "--seed", "0", "--out", "x.json"],
+    }[option]
+    assert main(argv) == 2
