@@ -211,6 +211,20 @@ class TaskConfig:
         return self.skills[name]
 
 
+TABLES = (
+    "task",
+    "objects",
+    "poses",
+    "skills",
+    "predicates",
+    "extraction",
+    "handoff",
+    "primitives",
+    "forward",
+    "residual",
+)
+
+
 def search_path(extra: Sequence[str | Path] = ()) -> list[Path]:
     """Where tasks are looked up, first match wins: ``extra``, then $INVMAN_DOMAINS, then the shipped tasks."""
     from_env = [Path(p) for p in os.environ.get(DOMAINS_ENV, "").split(os.pathsep) if p]
@@ -311,6 +325,8 @@ def setting_overlay(assignments: Sequence[str]) -> dict[str, Any]:
 
 
 def _bare_setting(key: str) -> list[str]:
+    if key in TABLES:
+        raise ConfigError(f"--set {key}: [{key}] is a table; set one of its keys, e.g. residual.demo_q_weight=0")
     residual = {f.name for f in fields(ResidualSettings)} - {"sac"}
     sac = {f.name for f in fields(SacSettings)}
     if key in residual:
@@ -336,6 +352,30 @@ def _section(raw: Mapping[str, Any], name: str) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
         raise ConfigError(f"task.toml has no [{name}] section")
     return value
+
+
+def _skill_parameters(name: str, table: Any) -> tuple[SkillParameter, ...]:
+    parameters = table.get("parameters") if isinstance(table, Mapping) else None
+    if not isinstance(parameters, list) or not all(isinstance(p, list) and len(p) == 3 for p in parameters):
+        raise ConfigError(
+            f"[skills.{name}] parameters must be a list of [pddl_name, type, scene_object] triples, got {parameters!r}"
+        )
+    return tuple(SkillParameter(str(n), str(t), str(b)) for n, t, b in parameters)
+
+
+def _check_literal(text: str, repertoire: Mapping[str, SoftPredicate], names: set[str]) -> None:
+    """A handoff check such as ``not at_pose(cube,goal)``: a known predicate over the task's objects and poses."""
+    body = text.strip().removeprefix("not ").strip()
+    predicate, _, rest = body.partition("(")
+    args = [a.strip() for a in rest.rstrip(")").split(",") if a.strip()]
+    if predicate not in repertoire or not rest.endswith(")"):
+        raise ConfigError(
+            f"[handoff] check {text!r}: expected a literal such as at_pose(cube,src) over {sorted(repertoire)}"
+        )
+    if len(args) != repertoire[predicate].arity or not set(args) <= names:
+        raise ConfigError(
+            f"[handoff] check {text!r}: {predicate} takes {repertoire[predicate].arity} of the task's objects and poses {sorted(names)}"
+        )
 
 
 def _dataclass_from(cls: Any, values: Mapping[str, Any], where: str) -> Any:
@@ -386,12 +426,15 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
     for pose in poses:
         if (pose.from_object is None) == (pose.actor is None):
             raise ConfigError(f"[poses.{pose.name}] needs exactly one of from_object or actor")
-    skills = {
-        name: tuple(SkillParameter(str(n), str(t), str(b)) for n, t, b in s["parameters"])
-        for name, s in _section(raw, "skills").items()
-    }
+    skills = {name: _skill_parameters(name, s) for name, s in _section(raw, "skills").items()}
     predicate_config = {k: dict(v) for k, v in _section(raw, "predicates").items()}
-    build_repertoire(predicate_config)  # fail early on unknown predicates or missing thresholds
+    repertoire = build_repertoire(predicate_config)  # fail early on unknown predicates or missing thresholds
+    for obj in objects:
+        if len(obj.size) != 3:
+            raise ConfigError(f"[objects.{obj.name}] size must be 3 numbers (x, y, z in m), got {list(obj.size)}")
+    names = {o.name for o in objects} | {p.name for p in poses}
+    for check in _section(raw, "handoff").get("check", ()):
+        _check_literal(str(check), repertoire, names)
     handoff = _section(raw, "handoff")
     residual = raw.get("residual", {})
     if not isinstance(residual, Mapping):
@@ -421,6 +464,11 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
             max_retries=_check_number("handoff", "max_retries", handoff.get("max_retries", 3), int, _AT_LEAST_ZERO),
         ),
         primitives=_dataclass_from(PrimitiveSettings, _section(raw, "primitives"), "primitives"),
-        forward=MappingProxyType({k: dict(v) for k, v in raw.get("forward", {}).items()}),
+        forward=MappingProxyType(
+            {
+                skill: {key: _check_number(f"forward.{skill}", key, value, float, None) for key, value in table.items()}
+                for skill, table in raw.get("forward", {}).items()
+            }
+        ),
         residual=_dataclass_from(ResidualSettings, residual, "residual"),
     )

@@ -54,6 +54,14 @@ def test_bad_numbers_on_the_command_line(refused, argv):
         "handoff.theta=1.5",
         "gamma=2",
         "net_arch=[0]",
+        "objects.cube.size=[1]",
+        'handoff.check=["foo(bar)"]',
+        'handoff.check=["at_pose(cube,nowhere)"]',
+        'forward.push.push_steps="x"',
+        "skills.push.parameters=3",
+        "residual=3",
+        "primitives.speed=nan",
+        "poses.src.radius=-1",
     ],
 )
 def test_bad_settings(refused, setting):
