@@ -37,7 +37,8 @@ demo: setup
 bench: setup
 	$(PY) bench/bench_primitives.py --seeds 0:100
 	$(PY) bench/bench_prefix.py --task $(TASK) --seeds 0:100
-	$(PY) bench/bench_planners.py
+	$(PY) bench/bench_planners.py --suite tests/fixtures/ipc
+	$(PY) bench/bench_symbolic.py --task $(TASK)
 
 # hours: every trained row of the report (3 training seeds x every trained method, 50k steps each),
 # the short-protocol reward ablations, whether the reward reaches the policy, then the report

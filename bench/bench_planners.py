@@ -1,43 +1,105 @@
-"""Every available planner on the generated PushCube problem and the classic benchmarks: plan, time."""
+"""Every planner on a suite of domain/problem pairs: solved, valid, plan length, optimal length, wall time.
+
+``--suite DIR`` takes a folder of domain folders, each with ``domain.pddl`` and ``task*.pddl`` (as
+``tests/fixtures/ipc``). Each planner runs as ``invman plan`` does (in-process, ``--timeout``), and,
+for comparison, pyperplan's own command line runs on the same files. The optimal length is breadth-first
+search's (``bfs``, shortest plans). Also prints the split of one call (read, ground, search, validate).
+"""
 
 from __future__ import annotations
 
+import argparse
+import shutil
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
+from invman.errors import InvmanError
 from invman.planners.registry import get_planner, list_planners
 
 ROOT = Path(__file__).resolve().parent.parent
-PROBLEMS = [
-    ("pushcube", ROOT / "domains/pushcube/generated/domain.pddl", ROOT / "domains/pushcube/generated/problem.pddl"),
-    (
-        "blocksworld-negative",
-        ROOT / "tests/fixtures/pddl/blocksworld-domain.pddl",
-        ROOT / "tests/fixtures/pddl/blocksworld-negative.pddl",
-    ),
-    ("gripper-3", ROOT / "tests/fixtures/pddl/gripper-domain.pddl", ROOT / "tests/fixtures/pddl/gripper-3balls.pddl"),
-    ("hanoi-3", ROOT / "tests/fixtures/pddl/hanoi-domain.pddl", ROOT / "tests/fixtures/pddl/hanoi-3.pddl"),
-]
+OPTIMAL = {"bfs", "pyperplan", "up:fast-downward-opt"}  # planners whose plans must be shortest
+
+
+def _pairs(suite: Path) -> list[tuple[str, Path, Path]]:
+    pairs = []
+    for folder in sorted(p for p in suite.iterdir() if (p / "domain.pddl").is_file()):
+        for problem in sorted(folder.glob("task*.pddl")):
+            pairs.append((f"{folder.name}/{problem.stem}", folder / "domain.pddl", problem))
+    return pairs
+
+
+def _pyperplan_cli(domain: Path, problem: Path, timeout: float) -> tuple[float, int | None]:
+    """Wall time and plan length of pyperplan's own command line (breadth-first search)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        shutil.copy(domain, Path(tmp) / "domain.pddl")
+        shutil.copy(problem, Path(tmp) / "problem.pddl")
+        started = time.monotonic()
+        try:
+            subprocess.run(
+                [Path(sys.executable).parent / "pyperplan", "domain.pddl", "problem.pddl"],
+                cwd=tmp,
+                capture_output=True,
+                timeout=timeout,
+            )
+        except subprocess.TimeoutExpired:
+            return timeout, None
+        wall = time.monotonic() - started
+        solution = Path(tmp) / "problem.pddl.soln"
+        return wall, (len(solution.read_text().split("\n")) - 1 if solution.is_file() else None)
 
 
 def main() -> None:
-    names = [str(r["name"]) for r in list_planners() if r["available"] and not str(r["name"]).startswith("cmd:")]
-    print(f"{'problem':22s} {'planner':22s} {'len':>4s} {'median s':>9s}  plan")
-    for label, domain, problem in PROBLEMS:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--suite", default=str(ROOT / "tests/fixtures/ipc"))
+    parser.add_argument("--planners", help="comma-separated (default: every available one but cmd:)")
+    parser.add_argument("--timeout", type=float, default=60.0)
+    parser.add_argument("--repeat", type=int, default=1, help="median over this many calls")
+    args = parser.parse_args()
+    names = (
+        args.planners.split(",")
+        if args.planners
+        else [str(r["name"]) for r in list_planners() if r["available"] and not str(r["name"]).startswith("cmd:")]
+    )
+    print(f"{'problem':24s} {'planner':22s} {'status':10s} {'valid':5s} {'len':>4s} {'opt':>4s} {'wall s':>8s}")
+    failures = 0
+    for label, domain, problem in _pairs(Path(args.suite)):
+        cli_wall, cli_length = _pyperplan_cli(domain, problem, args.timeout)
+        print(
+            f"{label:24s} {'pyperplan CLI':22s} {'solved' if cli_length is not None else 'no plan':10s} "
+            f"{'':5s} {cli_length if cli_length is not None else '-':>4} {'':>4s} {cli_wall:8.2f}"
+        )
+        optimal = None
         for name in names:
-            times, result = [], None
-            try:
-                for _ in range(3):
-                    started = time.monotonic()
-                    result = get_planner(name).solve(domain, problem, timeout_s=30)
-                    times.append(time.monotonic() - started)
-            except Exception as exc:  # report and go on: one planner's failure is a result
-                print(f"{label:22s} {name:22s}  failed: {exc}")
+            times, result, error = [], None, ""
+            for _ in range(args.repeat):
+                started = time.monotonic()
+                try:
+                    result = get_planner(name).solve(domain, problem, timeout_s=args.timeout)
+                except InvmanError as exc:
+                    error = str(exc)
+                times.append(time.monotonic() - started)
+            wall = statistics.median(times)
+            if result is None:
+                print(f"{label:24s} {name:22s} {'failed':10s} {'':5s} {'-':>4s} {'':>4s} {wall:8.2f}  {error[:90]}")
+                failures += 1
                 continue
-            assert result is not None
-            shown = " ".join(result.plan) if label == "pushcube" else f"{len(result.plan)} steps"
-            print(f"{label:22s} {name:22s} {len(result.plan):4d} {statistics.median(times):9.3f}  {shown}")
+            length = len(result.plan)
+            if name == "bfs" and result.status.value == "solved":
+                optimal = length
+            valid = "yes" if result.validated_by else "-"
+            opt_cell = str(optimal) if optimal is not None else "-"
+            flag = ""
+            if name in OPTIMAL and optimal is not None and length != optimal:
+                flag = "  NOT OPTIMAL"
+                failures += 1
+            print(
+                f"{label:24s} {name:22s} {result.status.value:10s} {valid:5s} {length:4d} {opt_cell:>4s} {wall:8.2f}{flag}"
+            )
+    print(f"failures (errors or non-optimal plans from optimal planners): {failures}")
 
 
 if __name__ == "__main__":

@@ -46,7 +46,8 @@ def inverse_task(
     ``primitives_pddl`` holds the hand-written primitive schemas; ``soft_predicates`` are the task's
     repertoire, whose atoms at ``state`` make the initial state.
     """
-    primitives, operators = read_operators(primitives_pddl)
+    primitives = read_operators(primitives_pddl)
+    operators = primitives.operators
     guard = skill_guard(forward)
     guarded = replace(forward, pre=forward.pre | {guard})
     guard_types = tuple(t for _, t in forward.parameters)

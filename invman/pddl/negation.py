@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from invman.pddl.task import PlanningTask
+from invman.pddl.task import EQUALITY, PlanningTask
 from invman.structs import Atom, Literal
 
 PREFIX = "not_"
@@ -24,6 +24,7 @@ def compile_negations(task: PlanningTask) -> PlanningTask:
     """Return an equivalent task with no negative precondition or goal literal."""
     negated = {a.predicate for op in task.operators for a in op.pre_negative}
     negated |= {g.atom.predicate for g in task.goal if not g.positive}
+    negated.discard(EQUALITY)  # an inequality is decided on the objects, not kept as a fact
     if not negated:
         return task
     existing = {name for name, _ in task.predicates}
@@ -36,9 +37,10 @@ def compile_negations(task: PlanningTask) -> PlanningTask:
     for op in task.operators:
         add = set(op.add) | {complement(a) for a in op.delete if a.predicate in negated}
         delete = set(op.delete) | {complement(a) for a in op.add if a.predicate in negated}
-        pre = set(op.pre) | {complement(a) for a in op.pre_negative}
+        pre = set(op.pre) | {complement(a) for a in op.pre_negative if a.predicate != EQUALITY}
+        inequalities = frozenset(a for a in op.pre_negative if a.predicate == EQUALITY)
         operators.append(
-            replace(op, pre=frozenset(pre), add=frozenset(add), delete=frozenset(delete), pre_negative=frozenset())
+            replace(op, pre=frozenset(pre), add=frozenset(add), delete=frozenset(delete), pre_negative=inequalities)
         )
     signatures = dict(task.predicates)
     init = set(task.init)
@@ -46,6 +48,6 @@ def compile_negations(task: PlanningTask) -> PlanningTask:
         for args in task.groundings(signatures[name]):
             if Atom(name, args) not in task.init:
                 init.add(Atom(PREFIX + name, args))
-    goal = tuple(g if g.positive else Literal(complement(g.atom)) for g in task.goal)
+    goal = tuple(g if g.positive or g.atom.predicate == EQUALITY else Literal(complement(g.atom)) for g in task.goal)
     predicates = task.predicates + tuple((PREFIX + n, signatures[n]) for n in sorted(negated))
     return replace(task, predicates=predicates, operators=tuple(operators), init=frozenset(init), goal=goal)

@@ -9,9 +9,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from invman.errors import PlannerError
+from invman.errors import PddlError, PlannerError
+from invman.pddl.either import compile_either, compiled_step, has_either
 from invman.pddl.negation import compile_negations
-from invman.pddl.reader import read_task
+from invman.pddl.reader import FRAGMENT, read_files, read_task
 from invman.pddl.task import PlanningTask
 from invman.pddl.writer import to_up_problem, write_pddl
 from invman.planners.grounded import GroundTask, ground, simulate, unreachable_goals
@@ -53,12 +54,11 @@ def normalise_step(step: str) -> str:
     return "(" + " ".join(step.strip().strip("()").lower().split()) + ")"
 
 
-def validate_with_up(task: PlanningTask, plan: list[str]) -> None:
-    """Check the plan with unified-planning's sequential plan validator; raise when it rejects."""
+def _up_validate(problem: Any, plan: list[str]) -> None:
     from unified_planning.plans import ActionInstance, SequentialPlan
-    from unified_planning.shortcuts import PlanValidator
+    from unified_planning.shortcuts import PlanValidator, get_environment
 
-    problem = to_up_problem(task)
+    get_environment().credits_stream = None
     actions = []
     for step in plan:
         name, *args = step.strip("()").split()
@@ -72,12 +72,36 @@ def validate_with_up(task: PlanningTask, plan: list[str]) -> None:
         )
 
 
+def validate_with_up(task: PlanningTask, plan: list[str]) -> None:
+    """Check the plan with unified-planning's sequential plan validator; raise when it rejects."""
+    _up_validate(to_up_problem(task), plan)
+
+
+def read_up_problem(domain: str | Path, problem: str | Path) -> Any:
+    """Parse PDDL with unified-planning's reader (for the features outside invman's own reader)."""
+    from unified_planning.io import PDDLReader
+
+    try:
+        return PDDLReader().parse_problem(str(domain), str(problem))
+    except Exception as exc:  # the reader raises pyparsing and UP errors of many kinds
+        message = " ".join(str(exc).split())
+        raise PddlError(f"unified-planning's reader cannot read {domain} + {problem}: {message}") from exc
+
+
 class Planner:
-    """Template method: subclasses implement ``search``; ``solve`` does the rest for every planner."""
+    """Template method: subclasses implement ``search``; ``solve`` does the rest for every planner.
+
+    ``features`` are the PDDL features the planner takes (``invman.pddl.reader`` names them); files
+    with others are refused up front, naming the feature and the planners that take it. Within
+    invman's fragment the task is read and grounded once, its unreachable goals split off, the plan
+    simulated on the same ground task and checked by unified-planning's validator. Outside it, the
+    files go to the planner unchanged and unified-planning's validator checks the plan.
+    """
 
     name = "planner"
     needs_files = False  # search reads PDDL files rather than the grounded task
     supports_negations = True
+    features: frozenset[str] = FRAGMENT
 
     def available(self) -> tuple[bool, str]:
         """Whether the planner can run here, and why not."""
@@ -89,40 +113,84 @@ class Planner:
         """Return a plan for ``task`` (None when there is none)."""
         raise NotImplementedError
 
+    def search_files(self, domain: Path, problem: Path, timeout_s: float) -> tuple[list[str] | None, Any]:
+        """Plan on files outside invman's fragment; the plan and unified-planning's problem (or None)."""
+        raise PlannerError(f"planner {self.name!r} reads only invman's typed STRIPS fragment")
+
     def solve(self, domain: str | Path, problem: str | Path, timeout_s: float = 60.0) -> PlanResult:
         """Plan for the reachable goal literals of the files, validate, and report the rest."""
         ok, why = self.available()
         if not ok:
             raise PlannerError(f"planner {self.name!r} is not available: {why}")
         started = time.monotonic()
-        task = read_task(domain, problem)
-        unreachable = unreachable_goals(task)
+        deadline = started + timeout_s
+        task, features = read_files(domain, problem)
+        missing = features - self.features
+        if missing:
+            raise PlannerError(unsupported(self.name, missing))
+        if features - FRAGMENT:
+            return self._solve_outside(Path(domain), Path(problem), deadline, started)
+        grounded = ground(task, deadline)
+        unreachable = unreachable_goals(task, grounded)
         reduced = task.with_goal(tuple(g for g in task.goal if g not in unreachable))
+        ground_reduced = grounded.with_goal(reduced.goal)
         search_task = reduced if self.supports_negations else compile_negations(reduced)
-        grounded = ground(search_task)
         with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:
-            # file-reading planners get the reduced (and, where needed, negation-compiled) task re-written
-            files = write_pddl(search_task, workdir) if self.needs_files else None
-            # the search gets what reading and grounding left of the timeout
-            remaining = timeout_s - (time.monotonic() - started)
-            if remaining <= 0:
-                raise PlannerError(
-                    f"planner {self.name!r} timed out after {timeout_s:g} s (--timeout) before searching"
-                )
-            plan = self.search(search_task, grounded, files, remaining)
+            files = None
+            if self.needs_files:
+                # the user's files as they are, unless goals were split off or negations compiled
+                unchanged = not unreachable and (self.supports_negations or not task.has_negations)
+                files = (Path(domain), Path(problem)) if unchanged else _rewritten(search_task, Path(workdir))
+            plan = self.search(search_task, ground_reduced, files, _remaining(self.name, deadline))
         elapsed = time.monotonic() - started
         if plan is None:
             return PlanResult(self.name, PlanStatus.UNSOLVABLE, (), tuple(unreachable), elapsed)
         plan = [normalise_step(s) for s in plan]
-        check = ground(reduced)
-        if not check.satisfied(simulate(check, plan)):
+        if not ground_reduced.satisfied(simulate(ground_reduced, plan)):
             raise PlannerError(f"plan {plan} from {self.name} does not reach the goal")
-        validate_with_up(reduced, plan)
-        return PlanResult(
-            self.name,
-            PlanStatus.SOLVED,
-            tuple(plan),
-            tuple(unreachable),
-            elapsed,
-            ("invman", "up:sequential_plan_validator"),
-        )
+        if has_either(reduced):  # unified-planning models no either types: validate the compiled task
+            compiled = compile_either(reduced)
+            validate_with_up(compiled, [compiled_step(reduced, compiled, step) for step in plan])
+        else:
+            validate_with_up(reduced, plan)
+        validated_by = ("invman", "up:sequential_plan_validator")
+        return PlanResult(self.name, PlanStatus.SOLVED, tuple(plan), tuple(unreachable), elapsed, validated_by)
+
+    def _solve_outside(self, domain: Path, problem: Path, deadline: float, started: float) -> PlanResult:
+        plan, up_problem = self.search_files(domain, problem, _remaining(self.name, deadline))
+        elapsed = time.monotonic() - started
+        if plan is None:
+            return PlanResult(self.name, PlanStatus.UNSOLVABLE, (), (), elapsed)
+        plan = [normalise_step(s) for s in plan]
+        _up_validate(up_problem if up_problem is not None else read_up_problem(domain, problem), plan)
+        return PlanResult(self.name, PlanStatus.SOLVED, tuple(plan), (), elapsed, ("up:sequential_plan_validator",))
+
+
+def _remaining(name: str, deadline: float) -> float:
+    """What reading and grounding left of the timeout."""
+    remaining = deadline - time.monotonic()
+    if remaining <= 0:
+        raise PlannerError(f"planner {name!r} ran out of the --timeout before searching")
+    return remaining
+
+
+def _rewritten(task: PlanningTask, directory: Path) -> tuple[Path, Path]:
+    """Write the task invman planned on for a file-reading planner, and read it back before use."""
+    files = write_pddl(task, directory)
+    back = read_task(*files)
+    if back.operators != task.operators or back.init != task.init or set(back.goal) != set(task.goal):
+        raise PlannerError(f"the re-written files in {directory} do not read back as the task planned on")
+    return files
+
+
+def unsupported(planner: str, features: frozenset[str]) -> str:
+    """One line: what the planner lacks and which planners take it."""
+    from invman.planners.registry import planners_supporting
+
+    names = planners_supporting(features)
+    where = (
+        f"planners here that support {'it' if len(features) == 1 else 'them'}: {', '.join(names)}"
+        if names
+        else "no installed planner supports it"
+    )
+    return f"{', '.join(sorted(features))} {'is' if len(features) == 1 else 'are'} not supported by planner {planner!r}; {where}"

@@ -11,6 +11,7 @@ import importlib.util
 import json
 import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 from invman.errors import PlannerError
@@ -35,7 +36,8 @@ class PyperplanPlanner(Planner):
     """Runs pyperplan on the (negation-compiled) PDDL files."""
 
     needs_files = True
-    supports_negations = False  # pyperplan rejects negative preconditions and goals
+    supports_negations = False  # pyperplan rejects negative preconditions and goals: they are compiled
+    features = frozenset({"strips", "typing", "negative-preconditions", "constants", "either-types"})
 
     def __init__(self, search: str = "bfs", heuristic: str = "hff") -> None:
         self.search_name = search
@@ -63,8 +65,10 @@ class PyperplanPlanner(Planner):
         if files is None:
             raise PlannerError("pyperplan reads PDDL files; none were written")
         heuristic = self.heuristic if self.search_name in HEURISTIC_SEARCHES else "-"
-        argv = [sys.executable, "-c", _CHILD, str(files[0]), str(files[1]), self.search_name, heuristic]
-        completed = run_in_group(argv, timeout_s, files[0].parent, f"planner {self.name}")
+        domain, problem = (str(Path(f).resolve()) for f in files)  # it runs in a folder of its own
+        argv = [sys.executable, "-c", _CHILD, domain, problem, self.search_name, heuristic]
+        with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:  # the SAT search writes input.cnf here
+            completed = run_in_group(argv, timeout_s, workdir, f"planner {self.name}")
         if completed.returncode != 0:
             tail = completed.stderr.strip().splitlines()[-1:] or ["no message"]
             raise PlannerError(f"planner {self.name} failed (exit {completed.returncode}): {tail[0][:300]}")

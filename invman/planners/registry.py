@@ -40,7 +40,33 @@ def list_planners() -> list[dict[str, object]]:
     names += [f"up:{e}" for e in sorted(set(engines) | set(KNOWN_UP_ENGINES))]
     rows: list[dict[str, object]] = []
     for name in names:
-        ok, why = get_planner(name).available()
-        rows.append({"name": name, "available": ok, "why": why})
-    rows.append({"name": "cmd:TEMPLATE", "available": True, "why": "any command with {domain} {problem} {plan}"})
+        planner = get_planner(name)
+        ok, why = planner.available()
+        rows.append({"name": name, "available": ok, "why": why, "features": sorted(planner.features)})
+    command = CommandPlanner("{domain} {problem} {plan}")
+    rows.append(
+        {
+            "name": "cmd:TEMPLATE",
+            "available": True,
+            "why": "any command with {domain} {problem} {plan}",
+            "features": sorted(command.features),
+        }
+    )
     return rows
+
+
+def planners_supporting(features: frozenset[str]) -> list[str]:
+    """The available planners whose declared features include ``features``: one name a family
+    (``pyperplan:SEARCH`` as ``pyperplan``; the up: engines as the first of them, unified-planning's
+    problem kind decides per engine)."""
+    names: list[str] = []
+    families: set[str] = set()
+    for row in list_planners():
+        name = str(row["name"])
+        family = name.split(":")[0] if name.startswith(("pyperplan", "up:")) else name
+        if not row["available"] or family in families:
+            continue
+        if features <= set(str(f) for f in row["features"]):  # type: ignore[attr-defined]
+            names.append(name)
+            families.add(family)
+    return names

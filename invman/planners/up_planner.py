@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from invman.errors import PlannerError
+from invman.pddl.either import compile_either, has_either, original_step
+from invman.pddl.reader import BEYOND, FRAGMENT
 from invman.pddl.task import PlanningTask
 from invman.pddl.writer import to_up_problem
 from invman.planners.base import Planner
@@ -25,9 +28,15 @@ def installed_engines() -> list[str]:
 
 
 class UpPlanner(Planner):
-    """Solves the task with a unified-planning OneshotPlanner; negations are compiled when it lacks them."""
+    """Solves the task with a unified-planning OneshotPlanner; negations are compiled when it lacks them.
+
+    Within invman's fragment the engine gets invman's task as a unified-planning model; outside it,
+    unified-planning's reader reads the files unchanged and the engine's problem kind decides.
+    unified-planning models no ``either`` types: they are compiled into operator copies (``either.py``).
+    """
 
     supports_negations = False  # compiled first: several engines (Fast Downward) blow up on them
+    features = FRAGMENT | BEYOND
 
     def __init__(self, engine: str) -> None:
         self.engine = engine
@@ -46,12 +55,30 @@ class UpPlanner(Planner):
     def search(
         self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float
     ) -> list[str] | None:
+        if has_either(task):  # unified-planning models no either types: plan on the compiled copies
+            plan = self._plan(to_up_problem(compile_either(task)), timeout_s)
+            return None if plan is None else [original_step(step) for step in plan]
+        return self._plan(to_up_problem(task), timeout_s)
+
+    def search_files(self, domain: Path, problem: Path, timeout_s: float) -> tuple[list[str] | None, Any]:
+        from invman.planners.base import read_up_problem
+
+        up_problem = read_up_problem(domain, problem)
+        return self._plan(up_problem, timeout_s), up_problem
+
+    def _plan(self, problem: Any, timeout_s: float) -> list[str] | None:
         from unified_planning.engines import PlanGenerationResultStatus as Status
         from unified_planning.shortcuts import OneshotPlanner, get_environment
 
         get_environment().credits_stream = None
-        problem = to_up_problem(task)
         with OneshotPlanner(name=self.engine) as planner:
+            if not planner.supports(problem.kind):
+                supported = set(planner.supported_kind().features)
+                lacking = sorted(f.lower() for f in problem.kind.features if f not in supported)
+                raise PlannerError(
+                    f"{', '.join(lacking) or 'this problem kind'} not supported by planner {self.name!r} "
+                    f"(unified-planning's problem kind); try another up: engine or a cmd: planner"
+                )
             result = planner.solve(problem, timeout=timeout_s)
         if result.status == Status.TIMEOUT:
             raise PlannerError(f"{self.name} timed out after {timeout_s:.0f} s")

@@ -118,3 +118,55 @@ def test_pyperplan_honours_the_timeout(tmp_path):
     with pytest.raises(PlannerError, match="did not finish within the --timeout"):
         get_planner("pyperplan").solve(PDDL / "gripper-domain.pddl", problem, timeout_s=4.0)
     assert time.monotonic() - started < 8.0
+
+
+FEATURES = PDDL.parent / "features"
+IPC = PDDL.parent / "ipc"
+
+
+def test_a_missing_feature_names_itself_the_planner_and_who_has_it():
+    with pytest.raises(
+        PlannerError, match=r"equality is not supported by planner 'pyperplan'; planners here that support it: bfs"
+    ):
+        get_planner("pyperplan").solve(FEATURES / "equality-domain.pddl", FEATURES / "equality-problem.pddl")
+    with pytest.raises(
+        PlannerError,
+        match=r"conditional-effects, universal-effects are not supported by planner 'bfs'.*up:fast-downward",
+    ):
+        get_planner("bfs").solve(FEATURES / "conditional-domain.pddl", FEATURES / "conditional-problem.pddl")
+    rows = {r["name"]: r for r in list_planners()}
+    assert "conditional-effects" in rows["up:fast-downward"]["features"]
+    assert "conditional-effects" not in rows["bfs"]["features"] and "equality" in rows["bfs"]["features"]
+
+
+@pytest.mark.skipif(not get_planner("up:fast-downward").available()[0], reason="up-fast-downward not installed")
+def test_fast_downward_takes_its_full_pddl():
+    solve = get_planner("up:fast-downward").solve
+    briefcase = solve(FEATURES / "conditional-domain.pddl", FEATURES / "conditional-problem.pddl")
+    assert briefcase.plan == ("(put-in paper home)", "(move home office)", "(take-out paper)")
+    assert briefcase.validated_by == ("up:sequential_plan_validator",)
+    assert solve(FEATURES / "costs-domain.pddl", FEATURES / "costs-problem.pddl").plan == ("(drive x z)",)
+    zeno = solve(IPC / "zenotravel" / "domain.pddl", IPC / "zenotravel" / "task02.pddl")  # either types, compiled
+    assert zeno.status is PlanStatus.SOLVED and "up:sequential_plan_validator" in zeno.validated_by
+
+
+def test_files_go_to_a_planner_unchanged_when_it_can_read_them(tmp_path):
+    seen = tmp_path / "seen.pddl"
+    command = f"cmd:cp {{domain}} {seen}; true {{problem}} {{plan}}"
+    domain, problem = IPC / "movie" / "domain.pddl", IPC / "movie" / "task01.pddl"
+    get_planner(command).solve(domain, problem)  # no plan file: unsolvable, but the file was handed over
+    assert seen.read_bytes() == domain.read_bytes()  # the empty (:precondition (and)) intact
+    result = get_planner("pyperplan").solve(domain, problem)
+    assert result.status is PlanStatus.SOLVED and len(result.plan) == 7
+
+
+@pytest.mark.parametrize("probe", ["equality", "sametype"])
+def test_bfs_takes_equality_constants_and_names_shared_with_types(probe):
+    result = get_planner("bfs").solve(FEATURES / f"{probe}-domain.pddl", FEATURES / f"{probe}-problem.pddl")
+    assert result.status is PlanStatus.SOLVED
+    assert result.validated_by == ("invman", "up:sequential_plan_validator")
+
+
+def test_the_timeout_covers_grounding():
+    with pytest.raises(PlannerError, match="--timeout"):
+        get_planner("bfs").solve(IPC / "freecell" / "domain.pddl", IPC / "freecell" / "task02.pddl", timeout_s=0.01)

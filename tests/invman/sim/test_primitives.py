@@ -47,7 +47,7 @@ def test_push_pick_place_and_their_operators(world, pushcube):
     after_place = world.scene()
     assert np.linalg.norm((world.position("cube") - world.position("src"))[:2]) < 0.01
 
-    _, schemas = read_operators(pushcube.primitives_pddl)
+    schemas = read_operators(pushcube.primitives_pddl).operators
     schema = {op.name: op for op in schemas}
     demos = [
         Demo("pick", {"o": "cube", "p": "goal"}, before_pick, holding),
