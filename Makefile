@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml scripts/setup_vulkan.sh
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e '.[dev,fast-downward]'
+	$(PY) -m pip install -q -e '.[dev,fast-downward,distributed]'
 	bash scripts/setup_vulkan.sh $(PY)
 	touch $(STAMP)
 
@@ -39,11 +39,12 @@ bench: setup
 	$(PY) bench/bench_prefix.py --task $(TASK) --seeds 0:100
 	$(PY) bench/bench_planners.py --suite tests/fixtures/ipc
 	$(PY) bench/bench_symbolic.py --task $(TASK)
+	$(PY) bench/bench_eval_scale.py --task $(TASK)
 
 # hours: every trained row of the report (3 training seeds x every trained method, 50k steps each),
 # the short-protocol reward ablations, whether the reward reaches the policy, then the report
 reproduce: setup
-	$(PY) bench/reproduce.py --task $(TASK) --run results --train-seeds 0:3 --eval-seeds 0:100 --steps 50000
+	$(VENV)/bin/invman sweep bench/reproduce.toml --workers auto
 	$(PY) bench/bench_ablation.py --task $(TASK) --run results/ablation --train-seeds 0:6 --eval-seeds 0:100
 	$(PY) bench/bench_reward_reach.py --task $(TASK) --q-weight 0
 	$(PY) bench/bench_reward_reach.py --task $(TASK) --q-weight 1

@@ -272,14 +272,30 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     from invman.atomic import check_writable
-    from invman.evaluation.methods import evaluate, summarise, write_evaluation
+    from invman.evaluation.methods import check_evaluation, evaluate, summarise, write_evaluation
     from invman.options import parse_seeds
 
     config = _task(args)
     seeds = parse_seeds(args.seeds)
     if args.out:
         check_writable(args.out)
-    results = evaluate(config, args.method, seeds, policy=args.policy, planner=args.planner)
+    workers = _workers(args)
+    if workers == 1 and not args.address:
+        results = evaluate(config, args.method, seeds, policy=args.policy, planner=args.planner)
+    else:
+        from invman.evaluation.distributed import evaluate_distributed, policy_path
+
+        check_evaluation(config, args.method, seeds, args.policy, args.planner)  # before Ray starts
+        results = evaluate_distributed(
+            str(config.directory),
+            args.method,
+            seeds,
+            policy_path(args.policy),
+            args.planner,
+            workers,
+            args.address,
+            overlay=_overlay(args),
+        )
     summary = write_evaluation(args.out, args.method, results) if args.out else summarise(args.method, results)
     table = (
         f"{summary['method']}: n={summary['n']}  distance {summary['distance_mm_mean']:.2f} ± {summary['distance_mm_std']:.2f} mm  "
@@ -288,6 +304,21 @@ def cmd_eval(args: argparse.Namespace) -> int:
     )
     _print(summary, args.json, table)
     return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from invman.evaluation.sweep import read_spec, run_sweep
+
+    spec = read_spec(args.spec, domains=args.domains or ())
+    report = run_sweep(spec, _workers(args), args.address)
+    print(f"wrote {report}")
+    return 0
+
+
+def _workers(args: argparse.Namespace) -> int | None:
+    from invman.evaluation.distributed import parse_workers
+
+    return parse_workers(args.workers)
 
 
 def cmd_select(args: argparse.Namespace) -> int:

@@ -180,6 +180,37 @@ def episode_offset(seed: int, radius: float) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-radius, radius, 2)
 
 
+def run_episode(spec: Method, run: Evaluation, seed: int) -> EpisodeResult:
+    """One held-out episode of ``spec`` and its end state."""
+    started = time.monotonic()
+    env, info, steps = spec.run(run, seed)
+    failing = [n for n, h in zip(env.literal_names, info["literals_hold"], strict=True) if not h]
+    return EpisodeResult(
+        seed,
+        info["distance_mm"],
+        info["success"],
+        info["fence_violations"],
+        steps,
+        time.monotonic() - started,
+        failing,
+    )
+
+
+def check_evaluation(
+    config: TaskConfig, method: str, seeds: Sequence[int], policy: str | Path | None, planner: str
+) -> Act | None:
+    """Everything that can be checked before any simulation: method, policy, seeds, planner; the policy."""
+    spec = get_method(method)
+    if spec.needs_policy and policy is None:
+        raise ConfigError(f"method {method!r} needs --policy (e.g. domains/{config.name}/policy.zip)")
+    check_seeds(seeds)
+    get_planner(planner)
+    if not (spec.needs_policy and policy):
+        return None
+    target = target_for(config, forward_operator(config))
+    return acting(load_policy(policy, observation_space_for(config, target)))
+
+
 def evaluate(
     config: TaskConfig,
     method: str,
@@ -189,33 +220,17 @@ def evaluate(
     progress: bool = True,
     on_episode: Callable[[EpisodeResult], None] | None = None,
 ) -> list[EpisodeResult]:
-    """Run ``method`` on every seed and return one result per episode."""
+    """Run ``method`` on every seed, one after another in this process; one result per episode."""
+    act = check_evaluation(config, method, seeds, policy, planner)
     spec = get_method(method)
-    if spec.needs_policy and policy is None:
-        raise ConfigError(f"method {method!r} needs --policy (e.g. domains/{config.name}/policy.zip)")
-    check_seeds(seeds)
     extraction = forward_operator(config)
     target = target_for(config, extraction)
-    # the policy is loaded and checked against the env's spaces before any simulation
-    act = acting(load_policy(policy, observation_space_for(config, target))) if spec.needs_policy and policy else None
-    get_planner(planner)
     world = World(config)
     run = Evaluation(config, world, extraction, target, planner, act)
     results = []
     try:
         for seed in tqdm(seeds, desc=f"eval {method}", disable=not progress):
-            started = time.monotonic()
-            env, info, steps = spec.run(run, seed)
-            failing = [n for n, h in zip(env.literal_names, info["literals_hold"], strict=True) if not h]
-            result = EpisodeResult(
-                seed,
-                info["distance_mm"],
-                info["success"],
-                info["fence_violations"],
-                steps,
-                time.monotonic() - started,
-                failing,
-            )
+            result = run_episode(spec, run, seed)
             results.append(result)
             if on_episode:
                 on_episode(result)

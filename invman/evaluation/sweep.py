@@ -1,0 +1,323 @@
+"""A sweep: trainings (task x method x seed x settings overlay) and their evaluations, then the report.
+
+The spec is a TOML file (``bench/reproduce.toml`` is the report's)::
+
+    run = "results"              # the run folder: train/, eval/, REPORT.md
+    tasks = ["pushcube"]         # one task: RUN/train, RUN/eval; several: RUN/<task>/...
+    steps = 50000
+    train_seeds = "0:3"
+    eval_seeds = "0:100"
+    untrained = ["prefix", "random", "rewind", "replan", "scripted"]
+    [trained.ours]               # a label: reward, start and overlay
+    reward = "ours"
+    [trained.ours_clone]
+    set = ["demo_q_weight=0"]    # --set assignments, recorded in train.json
+    [trained.rl_only]
+    prefix = false               # start after the forward skill: evaluated as rl_only
+
+Every job writes its own files atomically and is skipped when they exist (a training's policy.zip
+and train.json, an evaluation's JSON); a training with a checkpoint resumes from it. With more than
+one worker or an ``--address`` the jobs run as Ray tasks, one CPU each, the simulator inside them;
+one progress bar counts the jobs.
+"""
+
+from __future__ import annotations
+
+import time
+import tomllib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from invman.atomic import write_json
+from invman.config import load_task, setting_overlay
+from invman.errors import ConfigError, InvmanError
+from invman.evaluation.methods import METHODS
+from invman.options import parse_count, parse_seeds
+from invman.residual.reward import REWARDS
+
+
+@dataclass(frozen=True)
+class Trained:
+    """A trained method of the sweep: its label, reward, start and settings overlay."""
+
+    label: str
+    reward: str = "ours"
+    prefix: bool = True
+    assignments: tuple[str, ...] = ()
+
+    @property
+    def method(self) -> str:
+        """The evaluation method of its policies."""
+        return "ours" if self.prefix else "rl_only"
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A checked sweep spec."""
+
+    run: Path
+    tasks: tuple[str, ...]
+    steps: int
+    train_seeds: range
+    eval_seeds: range
+    eval_seeds_text: str
+    train_seeds_text: str
+    trained: tuple[Trained, ...]
+    untrained: tuple[str, ...]
+    screenshots: bool = True
+    domains: tuple[str, ...] = field(default_factory=tuple)
+
+    def folder(self, task: str) -> Path:
+        """Where a task's train/ and eval/ go."""
+        return self.run if len(self.tasks) == 1 else self.run / task
+
+
+def read_spec(path: str | Path, domains: Sequence[str] = ()) -> Spec:
+    """Read and check a sweep spec: every task, method, reward and setting, before anything runs."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"sweep spec {str(path)!r} is not a file; give a TOML file (see bench/reproduce.toml)")
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"sweep spec {path}: malformed TOML: {exc}") from exc
+    known = {"run", "tasks", "steps", "train_seeds", "eval_seeds", "untrained", "trained", "screenshots"}
+    unknown = sorted(set(raw) - known)
+    if unknown:
+        raise ConfigError(f"sweep spec {path}: unknown key(s) {unknown}; valid are {sorted(known)}")
+    tasks = tuple(str(t) for t in raw.get("tasks", ["pushcube"]))
+    untrained = tuple(str(m) for m in raw.get("untrained", []))
+    bad = [m for m in untrained if m not in METHODS or METHODS[m].needs_policy]
+    if bad:
+        valid = [m for m, spec in METHODS.items() if not spec.needs_policy]
+        raise ConfigError(
+            f"sweep spec {path}: untrained method(s) {bad}; valid are {valid} (trained ones go in [trained])"
+        )
+    trained = []
+    for label, table in dict(raw.get("trained", {})).items():
+        extra = sorted(set(table) - {"reward", "prefix", "set"})
+        if extra:
+            raise ConfigError(
+                f"sweep spec {path}: [trained.{label}] has unknown key(s) {extra}; valid are prefix, reward, set"
+            )
+        reward = str(table.get("reward", "ours"))
+        if reward not in REWARDS:
+            raise ConfigError(f"sweep spec {path}: [trained.{label}] reward {reward!r}; valid are {sorted(REWARDS)}")
+        trained.append(
+            Trained(label, reward, bool(table.get("prefix", True)), tuple(str(a) for a in table.get("set", [])))
+        )
+    spec = Spec(
+        run=Path(str(raw.get("run", "runs/sweep"))),
+        tasks=tasks,
+        steps=parse_count(str(raw.get("steps", 50_000)), "steps", 1, 10**8),
+        train_seeds=parse_seeds(str(raw.get("train_seeds", "0:3")), "train_seeds"),
+        eval_seeds=parse_seeds(str(raw.get("eval_seeds", "0:100")), "eval_seeds"),
+        eval_seeds_text=str(raw.get("eval_seeds", "0:100")),
+        train_seeds_text=str(raw.get("train_seeds", "0:3")),
+        trained=tuple(trained),
+        untrained=untrained,
+        screenshots=bool(raw.get("screenshots", True)),
+        domains=tuple(domains),
+    )
+    for task in tasks:  # unknown tasks and settings fail here, before any job
+        for method in spec.trained:
+            config = load_task(task, domains=domains, overlay=setting_overlay(list(method.assignments)))
+            demo_budget = config.residual.demo_episodes * config.residual.episode_steps
+            if demo_budget >= spec.steps:
+                raise ConfigError(
+                    f"sweep spec {path}: steps {spec.steps} leave nothing to learn after {demo_budget} teacher steps"
+                )
+    return spec
+
+
+@dataclass(frozen=True)
+class Job:
+    """One unit of a sweep: a training or an evaluation, with the files that say it is done."""
+
+    kind: str  # "train" or "eval"
+    task: str
+    label: str
+    seed: int | None
+    outputs: tuple[Path, ...]
+    command: str
+
+    def done(self) -> bool:
+        """Every output exists."""
+        return all(p.is_file() for p in self.outputs)
+
+
+def jobs(spec: Spec) -> tuple[list[Job], list[Job]]:
+    """The trainings, and the evaluations (which need the trainings' policies)."""
+    trainings, evaluations = [], []
+    for task in spec.tasks:
+        folder = spec.folder(task)
+        for method in spec.trained:
+            flags = "".join(f" --set {a}" for a in method.assignments) + ("" if method.prefix else " --no-prefix")
+            for seed in spec.train_seeds:
+                out = folder / "train" / f"{method.label}-seed{seed}"
+                trainings.append(
+                    Job(
+                        "train",
+                        task,
+                        method.label,
+                        seed,
+                        (out / "policy.zip", out / "train.json"),
+                        f"invman train --task {task} --steps {spec.steps} --seed {seed} --out {out} --reward {method.reward}{flags}",
+                    )
+                )
+                path = folder / "eval" / f"{method.label}-seed{seed}.json"
+                evaluations.append(
+                    Job(
+                        "eval",
+                        task,
+                        method.label,
+                        seed,
+                        (path,),
+                        f"invman eval --task {task} --method {method.method} --seeds {spec.eval_seeds_text} "
+                        f"--policy {out / 'policy.zip'} --out {path}",
+                    )
+                )
+        for name in spec.untrained:
+            path = folder / "eval" / f"{name}.json"
+            evaluations.append(
+                Job(
+                    "eval",
+                    task,
+                    name,
+                    None,
+                    (path,),
+                    f"invman eval --task {task} --method {name} --seeds {spec.eval_seeds_text} --out {path}",
+                )
+            )
+    return trainings, evaluations
+
+
+def run_job(spec: Spec, job: Job) -> str:
+    """Run one job in this process; a line saying what it gave."""
+    import torch
+
+    from invman.evaluation.figures import learning_curve_png
+    from invman.evaluation.methods import evaluate, write_evaluation
+    from invman.residual.checkpoint import has_checkpoint
+    from invman.residual.train import train
+
+    torch.set_num_threads(1)
+    trained = {m.label: m for m in spec.trained}
+    if job.kind == "train":
+        method = trained[job.label]
+        overlay = setting_overlay(list(method.assignments))
+        config = load_task(job.task, domains=spec.domains, overlay=overlay)
+        out = job.outputs[0].parent
+        resume = has_checkpoint(out / "checkpoint")
+        assert job.seed is not None
+        summary = train(config, spec.steps, job.seed, out, method.reward, resume, False, method.prefix, overlay)
+        learning_curve_png({job.label: summary["curve"]}, out / "learning_curve.png")
+        final = summary["final_eval"] or {}
+        return (
+            f"{job.label}-seed{job.seed}: {summary['steps']} steps, {summary['wall_s']} s, final {final.get('success')}"
+        )
+    config = load_task(job.task, domains=spec.domains)
+    if job.label in trained:
+        method_name = trained[job.label].method
+        policy = spec.folder(job.task) / "train" / f"{job.label}-seed{job.seed}" / "policy.zip"
+    else:
+        method_name, policy = job.label, None
+    results = evaluate(config, method_name, spec.eval_seeds, policy=policy, progress=False)
+    summary = write_evaluation(job.outputs[0], method_name, results)
+    return f"{job.outputs[0].stem}: {summary['distance_mm_mean']:.2f} mm, {100 * summary['success_at_1cm']:.0f} %"
+
+
+def run_sweep(
+    spec: Spec, workers: int | None = 1, address: str | None = None, log: Callable[[str], None] = print
+) -> Path:
+    """Run every job not yet done (trainings first), then write the report; the report's path."""
+    from tqdm import tqdm
+
+    from invman.evaluation.report import write_report
+
+    started = time.monotonic()
+    trainings, evaluations = jobs(spec)
+    todo_train = [j for j in trainings if not j.done()]
+    todo_eval = [j for j in evaluations if not j.done()]
+    log(
+        f"sweep {spec.run}: {len(todo_train)} of {len(trainings)} trainings and {len(todo_eval)} of "
+        f"{len(evaluations)} evaluations to run"
+    )
+    bar = tqdm(total=len(todo_train) + len(todo_eval), desc="sweep jobs")
+    try:
+        if workers == 1 and not address:
+            for job in [*todo_train, *todo_eval]:
+                log(run_job(spec, job))
+                bar.update(1)
+        else:
+            _run_on_ray(spec, todo_train, todo_eval, workers, address, bar, log)
+    finally:
+        bar.close()
+    for task in spec.tasks:
+        folder = spec.folder(task)
+        if spec.screenshots:
+            from invman.evaluation.screenshots import screenshots
+
+            config = load_task(task, domains=spec.domains)
+            shipped = config.directory / "policy.zip"
+            screenshots(config, spec.eval_seeds[0], folder / "figures", policy=shipped if shipped.is_file() else None)
+        write_json(
+            folder / "meta.json",
+            {
+                "machine": "CPU only; ManiSkill3 CPU sim, software Vulkan",
+                "task": task,
+                "eval_seeds": spec.eval_seeds_text,
+                "train_seeds": spec.train_seeds_text,
+                "steps": spec.steps,
+                "commands": [j.command for j in [*trainings, *evaluations] if j.task == task],
+                "wall_s": round(time.monotonic() - started, 1),
+            },
+        )
+        report = write_report(folder)
+    return report
+
+
+def _run_on_ray(
+    spec: Spec,
+    trainings: list[Job],
+    evaluations: list[Job],
+    workers: int | None,
+    address: str | None,
+    bar: Any,
+    log: Callable[[str], None],
+) -> None:
+    """The jobs as Ray tasks of one CPU each; an evaluation waits for its training."""
+    from invman.evaluation.distributed import DistributedError, start_ray
+
+    ray = start_ray(workers, address)
+    remote = ray.remote(num_cpus=1, max_retries=1)(run_job)
+    by_training = {(j.task, j.label, j.seed): remote.remote(spec, j) for j in trainings}
+    waiting = {ref: job for ref, job in ((r, j) for j, r in zip(trainings, by_training.values(), strict=True))}
+    queued = list(evaluations)
+    while waiting or queued:
+        ready_evals = [
+            j for j in queued if (j.task, j.label, j.seed) not in by_training or _finished(ray, by_training, j)
+        ]
+        for job in ready_evals:
+            queued.remove(job)
+            waiting[remote.remote(spec, job)] = job
+        if not waiting:
+            continue
+        (ref,), _ = ray.wait(list(waiting), num_returns=1)
+        job = waiting.pop(ref)
+        try:
+            log(ray.get(ref))
+        except ray.exceptions.RayError as exc:
+            cause = getattr(exc, "cause", None)
+            detail = str(cause) if isinstance(cause, InvmanError) else str(exc).splitlines()[0][:200]
+            raise DistributedError(f"sweep job failed, twice: {job.command}: {detail}") from None
+        bar.update(1)
+        if job.kind == "train":
+            by_training.pop((job.task, job.label, job.seed), None)
+
+
+def _finished(ray: Any, by_training: dict[Any, Any], job: Job) -> bool:
+    ref = by_training.get((job.task, job.label, job.seed))
+    return ref is None or bool(ray.wait([ref], timeout=0)[0])
