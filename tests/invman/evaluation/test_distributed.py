@@ -95,3 +95,42 @@ def test_a_sweep_runs_once_and_resumes_by_skipping(tmp_path, capsys):
     assert main(["sweep", str(spec)]) == 0
     assert "0 of 1 trainings and 0 of 2 evaluations to run" in capsys.readouterr().out
     assert (run / "eval" / "ours-seed0.json").stat().st_mtime_ns == before
+
+
+@pytest.mark.sim
+def test_a_worker_killed_mid_episode_is_replaced_and_its_episode_retried(pushcube, serial):
+    import os
+    import signal
+    import subprocess
+    import threading
+
+    outcome: dict = {}
+
+    def run():
+        try:
+            outcome["results"] = evaluate_distributed(
+                str(pushcube.directory), "prefix", range(3, 6), None, "bfs", 2, progress=False
+            )
+        except Exception as exc:  # reported to the test below
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    try:
+        victim = None
+        deadline = time.monotonic() + 120
+        while victim is None and time.monotonic() < deadline and thread.is_alive():
+            time.sleep(0.5)
+            # Ray titles an actor's process ray::EpisodeWorker while it runs
+            found = subprocess.run(["pgrep", "-f", "ray::EpisodeWorker"], capture_output=True, text=True)
+            pids = [int(pid) for pid in found.stdout.split()]
+            victim = pids[0] if len(pids) >= 2 else None
+        assert victim, "no worker came up"
+        time.sleep(4)  # inside its first episode (a simulator takes seconds to start)
+        os.kill(victim, signal.SIGKILL)
+        thread.join(timeout=240)
+    finally:
+        thread.join(timeout=240)
+        ray.shutdown()
+    assert "error" not in outcome, outcome.get("error")
+    assert _episodes(outcome["results"]) == serial
