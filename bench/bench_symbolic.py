@@ -22,8 +22,8 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def per_episode(task: str, episodes: int) -> None:
     from invman.config import load_task
-    from invman.pddl.emit import emit, inverse_task, load_bindings
-    from invman.pipeline import forward_operator, target_for
+    from invman.pddl.emit import emit, load_bindings
+    from invman.pipeline import forward_operator, inverse_planning_task, target_for
     from invman.planners.registry import get_planner
     from invman.sim.executor import execute_plan
     from invman.sim.forward import run_skill
@@ -53,16 +53,7 @@ def per_episode(task: str, episodes: int) -> None:
             after = world.scene()
             lap("physics: forward skill")
             with tempfile.TemporaryDirectory() as tmp:
-                pddl = inverse_task(
-                    config.name,
-                    config.primitives_pddl,
-                    config.predicates,
-                    extraction.operator,
-                    dict(extraction.binding),
-                    after,
-                    target,
-                    config.handoff.theta,
-                )
+                pddl = inverse_planning_task(config, extraction, target, after)
                 files = emit(pddl, after, tmp)
                 lap("symbolic: emit")
                 plan = planner.solve(files["domain"], files["problem"])

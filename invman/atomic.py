@@ -18,19 +18,24 @@ def _umask_mode() -> int:
     return 0o666 & ~mask
 
 
+def _check_ancestor(path: Path, start: Path, what: str) -> Path:
+    """The first existing folder from ``start`` upwards must be a writable folder."""
+    ancestor = start
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ConfigError(f"{what} {str(path)!r}: {str(ancestor)!r} is a file, not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise ConfigError(f"{what} {str(path)!r}: folder {str(ancestor)!r} is not writable")
+    return path
+
+
 def check_writable(path: str | Path) -> Path:
     """Fail before any work when ``path`` cannot be written as a file (a folder there, no permission)."""
     path = Path(path)
     if path.is_dir():
         raise ConfigError(f"output {str(path)!r} is a folder; give a file path")
-    ancestor = path.parent
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise ConfigError(f"output {str(path)!r}: {str(ancestor)!r} is a file, not a folder")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise ConfigError(f"output {str(path)!r}: folder {str(ancestor)!r} is not writable")
-    return path
+    return _check_ancestor(path, path.parent, "output")
 
 
 def check_folder(path: str | Path) -> Path:
@@ -38,14 +43,7 @@ def check_folder(path: str | Path) -> Path:
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise ConfigError(f"output folder {str(path)!r} is an existing file; give a folder path")
-    ancestor = path
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise ConfigError(f"output folder {str(path)!r}: {str(ancestor)!r} is a file, not a folder")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise ConfigError(f"output folder {str(path)!r}: {str(ancestor)!r} is not writable")
-    return path
+    return _check_ancestor(path, path, "output folder")
 
 
 def _staged(path: Path, text: str) -> str:

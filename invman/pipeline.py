@@ -23,6 +23,7 @@ from invman.demos import load_demos, save_demos
 from invman.extraction import Extraction, extract_operator
 from invman.inverse import Handoff, inverse_target, split_handoff
 from invman.pddl.emit import emit, inverse_task, load_bindings
+from invman.pddl.task import PlanningTask
 from invman.planners.base import PlanResult, PlanStatus
 from invman.planners.registry import get_planner
 from invman.sim.executor import ExecutedStep, execute_plan
@@ -72,6 +73,22 @@ def target_for(config: TaskConfig, extraction: Extraction) -> InverseTarget:
     return inverse_target(extraction.operator, dict(extraction.binding), config.predicates)
 
 
+def inverse_planning_task(
+    config: TaskConfig, extraction: Extraction, target: InverseTarget, state: SceneGraph
+) -> PlanningTask:
+    """The task's inverse planning task at ``state`` (the primitives, the guarded forward operator, I(o))."""
+    return inverse_task(
+        config.name,
+        config.primitives_pddl,
+        config.predicates,
+        extraction.operator,
+        dict(extraction.binding),
+        state,
+        target,
+        config.handoff.theta,
+    )
+
+
 def plan_and_execute(
     config: TaskConfig,
     extraction: Extraction,
@@ -82,16 +99,7 @@ def plan_and_execute(
     workdir: str | Path | None = None,
 ) -> tuple[PlanResult, list[ExecutedStep], dict[str, Path]]:
     """Emit the inverse task at ``state``, plan it from the files, execute a solved plan on the primitives."""
-    task = inverse_task(
-        config.name,
-        config.primitives_pddl,
-        config.predicates,
-        extraction.operator,
-        dict(extraction.binding),
-        state,
-        target,
-        config.handoff.theta,
-    )
+    task = inverse_planning_task(config, extraction, target, state)
     with tempfile.TemporaryDirectory(prefix="invman-run-") as tmp:
         directory = Path(workdir) if workdir else Path(tmp)
         files = emit(task, state, directory)

@@ -100,28 +100,17 @@ def cmd_extract(args: argparse.Namespace) -> int:
 
 def cmd_emit(args: argparse.Namespace) -> int:
     from invman.atomic import check_folder
-    from invman.inverse import inverse_target
-    from invman.pddl.emit import emit, inverse_task
-    from invman.pipeline import recorded_demos_path
+    from invman.pddl.emit import emit
+    from invman.pipeline import inverse_planning_task, recorded_demos_path, target_for
 
     task_config = _task(args)
     check_folder(args.out)
     demos_file = args.demos or recorded_demos_path(task_config)
     config, demos, extraction = _extraction(args, demos_file, task_config.forward_skill, args.task)
     state = demos[0].end  # the post-forward state of the first demo
-    target = inverse_target(extraction.operator, dict(extraction.binding), config.predicates)
-    task = inverse_task(
-        config.name,
-        config.primitives_pddl,
-        config.predicates,
-        extraction.operator,
-        dict(extraction.binding),
-        state,
-        target,
-        config.handoff.theta,
-    )
+    target = target_for(config, extraction)
     files = emit(
-        task,
+        inverse_planning_task(config, extraction, target, state),
         state,
         args.out,
         negations=args.negations,

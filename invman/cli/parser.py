@@ -49,6 +49,13 @@ def _add_task_options(p: argparse.ArgumentParser, required: bool = True) -> None
     p.add_argument("--config-overlay", metavar="FILE", help="a TOML file laid over the task's task.toml")
 
 
+def _add_ray_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--workers", default="1", help="Ray workers, each with a simulator: N >= 1 or auto (default 1: no Ray)"
+    )
+    p.add_argument("--address", help="a Ray cluster to run on (HOST:PORT of ray start --head)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse tree of every subcommand."""
     parser = _Parser(prog="invman", description="Learn to undo robot skills.", epilog=EXIT_CODES)
@@ -146,17 +153,13 @@ def _episode_commands(sub: Any) -> None:
     p.add_argument("--policy")
     p.add_argument("--planner", default="bfs", help=f"one of {', '.join(NAME_FORMS)}")
     p.add_argument("--out", help="also write per-episode results as JSON here")
-    p.add_argument(
-        "--workers", default="1", help="Ray workers, each with a simulator: N >= 1 or auto (default 1: no Ray)"
-    )
-    p.add_argument("--address", help="a Ray cluster to run on (HOST:PORT of ray start --head)")
+    _add_ray_options(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_eval)
 
     p = sub.add_parser("sweep", help="trainings and evaluations of a spec (TOML), resumable, then the report")
     p.add_argument("spec", help="a sweep spec, e.g. bench/reproduce.toml")
-    p.add_argument("--workers", default="1", help="Ray workers: N >= 1 or auto (default 1: no Ray)")
-    p.add_argument("--address", help="a Ray cluster to run on (HOST:PORT of ray start --head)")
+    _add_ray_options(p)
     p.set_defaults(func=commands.cmd_sweep)
 
     p = sub.add_parser("select", help="rank trained policies on validation episodes from the training handoffs")
