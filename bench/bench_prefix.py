@@ -28,7 +28,7 @@ def main() -> None:
     rows, seconds = [], []
     for seed in tqdm(parse_seeds(args.seeds), desc=f"prefix ({args.planner})"):
         started = time.monotonic()
-        rows.append(prefix_summary(world, run_prefix(config, world, seed, args.planner, extraction, target)))
+        rows.append(prefix_summary(world, run_prefix(config, world, seed, args.planner, extraction, target), target))
         seconds.append(time.monotonic() - started)
     world.close()
     distances = np.asarray([r["final_distance_mm"] for r in rows])

@@ -32,6 +32,20 @@ def inverse_target(
     return InverseTarget(operator.name, terms)
 
 
+def restored_placement(target: InverseTarget) -> tuple[str, str]:
+    """The (object, pose) of I(o)'s positive ``at_pose`` literal: what the residual restores, and where."""
+    placements = [
+        (t.literal.atom.args[0], t.literal.atom.args[1])
+        for t in target.literals
+        if t.literal.positive and t.literal.atom.predicate == "at_pose" and len(t.literal.atom.args) == 2
+    ]
+    if not placements:
+        raise OperatorError(
+            f"I(o) of {target.operator} has no at_pose(object, pose) literal to restore; it is {target.strs()}"
+        )
+    return placements[0]
+
+
 @dataclass(frozen=True)
 class LiteralStatus:
     """One target literal at a state: its margin (signed so > 0 means satisfied) and score."""

@@ -21,7 +21,7 @@ from grounding import ObjectState, SceneGraph
 from invman.config import TaskConfig
 from invman.demos import load_demos, save_demos
 from invman.extraction import Extraction, extract_operator
-from invman.inverse import Handoff, inverse_target, split_handoff
+from invman.inverse import Handoff, inverse_target, restored_placement, split_handoff
 from invman.pddl.emit import emit, inverse_task, load_bindings
 from invman.pddl.task import PlanningTask
 from invman.planners.base import PlanResult, PlanStatus
@@ -125,7 +125,7 @@ class Prefix:
     files: dict[str, Path] = field(default_factory=dict)
 
 
-def final_distance_mm(world: World, obj: str = "cube", pose: str = "src") -> float:
+def final_distance_mm(world: World, obj: str, pose: str) -> float:
     """xy distance from an object to a reference pose, in mm."""
     return float(np.linalg.norm((world.position(obj) - world.position(pose))[:2]) * 1000.0)
 
@@ -169,8 +169,8 @@ def replan(config: TaskConfig, world: World, planner: str, extraction: Extractio
     Returns the simulator steps the second plan took. The residual step budget does not bind it.
     """
     scene = world.scene()
-    cube = scene.get("cube")
-    here = ObjectState("here", "pose", cube.position)
+    obj, _ = restored_placement(target)
+    here = ObjectState("here", "pose", scene.get(obj).position)
     state = SceneGraph(objects=(*scene.objects, here), robot=scene.robot, meta=scene.meta)
     primitives = Primitives(world)
     plan_and_execute(config, extraction, target, state, planner, primitives)
@@ -178,10 +178,10 @@ def replan(config: TaskConfig, world: World, planner: str, extraction: Extractio
     return primitives.arm.steps
 
 
-def prefix_summary(world: World, prefix: Prefix) -> dict[str, Any]:
+def prefix_summary(world: World, prefix: Prefix, target: InverseTarget) -> dict[str, Any]:
     """The ``invman run --json`` shape."""
     status = {str(s.literal): s.to_dict() for s in prefix.handoff.statuses}
-    distance = final_distance_mm(world)
+    distance = final_distance_mm(world, *restored_placement(target))
     return {
         "seed": prefix.seed,
         "plan": list(prefix.plan.plan),

@@ -222,7 +222,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     world = World(config)
     try:
         prefix = run_prefix(config, world, args.seed, args.planner, extraction, target, workdir=args.out)
-        summary = prefix_summary(world, prefix)
+        summary = prefix_summary(world, prefix, target)
         summary["handoff_distance_mm"] = summary["final_distance_mm"]
         if model is not None:
             radius = config.residual.perturbation if args.perturbation is None else args.perturbation

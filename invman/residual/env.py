@@ -18,7 +18,7 @@ from grounding.maniskill import scene_arrays
 from grounding.predicates import SceneArrays, sigmoid
 from invman.config import TaskConfig
 from invman.errors import ConfigError
-from invman.inverse import InverseTarget
+from invman.inverse import InverseTarget, restored_placement
 from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_posture, snapshot
 from invman.residual.reward import ResidualReward
 from invman.sim.world import World
@@ -134,8 +134,6 @@ class ResidualEnv(gym.Env):
         target: InverseTarget,
         reward: str = "ours",
         radius: float | None = None,
-        obj: str = "cube",
-        source_pose: str = "src",
     ) -> None:
         if not handoffs:
             raise ConfigError("the residual env needs at least one valid handoff snapshot")
@@ -146,6 +144,8 @@ class ResidualEnv(gym.Env):
             world.reset(0)  # gym's order check wants one reset before snapshots are restored
         self.handoffs = handoffs
         self.target = target
+        # the object the residual restores and the pose it restores it to: I(o)'s at_pose literal
+        obj, source_pose = restored_placement(target)
         self.obj = obj
         actors = {o.name: o.actor for o in config.objects}
         if obj not in actors:
@@ -299,8 +299,9 @@ class ResidualEnv(gym.Env):
         }
 
 
-def observation_space_for(config: TaskConfig, target: InverseTarget, source_pose: str = "src") -> gym.spaces.Dict:
+def observation_space_for(config: TaskConfig, target: InverseTarget) -> gym.spaces.Dict:
     """The observation space a residual env of ``target`` has, without a simulator (to check policies early)."""
+    _, source_pose = restored_placement(target)
     fixed = sum(source_pose not in t.literal.atom.args for t in target.literals)
     return ObservationLayout(fixed).space()
 
@@ -310,7 +311,7 @@ def episode_from_here(
 ) -> tuple[ResidualEnv, dict[str, np.ndarray], dict[str, Any]]:
     """A residual episode from the world's current state: (settle the posture,) snapshot, perturb by ``offset``."""
     if settle:
-        settle_posture(world, config.residual.handoff_height)
+        settle_posture(world, config.residual.handoff_height, restored_placement(target)[0])
     env = ResidualEnv(config, world, [snapshot(world)], target)
     obs, info = env.reset(options={"handoff": 0, "offset": offset})
     return env, obs, info

@@ -17,6 +17,7 @@ from tqdm import tqdm
 from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
 from invman.errors import ConfigError
+from invman.inverse import restored_placement
 from invman.pipeline import forward_operator, run_prefix, target_for
 from invman.sim.forward import run_skill
 from invman.sim.primitives import Primitives
@@ -34,11 +35,11 @@ class HandoffSnapshot:
     pose_positions: dict[str, tuple[float, float, float]]
 
 
-def settle_posture(world: World, height: float) -> None:
-    """Put the TCP ``height`` above the cube, upright, open, and hand control to the base mode."""
+def settle_posture(world: World, height: float, obj: str) -> None:
+    """Put the TCP ``height`` above ``obj``, upright, open, and hand control to the base mode."""
     primitives = Primitives(world)
-    cube = world.position("cube")
-    primitives.arm.move_to(cube + [0.0, 0.0, height], gripper=1.0, pitch=0.0, tolerance=0.003)
+    position = world.position(obj)
+    primitives.arm.move_to(position + [0.0, 0.0, height], gripper=1.0, pitch=0.0, tolerance=0.003)
     primitives.arm.release_control()
 
 
@@ -69,7 +70,7 @@ def make_handoffs(
         prefix = run_prefix(config, world, seed, planner, extraction, target)
         if not prefix.handoff.valid:
             continue
-        settle_posture(world, config.residual.handoff_height)
+        settle_posture(world, config.residual.handoff_height, restored_placement(target)[0])
         snaps.append(snapshot(world))
     return snaps
 

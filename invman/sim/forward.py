@@ -2,30 +2,20 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 from tqdm import tqdm
 
 from invman.config import TaskConfig
 from invman.demos import Demo
 from invman.errors import ConfigError
 from invman.sim.primitives import PrimitiveResult, Primitives
+from invman.sim.skills import run_named
 from invman.sim.world import World
-
-# skill name -> how to call it on the primitives, given its bound scene objects in parameter order
-SKILLS: dict[str, Callable[[Primitives, tuple[str, ...]], PrimitiveResult]] = {
-    "push": lambda p, args: p.push(*args),
-    "pick": lambda p, args: p.pick(*args),
-    "place": lambda p, args: p.place(*args),
-}
 
 
 def run_skill(primitives: Primitives, config: TaskConfig, skill: str) -> PrimitiveResult:
     """Run ``skill`` on the objects its task.toml binding names."""
-    if skill not in SKILLS:
-        raise ConfigError(f"no scripted skill {skill!r}; scripted skills are {sorted(SKILLS)}")
     args = tuple(p.bound_to for p in config.skill(skill))
-    return SKILLS[skill](primitives, args)
+    return run_named(skill, primitives, args)  # type: ignore[no-any-return]
 
 
 def record_demos(config: TaskConfig, n: int, seed: int, skill: str | None = None, progress: bool = True) -> list[Demo]:

@@ -7,6 +7,7 @@ PrimitiveResult; success is judged with the task's own soft predicates, so "pick
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -138,5 +139,7 @@ class Primitives:
         self.arm.release_control()
 
     def registry(self) -> Mapping[str, Callable[..., PrimitiveResult]]:
-        """PDDL action name -> primitive, for the executor."""
-        return {"pick": self.pick, "place": self.place, "push": self.push}
+        """PDDL action name -> primitive bound to these primitives, for the executor (``skills.SKILLS``)."""
+        from invman.sim.skills import SKILLS
+
+        return {name: functools.partial(function, self) for name, function in SKILLS.items()}

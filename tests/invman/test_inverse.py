@@ -34,3 +34,14 @@ def test_handoff_split(pushcube):
     assert handoff.valid  # within tau + eps of src
     far = make_scene(cube=(0.08, 0.0, 0.02))
     assert not split_handoff(target, far, pushcube.predicates, 0.5, pushcube.handoff.check).valid
+
+
+def test_the_restored_placement_comes_from_the_at_pose_literal(pushcube):
+    from invman.inverse import restored_placement
+
+    extraction = paper_push(pushcube)
+    target = inverse_target(extraction.operator, dict(extraction.binding), pushcube.predicates)
+    assert restored_placement(target) == ("cube", "src")
+    without = InverseTarget("x", tuple(t for t in target.literals if t.literal.atom.predicate != "at_pose"))
+    with pytest.raises(OperatorError, match="no at_pose"):
+        restored_placement(without)

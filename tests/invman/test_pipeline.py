@@ -18,8 +18,9 @@ def world(pushcube):
 @pytest.mark.sim
 def test_one_episode_hands_off(world, pushcube):
     extraction = forward_operator(pushcube)
-    prefix = run_prefix(pushcube, world, 11, "bfs", extraction, target_for(pushcube, extraction))
-    summary = prefix_summary(world, prefix)
+    target = target_for(pushcube, extraction)
+    prefix = run_prefix(pushcube, world, 11, "bfs", extraction, target)
+    summary = prefix_summary(world, prefix, target)
     assert summary["plan"] == ["(pick cube goal_)", "(place cube src)"]
     assert summary["valid"]
     assert set(summary["fence"]) | set(summary["active"]) == set(summary["literals"])
