@@ -398,8 +398,7 @@ def _dataclass_from(cls: Any, values: Mapping[str, Any], where: str) -> Any:
     return cls(**kwargs)
 
 
-def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
-    task = _section(raw, "task")
+def _objects(raw: Mapping[str, Any]) -> tuple[ObjectBinding, ...]:
     objects = tuple(
         ObjectBinding(
             name,
@@ -409,6 +408,13 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
         )
         for name, o in _section(raw, "objects").items()
     )
+    for obj in objects:
+        if len(obj.size) != 3:
+            raise ConfigError(f"[objects.{obj.name}] size must be 3 numbers (x, y, z in m), got {list(obj.size)}")
+    return objects
+
+
+def _poses(raw: Mapping[str, Any]) -> tuple[PoseSpec, ...]:
     poses = tuple(
         PoseSpec(
             name=name,
@@ -419,23 +425,34 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
         )
         for name, p in _section(raw, "poses").items()
     )
+    for pose in poses:
+        if (pose.from_object is None) == (pose.actor is None):
+            raise ConfigError(f"[poses.{pose.name}] needs exactly one of from_object or actor")
+    return poses
+
+
+def _handoff(raw: Mapping[str, Any], repertoire: Mapping[str, SoftPredicate], names: set[str]) -> HandoffSettings:
     for where in ("extraction", "handoff"):
         theta = _section(raw, where).get("theta")
         if isinstance(theta, int | float) and not isinstance(theta, bool) and not theta < 1.0:
             raise ConfigError(f"[{where}] theta is a score threshold in (0, 1), got {theta!r}")
-    for pose in poses:
-        if (pose.from_object is None) == (pose.actor is None):
-            raise ConfigError(f"[poses.{pose.name}] needs exactly one of from_object or actor")
+    handoff = _section(raw, "handoff")
+    for check in handoff.get("check", ()):
+        _check_literal(str(check), repertoire, names)
+    return HandoffSettings(
+        theta=_check_number("handoff", "theta", handoff["theta"], float, _ABOVE_ZERO),
+        check=tuple(str(c) for c in handoff.get("check", ())),
+        max_retries=_check_number("handoff", "max_retries", handoff.get("max_retries", 3), int, _AT_LEAST_ZERO),
+    )
+
+
+def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
+    task = _section(raw, "task")
+    objects, poses = _objects(raw), _poses(raw)
     skills = {name: _skill_parameters(name, s) for name, s in _section(raw, "skills").items()}
     predicate_config = {k: dict(v) for k, v in _section(raw, "predicates").items()}
     repertoire = build_repertoire(predicate_config)  # fail early on unknown predicates or missing thresholds
-    for obj in objects:
-        if len(obj.size) != 3:
-            raise ConfigError(f"[objects.{obj.name}] size must be 3 numbers (x, y, z in m), got {list(obj.size)}")
-    names = {o.name for o in objects} | {p.name for p in poses}
-    for check in _section(raw, "handoff").get("check", ()):
-        _check_literal(str(check), repertoire, names)
-    handoff = _section(raw, "handoff")
+    handoff = _handoff(raw, repertoire, {o.name for o in objects} | {p.name for p in poses})
     residual = raw.get("residual", {})
     if not isinstance(residual, Mapping):
         raise ConfigError(f"[residual] must be a table, got {residual!r}")
@@ -458,11 +475,7 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
         skills=MappingProxyType(skills),
         predicate_config=MappingProxyType(predicate_config),
         extraction_theta=_check_number("extraction", "theta", _section(raw, "extraction")["theta"], float, _ABOVE_ZERO),
-        handoff=HandoffSettings(
-            theta=_check_number("handoff", "theta", handoff["theta"], float, _ABOVE_ZERO),
-            check=tuple(str(c) for c in handoff.get("check", ())),
-            max_retries=_check_number("handoff", "max_retries", handoff.get("max_retries", 3), int, _AT_LEAST_ZERO),
-        ),
+        handoff=handoff,
         primitives=_dataclass_from(PrimitiveSettings, _section(raw, "primitives"), "primitives"),
         forward=MappingProxyType(
             {

@@ -291,26 +291,7 @@ def train(
         env = ResidualEnv(config, world, handoffs, target, reward=reward, radius=config.residual.curriculum_start)
         eval_env = ResidualEnv(config, eval_world, handoffs, target, reward=reward)
         run = TrainingRun(config, env, eval_env, out_dir, steps, progress)
-        if resume_run:
-            model, found = resume(run.checkpoint, lambda folder: load_model(config.residual, env, folder))
-            run.state = found.state
-            for why in found.skipped:
-                print(f"invman train: skipped a damaged checkpoint: {why}", file=sys.stderr)
-        else:
-            model = build_model(config.residual, env, seed, out_dir)
-        run.restart_clock()
-        if not resume_run and config.residual.demo_episodes:
-            try:
-                run.state["demos"] = seed_with_teacher(model, env, seed)
-            except KeyboardInterrupt:
-                print(
-                    "invman train: interrupted during the teacher's episodes and cloning, before the first "
-                    "checkpoint: nothing to resume; train again without --resume",
-                    file=sys.stderr,
-                )
-                raise
-            run.state["steps"] = run.demo_steps
-            run.save(model, run.demo_steps)  # the teacher's phase is not repeated on --resume
+        model = _start(run, seed, resume_run)
         remaining = steps - int(run.state["steps"])
         try:
             if remaining > 0:
@@ -324,6 +305,33 @@ def train(
     finally:
         world.close()
         eval_world.close()
+
+
+def _start(run: TrainingRun, seed: int, resume_run: bool) -> Any:
+    """The learner: resumed from the newest whole checkpoint, or new and seeded with the teacher's episodes."""
+    settings, env = run.settings, run.env
+    if resume_run:
+        model, found = resume(run.checkpoint, lambda folder: load_model(settings, env, folder))
+        run.state = found.state
+        for why in found.skipped:
+            print(f"invman train: skipped a damaged checkpoint: {why}", file=sys.stderr)
+        run.restart_clock()
+        return model
+    model = build_model(settings, env, seed, run.out_dir)
+    run.restart_clock()
+    if settings.demo_episodes:
+        try:
+            run.state["demos"] = seed_with_teacher(model, env, seed)
+        except KeyboardInterrupt:
+            print(
+                "invman train: interrupted during the teacher's episodes and cloning, before the first "
+                "checkpoint: nothing to resume; train again without --resume",
+                file=sys.stderr,
+            )
+            raise
+        run.state["steps"] = run.demo_steps
+        run.save(model, run.demo_steps)  # the teacher's phase is not repeated on --resume
+    return model
 
 
 def _finish(

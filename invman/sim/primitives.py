@@ -133,6 +133,41 @@ class Primitives:
         ok = self.holds(f"at_pose({obj},{goal})") and motion.reached
         return self._result("push", (obj, source, goal), start, ok, "pushed" if ok else f"push ended: {motion.reason}")
 
+    def pull(self, obj: str, source: str, goal: str) -> PrimitiveResult:
+        """Reach past ``obj`` and draw it along -x, toward the robot, until it is ``stop_short`` past the goal's x.
+
+        The mirror of ``push``: the closed fingertips stand on the far side of the object and move back.
+        """
+        start = self.arm.steps
+        s = self.world.config.primitives
+        settings = self.world.config.forward.get("pull", {})
+        stop_short = float(settings.get("stop_short", 0.05))
+        gap = float(settings.get("contact_gap", 0.012))
+        pull_steps = int(settings.get("pull_steps", 300))
+        half = float(self._size(obj)[0]) / 2
+        cube = self.world.position(obj)
+        target_x = float(self.world.position(goal)[0]) + stop_short
+        staging = cube + [half + gap + 0.04, 0.0, 0.0]
+        self.arm.move_to(staging + [0.0, 0.0, s.approach_height], gripper=CLOSED, tolerance=0.01)
+        self.arm.move_to(staging, gripper=CLOSED, speed=s.speed * 0.6)
+        motion = Motion(False, 0, "not started")
+        for _ in range(pull_steps):
+            cube = self.world.position(obj)
+            if cube[0] <= target_x + 0.002:
+                motion = Motion(True, 0, "reached")
+                break
+            contact = np.array([max(cube[0], target_x) + half + gap, cube[1], cube[2]])
+            lead = np.array([-0.015, 0.0, 0.0])  # aim a little ahead so the fingertips keep contact
+            error = contact + lead - self.arm.tcp()
+            translation = np.clip(s.gain * error / 0.1, -0.25, 0.25)
+            self.arm.step_toward(translation, self.arm.pitch_for(float(contact[0])), CLOSED)
+        else:
+            motion = Motion(False, pull_steps, "step limit")
+        self.arm.hold(s.settle_steps, gripper=OPEN)
+        self.arm.hold(s.settle_steps)
+        ok = self.holds(f"at_pose({obj},{goal})") and motion.reached
+        return self._result("pull", (obj, source, goal), start, ok, "pulled" if ok else f"pull ended: {motion.reason}")
+
     def upright(self) -> None:
         """Return the wrist upright where it stands and give control back to the base mode."""
         self.arm.move_to(self.arm.tcp(), pitch=0.0, tolerance=0.01, max_steps=40)

@@ -45,6 +45,11 @@ def _push(primitives: Any, obj: str, source: str, goal: str) -> Any:
     return primitives.push(obj, source, goal)
 
 
+@skill("pull")
+def _pull(primitives: Any, obj: str, source: str, goal: str) -> Any:
+    return primitives.pull(obj, source, goal)
+
+
 @skill("pick")
 def _pick(primitives: Any, obj: str, pose: str | None = None) -> Any:
     return primitives.pick(obj, pose)

@@ -16,3 +16,14 @@ def test_three_pushcube_demos_give_the_papers_push(pushcube):
     assert {str(a) for a in op.add} == {"at_pose(?o,?to)"}
     assert {str(a) for a in op.delete} == {"at_pose(?o,?from)"}
     assert extraction.binding == {"o": "cube", "from": "src", "to": "goal"}
+
+
+def test_pullcubes_committed_demos_give_the_pull_operator():
+    from invman.config import load_task
+
+    pullcube = load_task("pullcube")
+    _, demos = load_demos(demos_path(pullcube))
+    operator = extract_operator(demos, pullcube.predicates, "pull", 0.5, ["o", "from", "to"]).operator
+    assert {str(a) for a in operator.pre} == {"at_pose(?o,?from)", "tcp_near(?o)", "gripper_open()"}
+    assert {str(a) for a in operator.add} == {"at_pose(?o,?to)"}
+    assert {str(a) for a in operator.delete} == {"at_pose(?o,?from)"}

@@ -4,32 +4,38 @@ import pytest
 from pyperplan.pddl.parser import Parser
 
 from invman.cli import main
+from invman.config import available_tasks, load_task
 from invman.errors import PddlError
 from invman.pddl.negation import compile_negations
 from invman.pddl.reader import read_task
 from invman.planners.grounded import ground, simulate
 from tests.conftest import PDDL
 
-GENERATED = "domains/pushcube/generated"
+SHIPPED = available_tasks()
 
 
-def test_generated_files_regenerate_identically(tmp_path, pushcube):
-    assert main(["emit", "--task", "pushcube", "--out", str(tmp_path)]) == 0
+@pytest.mark.parametrize("task", SHIPPED)
+def test_generated_files_regenerate_identically(tmp_path, task):
+    config = load_task(task)
+    assert main(["emit", "--task", task, "--out", str(tmp_path)]) == 0
     for name in ("domain.pddl", "problem.pddl", "bindings.json"):
-        committed = (pushcube.directory / "generated" / name).read_text()
+        committed = (config.directory / "generated" / name).read_text()
         assert (tmp_path / name).read_text() == committed, (
-            f"{name} differs: run invman emit --task pushcube --out {GENERATED}"
+            f"{name} differs: run invman emit --task {task} --out domains/{task}/generated"
         )
 
 
-def test_generated_files_parse_with_up_and_pyperplan(pushcube):
-    directory = pushcube.directory / "generated"
-    task = read_task(directory / "domain.pddl", directory / "problem.pddl")
-    assert {name for name, _ in task.operators and [(o.name, 0) for o in task.operators]} == {"pick", "place", "push"}
+@pytest.mark.parametrize("task", SHIPPED)
+def test_generated_files_parse_with_invman_and_pyperplan(task):
+    config = load_task(task)
+    directory = config.directory / "generated"
+    actions = {"pick", "place", config.forward_skill}
+    parsed = read_task(directory / "domain.pddl", directory / "problem.pddl")
+    assert {o.name for o in parsed.operators} == actions
     parser = Parser(str(directory / "domain.pddl"), str(directory / "problem.pddl"))
     domain = parser.parse_domain()
     problem = parser.parse_problem(domain)
-    assert set(domain.actions) == {"pick", "place", "push"}
+    assert set(domain.actions) == actions
     assert "cube" in problem.objects
     bindings = json.loads((directory / "bindings.json").read_text())
     assert bindings["objects"]["goal_"]["scene"] == "goal"
