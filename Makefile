@@ -45,6 +45,7 @@ bench: setup
 # the short-protocol reward ablations, whether the reward reaches the policy, then the report
 reproduce: setup
 	$(VENV)/bin/invman sweep bench/reproduce.toml --workers auto
+	$(VENV)/bin/invman sweep bench/pullcube.toml --workers auto
 	$(PY) bench/bench_ablation.py --task $(TASK) --run results/ablation --train-seeds 0:6 --eval-seeds 0:100
 	$(PY) bench/bench_reward_reach.py --task $(TASK) --q-weight 0
 	$(PY) bench/bench_reward_reach.py --task $(TASK) --q-weight 1

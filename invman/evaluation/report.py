@@ -105,7 +105,7 @@ TABLE2_HEADER = [
 ]
 
 
-def _table1(evals: dict[str, list[dict[str, Any]]]) -> list[str]:
+def _table1(evals: dict[str, list[dict[str, Any]]], paper: bool) -> list[str]:
     lines = [
         "## Table 1 — methods (±2 cm handoff perturbation, held-out seeds)",
         "",
@@ -114,8 +114,8 @@ def _table1(evals: dict[str, list[dict[str, Any]]]) -> list[str]:
     ]
     for label in TABLE1_ROWS:
         if label in evals:
-            paper = PAPER_TABLE1.get(label, (NOT_IN_PAPER.get(label, "—"), "—"))
-            lines.append(_row(label, evals[label])[:-1] + f"| {paper[0]} | {paper[1]} |")
+            cells = PAPER_TABLE1.get(label, (NOT_IN_PAPER.get(label, "—"), "—")) if paper else ("—", "—")
+            lines.append(_row(label, evals[label])[:-1] + f"| {cells[0]} | {cells[1]} |")
     return lines
 
 
@@ -203,6 +203,8 @@ def write_report(run: str | Path) -> Path:
     evals = _load_evals(run)
     meta_path = run / "meta.json"
     meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    # the paper's numbers are PushCube's: other tasks' tables have no paper columns to compare with
+    paper = meta.get("task", "PushCube-v1") in ("PushCube-v1", "pushcube")
     lines = [
         f"# invman on {meta.get('task', 'PushCube-v1')}: results",
         "",
@@ -210,8 +212,8 @@ def write_report(run: str | Path) -> Path:
         f"Evaluation seeds: {meta.get('eval_seeds', 'see eval/*.json')}; training seeds: {meta.get('train_seeds', 'see train/*/train.json')}.",
         *([f"Protocol: {meta['protocol']}."] if "protocol" in meta else []),
         "",
-        *_table1(evals),
-        *_table2(run, evals),
+        *_table1(evals, paper),
+        *(_table2(run, evals) if paper else []),
     ]
     training, curves = _training_runs(run)
     lines += [*training, *_figures(run / "figures", evals, curves)]
