@@ -64,7 +64,7 @@ def screenshots(config: TaskConfig, seed: int, out: str | Path, policy: str | Pa
     fig, axes = plt.subplots(1, 4, figsize=(12, 3.3), dpi=110)
     titles = [
         "(a) start",
-        "(b) after forward push",
+        f"(b) after forward {config.forward_skill}",
         "(c) after symbolic prefix (+ perturbation)",
         "(d) after residual policy",
     ]
