@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from typing import Any
 
 import numpy as np
@@ -12,6 +13,17 @@ from invman.config import TaskConfig
 from invman.errors import ConfigError
 
 
+class _QuietActorPoses(logging.Filter):
+    """Drop ManiSkill's per-reset warning that an env's own actor builder has no initial pose.
+
+    PullCube-v1 builds its goal marker so: the warning repeats on every fresh scene (every episode
+    here) and is ManiSkill's to fix, not the user's.
+    """
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "No initial pose set for actor builder" not in record.getMessage()
+
+
 def make_env(config: TaskConfig, *, render: bool = False, max_episode_steps: int | None = None) -> Any:
     """Create the task's ManiSkill env: one scene on the CPU simulator and the CPU renderer.
 
@@ -19,6 +31,10 @@ def make_env(config: TaskConfig, *, render: bool = False, max_episode_steps: int
     """
     import gymnasium as gym
     import mani_skill.envs  # noqa: F401  (registers the envs)
+    from mani_skill.utils.logging_utils import logger  # ManiSkill's own (its name ends in a space)
+
+    if not any(isinstance(f, _QuietActorPoses) for f in logger.filters):
+        logger.addFilter(_QuietActorPoses())
 
     try:
         return gym.make(
