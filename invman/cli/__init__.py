@@ -67,7 +67,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"invman {args.command}: interrupted", file=sys.stderr)
         return 130
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        try:
+            signal.signal(signal.SIGTERM, previous)
+        except ValueError:  # not the main thread: nothing was installed
+            pass
 
 
 if __name__ == "__main__":
