@@ -197,9 +197,17 @@ def run_episode(spec: Method, run: Evaluation, seed: int) -> EpisodeResult:
 
 
 def check_evaluation(
-    config: TaskConfig, method: str, seeds: Sequence[int], policy: str | Path | None, planner: str
+    config: TaskConfig,
+    method: str,
+    seeds: Sequence[int],
+    policy: str | Path | None,
+    planner: str,
+    target: InverseTarget | None = None,
 ) -> Act | None:
-    """Everything that can be checked before any simulation: method, policy, seeds, planner; the policy."""
+    """Everything that can be checked before any simulation: method, policy, seeds, planner; the policy.
+
+    ``target`` (I(o)) is derived from the task's demos when not given.
+    """
     spec = get_method(method)
     if spec.needs_policy and policy is None:
         raise ConfigError(f"method {method!r} needs --policy (e.g. domains/{config.name}/policy.zip)")
@@ -207,7 +215,7 @@ def check_evaluation(
     get_planner(planner)
     if not (spec.needs_policy and policy):
         return None
-    target = target_for(config, forward_operator(config))
+    target = target or target_for(config, forward_operator(config))
     return acting(load_policy(policy, observation_space_for(config, target)))
 
 
@@ -221,10 +229,10 @@ def evaluate(
     on_episode: Callable[[EpisodeResult], None] | None = None,
 ) -> list[EpisodeResult]:
     """Run ``method`` on every seed, one after another in this process; one result per episode."""
-    act = check_evaluation(config, method, seeds, policy, planner)
-    spec = get_method(method)
     extraction = forward_operator(config)
     target = target_for(config, extraction)
+    act = check_evaluation(config, method, seeds, policy, planner, target)
+    spec = get_method(method)
     world = World(config)
     run = Evaluation(config, world, extraction, target, planner, act)
     results = []

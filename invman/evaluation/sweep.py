@@ -167,31 +167,17 @@ def jobs(spec: Spec) -> tuple[list[Job], list[Job]]:
                         f"invman train --task {task} --steps {spec.steps} --seed {seed} --out {out} --reward {method.reward}{flags}",
                     )
                 )
-                path = folder / "eval" / f"{method.label}-seed{seed}.json"
-                evaluations.append(
-                    Job(
-                        "eval",
-                        task,
-                        method.label,
-                        seed,
-                        (path,),
-                        f"invman eval --task {task} --method {method.method} --seeds {spec.eval_seeds_text} "
-                        f"--policy {out / 'policy.zip'} --out {path}",
-                    )
-                )
-        for name in spec.untrained:
-            path = folder / "eval" / f"{name}.json"
-            evaluations.append(
-                Job(
-                    "eval",
-                    task,
-                    name,
-                    None,
-                    (path,),
-                    f"invman eval --task {task} --method {name} --seeds {spec.eval_seeds_text} --out {path}",
-                )
-            )
+                evaluations.append(_evaluation(spec, task, method.label, seed, method.method, out / "policy.zip"))
+        evaluations += [_evaluation(spec, task, name, None, name, None) for name in spec.untrained]
     return trainings, evaluations
+
+
+def _evaluation(spec: Spec, task: str, label: str, seed: int | None, method: str, policy: Path | None) -> Job:
+    """The evaluation job of ``label`` (``label-seedK`` for a trained method's seed K)."""
+    path = spec.folder(task) / "eval" / (f"{label}-seed{seed}.json" if seed is not None else f"{label}.json")
+    policy_flag = f" --policy {policy}" if policy else ""
+    command = f"invman eval --task {task} --method {method} --seeds {spec.eval_seeds_text}{policy_flag} --out {path}"
+    return Job("eval", task, label, seed, (path,), command)
 
 
 def run_job(spec: Spec, job: Job) -> str:

@@ -1,6 +1,6 @@
 """PDDL text -> PlanningTask: invman's own reader of the typed STRIPS fragment, and a scan of every feature.
 
-invman reads what it plans on itself: unified-planning's reader takes about a second to import and
+invman reads what it plans on itself: unified-planning's reader is slow to import and
 refuses some valid files (``either`` types, an object named like its type). This reader takes typed
 STRIPS with negative preconditions, equality, constants, ``either`` types and empty preconditions;
 for anything else (conditional or universal effects, quantified or disjunctive conditions, costs,

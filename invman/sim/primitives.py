@@ -103,70 +103,50 @@ class Primitives:
 
     def push(self, obj: str, source: str, goal: str) -> PrimitiveResult:
         """Push ``obj`` along +x with closed fingertips until it is ``stop_short`` before the goal's x."""
-        start = self.arm.steps
-        s = self.world.config.primitives
-        settings = self.world.config.forward.get("push", {})
-        stop_short = float(settings.get("stop_short", 0.05))
-        gap = float(settings.get("contact_gap", 0.012))
-        push_steps = int(settings.get("push_steps", 300))
-        half = float(self._size(obj)[0]) / 2
-        cube = self.world.position(obj)
-        target_x = float(self.world.position(goal)[0]) - stop_short
-        staging = cube + [-(half + gap + 0.04), 0.0, 0.0]
-        self.arm.move_to(staging + [0.0, 0.0, s.approach_height], gripper=CLOSED, tolerance=0.01)
-        self.arm.move_to(staging, gripper=CLOSED, speed=s.speed * 0.6)
-        motion = Motion(False, 0, "not started")
-        for _ in range(push_steps):
-            cube = self.world.position(obj)
-            if cube[0] >= target_x - 0.002:
-                motion = Motion(True, 0, "reached")
-                break
-            contact = np.array([min(cube[0], target_x) - half - gap, cube[1], cube[2]])
-            lead = np.array([0.015, 0.0, 0.0])  # aim a little ahead so the fingertips keep contact
-            error = contact + lead - self.arm.tcp()
-            translation = np.clip(s.gain * error / 0.1, -0.25, 0.25)
-            self.arm.step_toward(translation, self.arm.pitch_for(float(contact[0])), CLOSED)
-        else:
-            motion = Motion(False, push_steps, "step limit")
-        self.arm.hold(s.settle_steps, gripper=OPEN)
-        self.arm.hold(s.settle_steps)
-        ok = self.holds(f"at_pose({obj},{goal})") and motion.reached
-        return self._result("push", (obj, source, goal), start, ok, "pushed" if ok else f"push ended: {motion.reason}")
+        return self._slide("push", obj, source, goal, direction=1.0)
 
     def pull(self, obj: str, source: str, goal: str) -> PrimitiveResult:
-        """Reach past ``obj`` and draw it along -x, toward the robot, until it is ``stop_short`` past the goal's x.
+        """Reach past ``obj`` and draw it along -x, toward the robot, until it is ``stop_short`` past the goal's x."""
+        return self._slide("pull", obj, source, goal, direction=-1.0)
 
-        The mirror of ``push``: the closed fingertips stand on the far side of the object and move back.
+    def _slide(self, skill: str, obj: str, source: str, goal: str, direction: float) -> PrimitiveResult:
+        """Move ``obj`` along x (``direction`` +1 or -1) with the closed fingertips on its trailing face.
+
+        Settings come from ``[forward.<skill>]``: ``stop_short``, ``contact_gap``, ``<skill>_steps``.
+        ``direction`` multiplies exactly (it is +-1.0), so push's arithmetic is the +x case unchanged.
         """
         start = self.arm.steps
         s = self.world.config.primitives
-        settings = self.world.config.forward.get("pull", {})
+        settings = self.world.config.forward.get(skill, {})
         stop_short = float(settings.get("stop_short", 0.05))
         gap = float(settings.get("contact_gap", 0.012))
-        pull_steps = int(settings.get("pull_steps", 300))
+        steps = int(settings.get(f"{skill}_steps", 300))
         half = float(self._size(obj)[0]) / 2
         cube = self.world.position(obj)
-        target_x = float(self.world.position(goal)[0]) + stop_short
-        staging = cube + [half + gap + 0.04, 0.0, 0.0]
+        target_x = float(self.world.position(goal)[0]) - direction * stop_short
+        staging = cube + [-direction * (half + gap + 0.04), 0.0, 0.0]
         self.arm.move_to(staging + [0.0, 0.0, s.approach_height], gripper=CLOSED, tolerance=0.01)
         self.arm.move_to(staging, gripper=CLOSED, speed=s.speed * 0.6)
         motion = Motion(False, 0, "not started")
-        for _ in range(pull_steps):
+        for _ in range(steps):
             cube = self.world.position(obj)
-            if cube[0] <= target_x + 0.002:
+            if direction * cube[0] >= direction * target_x - 0.002:
                 motion = Motion(True, 0, "reached")
                 break
-            contact = np.array([max(cube[0], target_x) + half + gap, cube[1], cube[2]])
-            lead = np.array([-0.015, 0.0, 0.0])  # aim a little ahead so the fingertips keep contact
+            # the trailing face, never past the stopping point
+            trailing = direction * min(direction * cube[0], direction * target_x) - direction * half - direction * gap
+            contact = np.array([trailing, cube[1], cube[2]])
+            lead = np.array([direction * 0.015, 0.0, 0.0])  # aim a little ahead so the fingertips keep contact
             error = contact + lead - self.arm.tcp()
             translation = np.clip(s.gain * error / 0.1, -0.25, 0.25)
             self.arm.step_toward(translation, self.arm.pitch_for(float(contact[0])), CLOSED)
         else:
-            motion = Motion(False, pull_steps, "step limit")
+            motion = Motion(False, steps, "step limit")
         self.arm.hold(s.settle_steps, gripper=OPEN)
         self.arm.hold(s.settle_steps)
         ok = self.holds(f"at_pose({obj},{goal})") and motion.reached
-        return self._result("pull", (obj, source, goal), start, ok, "pulled" if ok else f"pull ended: {motion.reason}")
+        reason = f"{skill}ed" if ok else f"{skill} ended: {motion.reason}"
+        return self._result(skill, (obj, source, goal), start, ok, reason)
 
     def upright(self) -> None:
         """Return the wrist upright where it stands and give control back to the base mode."""
