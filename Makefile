@@ -39,24 +39,25 @@ bench: setup
 	$(PY) bench/bench_prefix.py --task $(TASK) --seeds 0:100
 	$(PY) bench/bench_planners.py --suite tests/fixtures/ipc
 	$(PY) bench/bench_symbolic.py --task $(TASK)
+	$(PY) bench/bench_training.py --task $(TASK)
 	$(PY) bench/bench_eval_scale.py --task $(TASK)
 
-# hours: every trained row of the report (3 training seeds x every trained method, 50k steps each),
-# the short-protocol reward ablations, whether the reward reaches the policy, then the report
+# hours: every trained row of the reports (3 training seeds x every trained method), the critics'
+# values, then the reports
 reproduce: setup
 	$(VENV)/bin/invman sweep bench/reproduce.toml --workers auto
 	$(VENV)/bin/invman sweep bench/pullcube.toml --workers auto
-	$(PY) bench/bench_ablation.py --task $(TASK) --run results/ablation --train-seeds 0:6 --eval-seeds 0:100
-	$(PY) bench/bench_reward_reach.py --task $(TASK) --q-weight 0
-	$(PY) bench/bench_reward_reach.py --task $(TASK) --q-weight 1
-	$(PY) bench/bench_critic_values.py $(foreach m,ours rl_only two_sided unbounded,$(foreach k,0 1 2,results/train/$(m)-seed$(k)))
+	$(VENV)/bin/invman sweep bench/pickcube.toml --workers auto
+	$(PY) bench/bench_critic_values.py $(foreach m,ours two_sided unbounded,$(foreach k,0 1 2,results/train/$(m)-seed$(k)))
 	$(VENV)/bin/invman report results
+	$(VENV)/bin/invman report results/pullcube
+	$(VENV)/bin/invman report results/pickcube
 
-# the shipped policy: this command and seed made domains/pushcube/policy.zip (seed 1: the best of
-# seeds 0-2 on validation episodes from the training handoffs, invman select; see results/meta.json)
+# the shipped policies: this command made domains/<task>/policy.zip from the best of seeds 0-2 on
+# validation episodes from the training handoffs (invman select; see results/NOTES.md)
 train: setup
-	$(VENV)/bin/invman train --task pushcube --steps 50000 --seed 1 --out runs/train-ours
-	cp runs/train-ours/policy.zip domains/pushcube/policy.zip
+	for seed in 0 1 2; do $(VENV)/bin/invman train --task $(TASK) --steps 20000 --seed $$seed --out runs/$(TASK)/ours-seed$$seed; done
+	$(VENV)/bin/invman select --task $(TASK) --policies runs/$(TASK)/ours-seed*/policy.zip --copy-to domains/$(TASK)/policy.zip
 
 report: setup
 	$(VENV)/bin/invman report results

@@ -22,13 +22,13 @@ def critic_values(run: Path, samples: int, seed: int) -> dict[str, float]:
     """Q of the stored actions on ``samples`` replay transitions, and the range the rewards allow."""
     import torch as th
 
-    from invman.residual.learner import DemoSAC
+    from invman.residual.learner import ResidualSAC
 
     checkpoint = run / "checkpoint"
     if not (checkpoint / "model.zip").is_file() or not (checkpoint / "replay_buffer.pkl").is_file():
         raise SystemExit(f"error: {run} has no checkpoint/model.zip and replay_buffer.pkl; give a training run folder")
     # the HER buffer class needs an env to be built; the stored buffer is read on its own below
-    model = DemoSAC.load(
+    model = ResidualSAC.load(
         checkpoint / "model.zip", device="cpu", custom_objects={"replay_buffer_class": None, "replay_buffer_kwargs": {}}
     )
     with open(checkpoint / "replay_buffer.pkl", "rb") as handle:
@@ -41,7 +41,7 @@ def critic_values(run: Path, samples: int, seed: int) -> dict[str, float]:
         q = model.min_q(observations, actions).numpy()
         _, log_prob = model.actor.action_log_prob(observations)
     rewards = buffer.rewards[:stored, 0]
-    alpha = float(model.held_ent_coef())
+    alpha = float(model.ent_coef_now())
     low = (rewards.min() - alpha * max(0.0, float(log_prob.max()))) / (1 - model.gamma)
     high = rewards.max() / (1 - model.gamma)
     return {

@@ -2,7 +2,7 @@
 
 Prints Ray's start-up separately, the wall time of the work with each worker count and their ratio,
 and checks that the episode results are identical. The sweep part trains ``--trainings`` short runs
-(the teacher's phase shortened by an overlay) with 1 and then 2 workers, in fresh folders.
+(the critic's warm-up shortened by an overlay) with 1 and then 2 workers, in fresh folders.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ def sweep(task: str, trainings: int, steps: int) -> None:
 
     from invman.evaluation.sweep import read_spec, run_sweep
 
-    small = '["demo_episodes=10", "demo_pretrain_steps=500", "eval_episodes=5", "eval_every=1000", "handoff_pool=8"]'
+    small = '["critic_warmup=500", "eval_episodes=5", "eval_every=1000", "handoff_pool=8"]'
     walls = {}
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as tmp:

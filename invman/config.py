@@ -92,14 +92,13 @@ class SacSettings:
 
     learning_rate: float = 3e-4
     buffer_size: int = 100_000
-    learning_starts: int = 1_000  # random warm-up steps; 0 where the buffer starts with demonstrations
+    learning_starts: int = 100  # env steps before the first gradient step (the policy acts from the first)
     batch_size: int = 256
     tau: float = 0.005
     gamma: float = 0.98
     train_freq: int = 1
     gradient_steps: int = 1
-    # start with little entropy: a random 10 cm jump knocks the cube away. "auto_X": tuned from X where
-    # SAC's own actor step runs; DemoSAC holds it at X (nothing on its path trains the spread)
+    # "auto_X": tuned from X toward SAC's target entropy once the actor trains (after critic_warmup)
     ent_coef: str = "auto_0.05"
     net_arch: tuple[int, ...] = (256, 256)
 
@@ -134,15 +133,12 @@ class ResidualSettings:
 
     episode_steps: int = 50  # the residual's step budget (2.5 s at 20 Hz)
     perturbation: float = 0.02  # +-2 cm uniform in x and y at the handoff
-    curriculum_start: float = 0.01  # the perturbation radius grows from here ...
-    curriculum_fraction: float = 0.6  # ... to the full radius over this fraction of training
     relabel_goals: int = 4  # hindsight goals per real transition (HER "future"); 0 turns relabelling off
-    demo_episodes: int = 100  # teacher episodes in the replay buffer first (they count as env steps); 0: SAC alone
-    demo_pretrain_steps: int = 20_000  # behaviour-cloning steps on them before RL starts ...
-    demo_pretrain_lr: float = 1e-3  # ... at this learning rate (SAC's own afterwards)
-    demo_bc_weight: float = 50.0  # the cloning term's weight in the actor's loss
-    demo_label_visited: bool = True  # the teacher labels every state the learner visits (DAgger)
-    demo_q_weight: float = 1.0  # the actor's loss: cloning + this x -Q / mean |Q| (TD3+BC); 0: cloning only
+    base: str = "restore"  # the base controller the learned residual is added to; "none": the reward alone
+    residual_scale: float = 0.1  # the residual's reach: 0.1 = 1 cm of TCP target per step, 0.1 of the gripper
+    initial_std: float = 0.3  # the residual's spread before the squashing at the start (its mean starts at 0)
+    critic_warmup: int = 2000  # gradient steps on the critic alone before the actor moves
+    residual_penalty: float = 10.0  # the actor's loss + this x the mean squared residual of its mean action
     handoff_pool: int = 32  # valid handoffs snapshotted from training seeds
     handoff_height: float = 0.05  # TCP above the object centre, upright and open, when the residual takes over
     eval_episodes: int = 20  # periodic evaluation during training (training handoffs, fixed offsets)
@@ -152,22 +148,24 @@ class ResidualSettings:
 
     def __post_init__(self) -> None:
         positive = {"episode_steps", "handoff_pool", "eval_episodes", "eval_every", "checkpoint_every"}
-        above_zero = {"demo_pretrain_lr", "curriculum_fraction"}
+        above_zero = {"residual_scale", "initial_std"}
         for f in fields(self):
             value = getattr(self, f.name)
+            if f.name == "base":
+                if not isinstance(value, str):
+                    raise ConfigError(f"[residual] base must be the name of a base controller, got {value!r}")
+                continue
             if f.name == "sac":
                 if not isinstance(value, SacSettings):
                     raise ConfigError(f"[residual] sac must be a [residual.sac] table, got {value!r}")
                 continue
-            if f.type in ("bool", bool):
-                if not isinstance(value, bool):
-                    raise ConfigError(f"[residual] {f.name} must be true or false, got {value!r}")
-                continue
             kind = int if f.type in ("int", int) else float
             bound = (1.0, True) if f.name in positive else _ABOVE_ZERO if f.name in above_zero else _AT_LEAST_ZERO
             object.__setattr__(self, f.name, _check_number("residual", f.name, value, kind, bound))
-        if self.curriculum_fraction > 1.0:
-            raise ConfigError(f"[residual] curriculum_fraction must lie in (0, 1], got {self.curriculum_fraction}")
+        if self.residual_scale > 2.0:
+            raise ConfigError(
+                f"[residual] residual_scale must lie in (0, 2] (actions are clipped to [-1, 1]), got {self.residual_scale}"
+            )
         if self.perturbation > 0.2:
             raise ConfigError(
                 f"[residual] perturbation is a radius in metres on the table, at most 0.2, got {self.perturbation}"
@@ -299,7 +297,7 @@ def merge_overlay(base: Mapping[str, Any], overlay: Mapping[str, Any]) -> dict[s
 
 
 def setting_overlay(assignments: Sequence[str]) -> dict[str, Any]:
-    """``["residual.demo_q_weight=0", "gamma=0.99"]`` -> a nested overlay.
+    """``["residual.critic_warmup=0", "gamma=0.99"]`` -> a nested overlay.
 
     The value is read as a TOML value (``0``, ``0.5``, ``true``, ``"x"``, ``[1, 2]``); a bare word is a
     string. A key without a dot names a ``[residual]`` setting, or a ``[residual.sac]`` one.
@@ -309,7 +307,7 @@ def setting_overlay(assignments: Sequence[str]) -> dict[str, Any]:
         key, sep, text = assignment.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise ConfigError(f"--set {assignment!r}: expected KEY=VALUE, e.g. residual.demo_q_weight=0")
+            raise ConfigError(f"--set {assignment!r}: expected KEY=VALUE, e.g. residual.critic_warmup=0")
         try:
             value = tomllib.loads(f"v = {text.strip()}")["v"]
         except tomllib.TOMLDecodeError:
@@ -326,7 +324,7 @@ def setting_overlay(assignments: Sequence[str]) -> dict[str, Any]:
 
 def _bare_setting(key: str) -> list[str]:
     if key in TABLES:
-        raise ConfigError(f"--set {key}: [{key}] is a table; set one of its keys, e.g. residual.demo_q_weight=0")
+        raise ConfigError(f"--set {key}: [{key}] is a table; set one of its keys, e.g. residual.critic_warmup=0")
     residual = {f.name for f in fields(ResidualSettings)} - {"sac"}
     sac = {f.name for f in fields(SacSettings)}
     if key in residual:

@@ -1,4 +1,4 @@
-"""PNG figures written by the project: learning curves, reward shape, distance histograms, screenshots."""
+"""PNG figures written by the project: learning curves, reward shape, distance histograms, paired scatter."""
 
 from __future__ import annotations
 
@@ -36,8 +36,8 @@ def _seed_band(curves: Sequence[Sequence[Mapping[str, float]]], key: str) -> tup
 
 def learning_curve_png(curves: Mapping[str, Sequence[Mapping[str, float]]], path: str | Path) -> Path:
     """Success rate against env steps, one colour per method (runs ``LABEL-seedK`` grouped): the mean over
-    training seeds with their min-max band, periodic evaluation at the real handoff (solid) and the last
-    50 training episodes, which start where the curriculum puts them (dotted)."""
+    training seeds with their min-max band, periodic evaluation on fixed episodes (solid) and the last
+    50 training episodes, which the policy's exploration noise acts in (dotted)."""
     plt = _pyplot()
     methods: dict[str, list[Sequence[Mapping[str, float]]]] = {}
     for run, curve in curves.items():
@@ -124,6 +124,33 @@ def distance_histogram_png(distances: Mapping[str, Sequence[float]], path: str |
         )
     axes[len(methods) // 2, 0].set_ylabel("% of episodes", fontsize=8)
     axes[-1, 0].set_xlabel("final distance to src (mm, log; dashed: 10 mm = success)", fontsize=8)
+    fig.tight_layout()
+    written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
+    plt.close(fig)
+    return written
+
+
+def paired_scatter_png(base: Sequence[float] | np.ndarray, learned: Mapping[str, Any], path: str | Path) -> Path:
+    """Per episode, the base controller's final distance (x) against each learned policy's (y) on the same
+    seed, log axes; below the diagonal the learned policy ended closer."""
+    plt = _pyplot()
+    x = np.maximum(np.asarray(base, dtype=float), 0.01)
+    fig, ax = plt.subplots(figsize=(4.8, 4.4), dpi=120)
+    for label, values in learned.items():
+        y = np.maximum(np.asarray(values, dtype=float), 0.01)
+        if len(y) != len(x):
+            raise ValueError(f"{label}: {len(y)} episodes, the base has {len(x)}; pair the same seeds")
+        below = float(np.mean(y < x))
+        ax.scatter(x, y, s=9, alpha=0.6, label=f"{label} (closer on {100 * below:.0f} %)")
+    low = min(0.01, float(x.min()))
+    high = max(float(x.max()), *(float(np.max(v)) for v in learned.values()), 10.0)
+    ax.plot([low, high], [low, high], color="grey", lw=0.8)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("base controller alone: final distance (mm)")
+    ax.set_ylabel("learned policy: final distance (mm)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
     plt.close(fig)

@@ -23,10 +23,10 @@ from invman.errors import ConfigError
 from invman.extraction import Extraction
 from invman.pipeline import forward_operator, replan, run_prefix, target_for
 from invman.planners.registry import get_planner
+from invman.residual.base_controller import restoring_action
 from invman.residual.env import ResidualEnv, episode_from_here, observation_space_for
 from invman.residual.handoffs import TRAIN_SEED_BASE
 from invman.residual.policy import Act, acting, load_policy, rollout
-from invman.residual.teacher import restoring_action
 from invman.sim.forward import run_skill
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
@@ -152,7 +152,7 @@ METHODS: dict[str, Method] = {
     "prefix": Method(_prefix, False, "the symbolic prefix alone"),
     "random": Method(_random, False, "prefix, then uniform random actions in the full action box for the budget"),
     "ours": Method(_policy, True, "prefix, then the trained residual policy"),
-    "scripted": Method(_scripted, False, "prefix, then the teacher of ours alone, for the same budget"),
+    "scripted": Method(_scripted, False, "prefix, then the base controller of ours alone, for the same budget"),
     "replan": Method(_replan, False, "prefix, then I(o) planned again from the object's current place"),
     "rewind": Method(_rewind, False, "the forward skill's recorded actions replayed reversed and negated"),
     "rl_only": Method(_rl_only, True, "no prefix: a policy trained with --no-prefix from the post-forward state"),

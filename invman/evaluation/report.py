@@ -3,9 +3,9 @@
 A run folder holds ``eval/<label>.json`` files written by ``invman eval --out`` (label ``METHOD`` or
 ``METHOD-seedK`` for a trained method's training seed K) and ``train/<label>/`` folders written by
 ``invman train`` (train.json, curve.json). Everything in the report is read from those files.
-Table 2 reads the reward variants trained like ours from RUN/eval; a reward ablation run with its own,
-shorter protocol (``bench/bench_ablation.py``) in RUN/ablation/ adds Table 2b, every row of it from
-that run (one protocol per table), with the protocol stated.
+Table 2 reads the reward variants trained like ours from RUN/eval. "Learned vs base" pairs every
+trained method over a base with ``scripted`` (the base controller alone) episode by episode: the same
+seed is the same forward run, plan and perturbation for both.
 """
 
 from __future__ import annotations
@@ -20,12 +20,19 @@ import numpy as np
 
 from invman.atomic import write_text
 from invman.errors import ConfigError
-from invman.evaluation.figures import distance_histogram_png, learning_curve_png, method_of, reward_shape_png
+from invman.evaluation.figures import (
+    distance_histogram_png,
+    learning_curve_png,
+    method_of,
+    paired_scatter_png,
+    reward_shape_png,
+)
 from invman.evaluation.training_logs import training_diagnostics
 
 PAPER_TABLE1 = {"prefix": ("16.6 ± 6.6", "10 %"), "random": ("18.8 ± 17.2", "50 %"), "ours": ("1.4 ± 3.2", "90 %")}
 PAPER_TABLE2 = {"two_sided": "10 %", "unbounded": "0 %", "ours": "90 %"}
-ABLATION_ROWS = ("two_sided", "unbounded", "ours", "ours_clone")
+ABLATION_ROWS = ("two_sided", "unbounded", "ours")
+PAIRED_ROWS = ("ours", "two_sided", "unbounded", "rl_only")  # trained over the base controller
 NAMES = {
     "prefix": "Symbolic prefix (no RL)",
     "random": "Symbolic + random action",
@@ -33,11 +40,10 @@ NAMES = {
     "rewind": "Trajectory rewind",
     "rl_only": "RL only (no prefix)",
     "replan": "Symbolic + replan (invman, beyond the paper)",
-    "scripted": "Symbolic + the scripted demonstrator alone (the teacher of ours)",
+    "scripted": "Symbolic + the base controller alone (ours without its residual)",
     "two_sided": "Fences with tanh (two-sided)",
     "unbounded": "Unbounded margin (no tanh)",
-    "ours_clone": "Symbolic + residual, cloning only (the actor never reads the critic: demo_q_weight 0)",
-    "rl_only_clone": "RL only, cloning only (demo_q_weight 0)",
+    "reward_alone": "Symbolic + SAC from the reward alone (no base controller)",
 }
 
 
@@ -90,11 +96,10 @@ def _first(curve: list[dict[str, Any]], level: float) -> str:
     return f"{point['steps']} ({point['wall_s']:.0f} s)" if "wall_s" in point else str(point["steps"])
 
 
-TABLE1_ROWS = ("prefix", "random", "ours", "ours_clone", "rewind", "rl_only", "rl_only_clone", "replan", "scripted")
+TABLE1_ROWS = ("prefix", "random", "ours", "reward_alone", "rewind", "rl_only", "replan", "scripted")
 NOT_IN_PAPER = {
     "rl_only": "not reported",
-    "rl_only_clone": "not reported",
-    "ours_clone": "not in the paper",
+    "reward_alone": "the paper's setting",
     "rewind": "inapplicable",
     "replan": "not in the paper",
     "scripted": "not in the paper",
@@ -119,7 +124,7 @@ def _table1(evals: dict[str, list[dict[str, Any]]], paper: bool) -> list[str]:
     return lines
 
 
-def _table2(run: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
+def _table2(evals: dict[str, list[dict[str, Any]]]) -> list[str]:
     lines = ["", "## Table 2 — reward ablations, each trained like ours", "", *TABLE2_HEADER]
     for label in ABLATION_ROWS:
         if label in evals:
@@ -128,19 +133,47 @@ def _table2(run: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
             lines.append(
                 f"| {NAMES.get(label, label)} | not trained with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} | |"
             )
-    ablation = run / "ablation"
-    ablation_evals = _load_evals(ablation) if (ablation / "eval").is_dir() else {}
-    if any(label in ablation_evals for label in ABLATION_ROWS):
-        # every row of this table from the ablation run: one protocol for the whole table
-        ablation_meta = json.loads((ablation / "meta.json").read_text()) if (ablation / "meta.json").is_file() else {}
-        lines += ["", "### Table 2b — the same ablations in a shorter protocol †", "", *TABLE2_HEADER]
-        for label in ABLATION_ROWS:
-            if label in ablation_evals:
-                lines.append(_ablation_row(label, ablation_evals[label], mark="† "))
-        lines += [
-            "",
-            f"† from [ablation/REPORT.md](ablation/REPORT.md): {ablation_meta.get('protocol', 'see ablation/meta.json')}.",
-        ]
+    return lines
+
+
+def _distances(evaluation: dict[str, Any]) -> dict[int, float]:
+    episodes = evaluation.get("episodes", [])
+    return {int(e["seed"]): float(e["distance_mm"]) for e in episodes if "seed" in e}
+
+
+def _paired(figures: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
+    """Learned vs base: every trained seed of a method over the base against ``scripted`` on the same seeds."""
+    base = _distances(evals["scripted"][0]) if evals.get("scripted") else {}
+    rows = [(label, seed, _distances(r)) for label in PAIRED_ROWS for seed, r in enumerate(evals.get(label, []))]
+    rows = [(label, seed, d) for label, seed, d in rows if d and set(d) <= set(base)]
+    if not base or not rows:
+        return []
+    lines = [
+        "",
+        "## Learned vs base controller, paired by seed",
+        "",
+        "| policy | mean (mm) | p95 (mm) | within 2 mm | closer / farther than the base | mean paired difference (mm) |",
+        "|---|---|---|---|---|---|",
+    ]
+    every = sorted(set.union(*(set(d) for _, _, d in rows)))
+    x = np.array([base[s] for s in every])
+    lines.append(
+        f"| base controller alone (scripted) | {x.mean():.2f} | {np.percentile(x, 95):.2f} | {100 * np.mean(x < 2):.0f} % | — | — |"
+    )
+    learned = {}
+    for label, seed, d in rows:
+        seeds = sorted(d)
+        y, b = np.array([d[s] for s in seeds]), np.array([base[s] for s in seeds])
+        run_name = f"{label}-seed{seed}" if len(evals[label]) > 1 else label
+        lines.append(
+            f"| {run_name} | {y.mean():.2f} | {np.percentile(y, 95):.2f} | {100 * np.mean(y < 2):.0f} % | "
+            f"{int(np.sum(y < b))} / {int(np.sum(y > b))} | {np.mean(y - b):+.3f} |"
+        )
+        if seeds == every:
+            learned[run_name] = y
+    if learned:
+        paired_scatter_png(x, learned, figures / "learned_vs_base.png")
+        lines += ["", "![learned vs base, per episode](figures/learned_vs_base.png)"]
     return lines
 
 
@@ -213,7 +246,8 @@ def write_report(run: str | Path) -> Path:
         *([f"Protocol: {meta['protocol']}."] if "protocol" in meta else []),
         "",
         *_table1(evals, paper),
-        *(_table2(run, evals) if paper else []),
+        *(_table2(evals) if paper else []),
+        *_paired(run / "figures", evals),
     ]
     training, curves = _training_runs(run)
     lines += [*training, *_figures(run / "figures", evals, curves)]

@@ -10,8 +10,9 @@ The spec is a TOML file (``bench/reproduce.toml`` is the report's)::
     untrained = ["prefix", "random", "rewind", "replan", "scripted"]
     [trained.ours]               # a label: reward, start and overlay
     reward = "ours"
-    [trained.ours_clone]
-    set = ["demo_q_weight=0"]    # --set assignments, recorded in train.json
+    [trained.reward_alone]
+    set = ["base=none", "residual_scale=1"]  # --set assignments, recorded in train.json
+    steps = 200000               # this method's budget (default: the sweep's)
     [trained.rl_only]
     prefix = false               # start after the forward skill: evaluated as rl_only
 
@@ -35,17 +36,19 @@ from invman.config import load_task, setting_overlay
 from invman.errors import ConfigError, InvmanError
 from invman.evaluation.methods import METHODS
 from invman.options import parse_count, parse_seeds
+from invman.residual.base_controller import base_controller
 from invman.residual.reward import REWARDS
 
 
 @dataclass(frozen=True)
 class Trained:
-    """A trained method of the sweep: its label, reward, start and settings overlay."""
+    """A trained method of the sweep: its label, reward, start, settings overlay and budget (None: the sweep's)."""
 
     label: str
     reward: str = "ours"
     prefix: bool = True
     assignments: tuple[str, ...] = ()
+    steps: int | None = None
 
     @property
     def method(self) -> str:
@@ -97,16 +100,22 @@ def read_spec(path: str | Path, domains: Sequence[str] = ()) -> Spec:
         )
     trained = []
     for label, table in dict(raw.get("trained", {})).items():
-        extra = sorted(set(table) - {"reward", "prefix", "set"})
+        extra = sorted(set(table) - {"reward", "prefix", "set", "steps"})
         if extra:
             raise ConfigError(
-                f"sweep spec {path}: [trained.{label}] has unknown key(s) {extra}; valid are prefix, reward, set"
+                f"sweep spec {path}: [trained.{label}] has unknown key(s) {extra}; valid are prefix, reward, set, steps"
             )
         reward = str(table.get("reward", "ours"))
         if reward not in REWARDS:
             raise ConfigError(f"sweep spec {path}: [trained.{label}] reward {reward!r}; valid are {sorted(REWARDS)}")
         trained.append(
-            Trained(label, reward, bool(table.get("prefix", True)), tuple(str(a) for a in table.get("set", [])))
+            Trained(
+                label,
+                reward,
+                bool(table.get("prefix", True)),
+                tuple(str(a) for a in table.get("set", [])),
+                parse_count(str(table["steps"]), f"[trained.{label}] steps", 1, 10**8) if "steps" in table else None,
+            )
         )
     spec = Spec(
         run=Path(str(raw.get("run", "runs/sweep"))),
@@ -124,11 +133,7 @@ def read_spec(path: str | Path, domains: Sequence[str] = ()) -> Spec:
     for task in tasks:  # unknown tasks and settings fail here, before any job
         for method in spec.trained:
             config = load_task(task, domains=domains, overlay=setting_overlay(list(method.assignments)))
-            demo_budget = config.residual.demo_episodes * config.residual.episode_steps
-            if demo_budget >= spec.steps:
-                raise ConfigError(
-                    f"sweep spec {path}: steps {spec.steps} leave nothing to learn after {demo_budget} teacher steps"
-                )
+            base_controller(config.residual.base)
     return spec
 
 
@@ -164,7 +169,8 @@ def jobs(spec: Spec) -> tuple[list[Job], list[Job]]:
                         method.label,
                         seed,
                         (out / "policy.zip", out / "train.json"),
-                        f"invman train --task {task} --steps {spec.steps} --seed {seed} --out {out} --reward {method.reward}{flags}",
+                        f"invman train --task {task} --steps {method.steps or spec.steps} --seed {seed} --out {out} "
+                        f"--reward {method.reward}{flags}",
                     )
                 )
                 evaluations.append(_evaluation(spec, task, method.label, seed, method.method, out / "policy.zip"))
@@ -198,7 +204,8 @@ def run_job(spec: Spec, job: Job) -> str:
         out = job.outputs[0].parent
         resume = has_checkpoint(out / "checkpoint")
         assert job.seed is not None
-        summary = train(config, spec.steps, job.seed, out, method.reward, resume, False, method.prefix, overlay)
+        steps = method.steps or spec.steps
+        summary = train(config, steps, job.seed, out, method.reward, resume, False, method.prefix, overlay)
         learning_curve_png({job.label: summary["curve"]}, out / "learning_curve.png")
         final = summary["final_eval"] or {}
         return (

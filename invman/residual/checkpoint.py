@@ -17,8 +17,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
-import numpy as np
-
 from invman.errors import PolicyError
 
 T = TypeVar("T")
@@ -32,17 +30,12 @@ def _siblings(directory: Path) -> tuple[Path, Path]:
 
 
 def save_checkpoint(model: Any, directory: Path, state: dict[str, Any]) -> None:
-    """Write model, replay buffer, cloning pairs and state into a fresh folder, then swap it in."""
+    """Write model, replay buffer and state into a fresh folder, then swap it in."""
     tmp, previous = _siblings(directory)
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     model.save(tmp / "model.zip")
     model.save_replay_buffer(tmp / "replay_buffer.pkl")
-    demonstrations = getattr(model, "demonstrations", None)
-    if demonstrations is not None:
-        observations, actions = demonstrations()
-        arrays = {"actions": actions, **{f"obs_{k}": v for k, v in observations.items()}}
-        np.savez(tmp / "demos.npz", **arrays)  # type: ignore[arg-type]
     sizes = {f.name: f.stat().st_size for f in tmp.iterdir()}
     (tmp / MANIFEST).write_text(json.dumps(sizes))  # what a truncated file is told by
     (tmp / STATE).write_text(json.dumps(state))  # last: a folder with state.json is complete
@@ -87,13 +80,6 @@ def _damage(folder: Path) -> str | None:
             return f"{folder / 'model.zip'} is damaged (member {bad})"
     except (OSError, zipfile.BadZipFile) as exc:
         return f"{folder / 'model.zip'} is damaged ({exc})"
-    demos = folder / "demos.npz"
-    if demos.exists():
-        try:
-            with np.load(demos) as data:
-                _ = [data[k].shape for k in data.files]
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-            return f"{demos} is damaged ({exc})"
     return None
 
 
@@ -121,12 +107,3 @@ def resume(directory: Path, load: Callable[[Path], T]) -> tuple[T, Resumable]:
         skipped.append(why)
     detail = f": {'; '.join(skipped)}" if skipped else ""
     raise PolicyError(f"--resume: no usable checkpoint in {directory.parent}{detail}; train without --resume")
-
-
-def load_demonstrations(folder: Path) -> tuple[dict[str, np.ndarray], np.ndarray] | None:
-    """The cloning pairs saved with a checkpoint, if it has them."""
-    path = folder / "demos.npz"
-    if not path.is_file():
-        return None
-    with np.load(path) as data:
-        return {k[4:]: data[k] for k in data.files if k.startswith("obs_")}, data["actions"]

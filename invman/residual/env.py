@@ -25,7 +25,7 @@ from invman.sim.world import World
 
 
 class ObservationLayout:
-    """Where each number of the residual observation sits, and in which unit; shared with the teacher.
+    """Where each number of the residual observation sits, and in which unit; shared with the base controller.
 
     ``observation``  0-2  (x_tcp - x_obj) / TOOL_SCALE   the tool relative to the object
                      3    gripper width / WIDTH_SCALE     the gripper_open literal's quantity

@@ -45,12 +45,24 @@ def load_policy(path: str | Path, observation_space: gym.Space, action_shape: tu
         )
     if tuple(model.action_space.shape or ()) != tuple(action_shape):
         raise PolicyError(f"policy {path} acts in shape {model.action_space.shape}, the env takes {action_shape}")
+    from invman.residual.base_controller import BASE_CONTROLLERS
+
+    base = getattr(model, "base", "none")
+    if base not in BASE_CONTROLLERS:
+        raise PolicyError(f"policy {path} was trained over base {base!r}; this invman has {sorted(BASE_CONTROLLERS)}")
     return model
 
 
 def acting(model: Any) -> Act:
-    """The deterministic action of a loaded policy, as a function of the observation."""
-    return lambda obs: model.predict(obs, deterministic=True)[0]
+    """The arm's action of a loaded policy: its base controller's plus its deterministic residual.
+
+    The base and the residual's scale are the ones the policy was trained with (saved in the file); a
+    policy saved without them acts on the whole action box by itself.
+    """
+    from invman.residual.base_controller import composed
+
+    base, scale = getattr(model, "base", "none"), float(getattr(model, "residual_scale", 1.0))
+    return composed(base, scale, lambda obs: model.predict(obs, deterministic=True)[0])
 
 
 def rollout(env: ResidualEnv, obs: Observation, act: Act, steps: int | None = None) -> tuple[dict[str, Any], int]:

@@ -1,8 +1,8 @@
-"""Train the residual policy: handoffs, the teacher's episodes, cloning, then RL with periodic evaluation.
+"""Train the residual policy: handoffs, then SAC on the residual over the base, with periodic evaluation.
 
 Run folder layout:
   handoffs.pt          the training handoff snapshots (made once; post_forward.pt for rl_only)
-  checkpoint/          model.zip + replay_buffer.pkl + demos.npz + state.json (``checkpoint.py``)
+  checkpoint/          model.zip + replay_buffer.pkl + state.json (``checkpoint.py``)
   tb/                  TensorBoard logs
   curve.json           periodic evaluation: steps, success rate, mean distance
   policy.zip           the final policy (no replay buffer)
@@ -26,35 +26,21 @@ from invman.atomic import check_folder, write_bytes_via, write_json
 from invman.config import ResidualSettings, TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.pipeline import forward_operator, target_for
-from invman.residual.checkpoint import has_checkpoint, load_demonstrations, resume, save_checkpoint
+from invman.residual.base_controller import ResidualActions, base_controller
+from invman.residual.checkpoint import has_checkpoint, resume, save_checkpoint
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import post_forward_states, training_handoffs
 from invman.residual.policy import evaluate_policy_on
 from invman.residual.reward import REWARDS
-from invman.residual.teacher import restoring_action, seed_replay_buffer
 from invman.sim.world import World
 
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
 RECENT_EPISODES = 50  # training episodes the progress line averages over
 
 
-def curriculum_radius(settings: ResidualSettings, step: int, total: int) -> float:
-    """Perturbation radius at ``step``: linear from curriculum_start to the full radius, then constant."""
-    fraction = min(1.0, step / max(1, int(total * settings.curriculum_fraction)))
-    return float(settings.curriculum_start + fraction * (settings.perturbation - settings.curriculum_start))
-
-
-def uses_teacher(settings: ResidualSettings) -> bool:
-    """Whether the learner is DemoSAC (the teacher's episodes are cloned) rather than plain SAC."""
-    return settings.demo_episodes > 0 and (settings.demo_bc_weight > 0 or settings.demo_pretrain_steps > 0)
-
-
 def sac_arguments(settings: ResidualSettings) -> dict[str, Any]:
-    """SAC's keyword arguments: task.toml's ``[residual.sac]``, no random warm-up after the teacher's episodes."""
-    arguments = settings.sac.sb3_kwargs()
-    if settings.demo_episodes:
-        arguments["learning_starts"] = 0  # the buffer starts with the teacher's episodes
-    return arguments
+    """SAC's keyword arguments: task.toml's ``[residual.sac]``."""
+    return settings.sac.sb3_kwargs()
 
 
 def replay_buffer(relabel_goals: int) -> dict[str, Any]:
@@ -74,58 +60,44 @@ def replay_buffer(relabel_goals: int) -> dict[str, Any]:
 
 
 def build_model(settings: ResidualSettings, env: ResidualEnv, seed: int, out_dir: Path) -> Any:
-    """A fresh learner on ``env``: DemoSAC where the teacher is cloned, plain SAC otherwise."""
-    from stable_baselines3 import SAC
+    """A fresh learner acting on the residual over ``settings.base`` in ``env``."""
+    from invman.residual.learner import ResidualSAC
 
-    from invman.residual.learner import DemoSAC
-
-    extra: dict[str, Any] = {}
-    algorithm: Any = SAC
-    if uses_teacher(settings):
-        algorithm = DemoSAC
-        extra = {"bc_weight": settings.demo_bc_weight, "q_weight": settings.demo_q_weight}
-    return algorithm(
+    return ResidualSAC(
         "MultiInputPolicy",
-        env,
+        ResidualActions(env, settings.base, settings.residual_scale),
         seed=seed,
         device="cpu",
         tensorboard_log=str(out_dir / "tb"),
         verbose=0,
+        base=settings.base,
+        residual_scale=settings.residual_scale,
+        initial_std=settings.initial_std,
+        critic_warmup=settings.critic_warmup,
+        residual_penalty=settings.residual_penalty,
         **sac_arguments(settings),
         **replay_buffer(settings.relabel_goals),
-        **extra,
     )
 
 
 def load_model(settings: ResidualSettings, env: ResidualEnv, folder: Path) -> Any:
-    """The learner saved in checkpoint ``folder``, with its replay buffer and cloning pairs."""
-    from stable_baselines3 import SAC
+    """The learner saved in checkpoint ``folder``, with its replay buffer."""
+    from invman.residual.learner import ResidualSAC
 
-    from invman.residual.learner import DemoSAC
-
-    algorithm: Any = DemoSAC if uses_teacher(settings) else SAC
-    model = algorithm.load(folder / "model.zip", env=env, device="cpu")
+    acting_env = ResidualActions(env, settings.base, settings.residual_scale)
+    model = ResidualSAC.load(folder / "model.zip", env=acting_env, device="cpu")
+    if (model.base, model.residual_scale) != (settings.base, settings.residual_scale):
+        raise PolicyError(
+            f"--resume: the checkpoint in {folder} acts over base {model.base!r} with residual_scale "
+            f"{model.residual_scale}, the settings give {settings.base!r} and {settings.residual_scale}; "
+            "resume with the settings it was started with"
+        )
     model.load_replay_buffer(folder / "replay_buffer.pkl")
-    pairs = load_demonstrations(folder)
-    if isinstance(model, DemoSAC) and pairs is not None:
-        model.set_demonstrations(*pairs)
     return model
 
 
-def seed_with_teacher(model: Any, env: ResidualEnv, seed: int) -> dict[str, Any]:
-    """Put the teacher's episodes in the replay buffer; clone them (and keep them) for a DemoSAC."""
-    from invman.residual.learner import DemoSAC
-
-    settings = env.settings
-    summary, observations, actions = seed_replay_buffer(model, env, settings.demo_episodes, seed)
-    if isinstance(model, DemoSAC):
-        model.set_demonstrations(observations, actions)
-        summary["pretrain_loss"] = model.pretrain(settings.demo_pretrain_steps, settings.demo_pretrain_lr)
-    return summary
-
-
 class TrainingLoop(BaseCallback):
-    """Curriculum, DAgger labels, periodic evaluation, checkpoints and the progress bar, once per step."""
+    """Periodic evaluation, checkpoints and the progress bar, once per step."""
 
     def __init__(self, run: TrainingRun) -> None:
         super().__init__()
@@ -133,8 +105,8 @@ class TrainingLoop(BaseCallback):
 
     def _on_training_start(self) -> None:
         self.run.open_bar()
-        if self.run.state["demos"] and not self.run.state["curve"]:
-            self.run.evaluate(self.model, self.run.demo_steps)  # the cloned policy, before any RL
+        if not self.run.state["curve"]:
+            self.run.evaluate(self.model, 0)  # the base with the residual at 0, before any RL
 
     def _on_step(self) -> bool:
         self.run.after_step(self.model, int(self.num_timesteps), self.locals)
@@ -158,16 +130,11 @@ class TrainingRun:
         self.checkpoint = out_dir / "checkpoint"
         self.total = total
         self.progress = progress
-        # steps: env steps so far, the teacher's episodes included; the learner runs the rest
-        self.state: dict[str, Any] = {"steps": 0, "demos": None, "curve": [], "wall_s": 0.0}
+        # steps: env steps so far; warmup_end: steps and wall time when the actor began to train
+        self.state: dict[str, Any] = {"steps": 0, "curve": [], "wall_s": 0.0, "warmup_end": None, "evaluation_s": 0.0}
         self.recent: list[tuple[bool, float]] = []  # the last training episodes: success, final distance
         self.started = time.monotonic()
         self.bar: Any = None
-
-    @property
-    def demo_steps(self) -> int:
-        """Env steps the teacher's episodes took."""
-        return int(self.state["demos"]["steps"]) if self.state["demos"] else 0
 
     def restart_clock(self) -> None:
         """Count wall time from now, on top of what an earlier (resumed) part of the run took."""
@@ -193,7 +160,9 @@ class TrainingRun:
         """One point of the learning curve: the policy on the fixed evaluation episodes, and recent training."""
         from invman.residual.policy import acting
 
+        started = time.monotonic()
         result = evaluate_policy_on(self.eval_env, acting(model), self.settings.eval_episodes, EVAL_SEED)
+        self.state["evaluation_s"] = self.state.get("evaluation_s", 0.0) + time.monotonic() - started
         recent = self.recent
         point = {
             "steps": done,
@@ -210,22 +179,14 @@ class TrainingRun:
             self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")
         write_json(self.out_dir / "curve.json", self.state["curve"])
 
-    def after_step(self, model: Any, learner_steps: int, step_locals: Mapping[str, Any]) -> None:
+    def after_step(self, model: Any, done: int, step_locals: Mapping[str, Any]) -> None:
         """Bookkeeping after each env step of the learner."""
-        from invman.residual.learner import DemoSAC
-
-        done = self.demo_steps + learner_steps
         for info, finished in zip(step_locals.get("infos", []), step_locals.get("dones", []), strict=False):
             if finished:
                 self.recent.append((bool(info.get("success")), float(info.get("distance_mm", 0.0))))
                 del self.recent[:-RECENT_EPISODES]
-        if isinstance(model, DemoSAC) and self.settings.demo_label_visited:
-            # DAgger: the state the learner acts in next, with the teacher's action
-            visited = step_locals["new_obs"]
-            count = len(visited["observation"])
-            labels = [restoring_action({k: v[i] for k, v in visited.items()}) for i in range(count)]
-            model.add_demonstrations(visited, np.stack(labels))
-        self.env.radius = curriculum_radius(self.settings, done, self.total)
+        if self.state.get("warmup_end") is None and model._n_updates >= self.settings.critic_warmup:
+            self.state["warmup_end"] = {"steps": done, "wall_s": round(time.monotonic() - self.started, 1)}
         if self.bar is not None:
             self.bar.update(1)
         if done % self.settings.eval_every == 0 or done == self.total:
@@ -244,13 +205,7 @@ def _check_arguments(config: TaskConfig, steps: int, reward: str) -> None:
         raise ConfigError(f"unknown reward {reward!r}; valid are {sorted(REWARDS)}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps <= 0:
         raise ConfigError(f"--steps must be a whole number > 0, got {steps!r}")
-    settings = config.residual
-    demo_budget = settings.demo_episodes * settings.episode_steps
-    if demo_budget >= steps:
-        raise ConfigError(
-            f"--steps {steps} leaves nothing to learn after {demo_budget} teacher steps "
-            f"({settings.demo_episodes} demo_episodes); give more steps or fewer demo_episodes"
-        )
+    base_controller(config.residual.base)  # an unknown name fails before any simulation
 
 
 def _first_reaching(curve: list[dict[str, Any]], level: float) -> int | None:
@@ -272,7 +227,7 @@ def train(
 
     Returns train.json's summary, whose ``curve`` is the periodic evaluation. ``overlay`` is only
     recorded: it is already part of ``config``. A Ctrl-C (or SIGTERM, turned into one by the CLI)
-    after the teacher's phase saves a checkpoint that ``resume_run`` continues from.
+    saves a checkpoint that ``resume_run`` continues from.
     """
     import torch
 
@@ -286,12 +241,15 @@ def train(
     try:
         cache = out_dir / ("handoffs.pt" if prefix else "post_forward.pt")
         make_pool = training_handoffs if prefix else post_forward_states
+        started = time.monotonic()
         handoffs = make_pool(config, world, cache, progress=progress)
+        handoffs_s = time.monotonic() - started
         target = target_for(config, forward_operator(config))
-        env = ResidualEnv(config, world, handoffs, target, reward=reward, radius=config.residual.curriculum_start)
+        env = ResidualEnv(config, world, handoffs, target, reward=reward)
         eval_env = ResidualEnv(config, eval_world, handoffs, target, reward=reward)
         run = TrainingRun(config, env, eval_env, out_dir, steps, progress)
         model = _start(run, seed, resume_run)
+        run.state.setdefault("handoffs_s", round(handoffs_s, 1))  # a resumed run keeps the first one's
         remaining = steps - int(run.state["steps"])
         try:
             if remaining > 0:
@@ -299,7 +257,7 @@ def train(
                     remaining, callback=TrainingLoop(run), reset_num_timesteps=not resume_run, tb_log_name="sac"
                 )
         except KeyboardInterrupt:
-            run.save(model, run.demo_steps + int(model.num_timesteps))
+            run.save(model, int(model.num_timesteps))
             raise
         return _finish(run, model, reward, seed, prefix, len(handoffs), overlay)
     finally:
@@ -308,7 +266,7 @@ def train(
 
 
 def _start(run: TrainingRun, seed: int, resume_run: bool) -> Any:
-    """The learner: resumed from the newest whole checkpoint, or new and seeded with the teacher's episodes."""
+    """The learner: resumed from the newest whole checkpoint, or new."""
     settings, env = run.settings, run.env
     if resume_run:
         model, found = resume(run.checkpoint, lambda folder: load_model(settings, env, folder))
@@ -319,19 +277,24 @@ def _start(run: TrainingRun, seed: int, resume_run: bool) -> Any:
         return model
     model = build_model(settings, env, seed, run.out_dir)
     run.restart_clock()
-    if settings.demo_episodes:
-        try:
-            run.state["demos"] = seed_with_teacher(model, env, seed)
-        except KeyboardInterrupt:
-            print(
-                "invman train: interrupted during the teacher's episodes and cloning, before the first "
-                "checkpoint: nothing to resume; train again without --resume",
-                file=sys.stderr,
-            )
-            raise
-        run.state["steps"] = run.demo_steps
-        run.save(model, run.demo_steps)  # the teacher's phase is not repeated on --resume
     return model
+
+
+def _phases(state: Mapping[str, Any], done: int) -> dict[str, Any]:
+    """Wall time per phase: the handoff pool, the critic's warm-up, SAC after it, the periodic evaluation."""
+    wall = float(state["wall_s"])
+    end = state.get("warmup_end") or {"steps": done, "wall_s": wall}
+    rl_steps, rl_s = done - int(end["steps"]), wall - float(end["wall_s"])
+    return {
+        "handoffs_s": state.get("handoffs_s"),
+        "critic_warmup": {"steps": int(end["steps"]), "wall_s": float(end["wall_s"])},
+        "sac": {
+            "steps": rl_steps,
+            "wall_s": round(rl_s, 1),
+            "steps_per_s": round(rl_steps / rl_s, 1) if rl_s > 0 else None,
+        },
+        "periodic_evaluation_s": round(float(state.get("evaluation_s", 0.0)), 1),
+    }
 
 
 def _finish(
@@ -344,7 +307,7 @@ def _finish(
     overlay: Mapping[str, Any] | None,
 ) -> dict[str, Any]:
     """Write the last checkpoint, policy.zip and train.json; return the summary."""
-    done = run.demo_steps + int(model.num_timesteps)
+    done = int(model.num_timesteps)
     run.save(model, done)
     write_bytes_via(run.out_dir / "policy.zip", lambda tmp: model.save(tmp))
     curve = run.state["curve"]
@@ -354,8 +317,9 @@ def _finish(
         "prefix": prefix,
         "seed": seed,
         "steps": done,
-        "demos": run.state["demos"],
+        "base": run.settings.base,
         "wall_s": round(float(run.state["wall_s"]), 1),
+        "phases": _phases(run.state, done),
         "first_steps_90": _first_reaching(curve, 0.9),
         "first_steps_98": _first_reaching(curve, 0.98),
         "final_eval": curve[-1] if curve else None,

@@ -5,7 +5,8 @@ x ~ 0.18 m (it silently holds still), but PushCube's goal region reaches x = 0.3
 therefore drive the arm through ManiSkill's ``pd_ee_delta_pose`` controller (same env, switched per
 step with ManiSkill's ``{"control_mode", "action"}`` form) and pitch the wrist forward about the world
 y axis in proportion to how far out the target lies (``tilt_per_m`` in task.toml). Fingers still
-close along y, so grasps are unchanged. Before handing control to the residual
+close along y, so grasps are unchanged. A grasp of an object turned about z (PickCube's cubes are)
+turns the wrist to match (``yaw``); it stays until the arm is set upright again. Before handing control to the residual
 policy the arm returns upright and the env back to ``pd_ee_delta_pos``.
 """
 
@@ -48,6 +49,7 @@ class Arm:
         self.base_mode = base_mode
         self.steps = 0
         self.gripper = OPEN
+        self.yaw = 0.0  # the wrist's turn about world z (rad) that every motion servoes to
         self.log: list[np.ndarray] | None = None  # set to [] to record every action (trajectory rewind)
 
     @property
@@ -71,6 +73,8 @@ class Arm:
 
         # the approach axis tilts toward +x under a world rotation about -y
         target = Rotation.from_rotvec([0.0, -pitch, 0.0]) * _rotation(_DOWN)
+        if self.yaw != 0.0:  # only then: an unturned wrist keeps the arithmetic of every earlier result
+            target = Rotation.from_rotvec([0.0, 0.0, self.yaw]) * target
         return np.asarray((target * _rotation(self._orientation()).inv()).as_rotvec())
 
     @staticmethod

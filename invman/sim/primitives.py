@@ -62,10 +62,13 @@ class Primitives:
         return np.asarray(self.world.scene().get(obj).size)
 
     def pick(self, obj: str, pose: str | None = None) -> PrimitiveResult:
-        """Grasp ``obj`` where it lies (``pose`` names the symbolic source; the live position is used)."""
+        """Grasp ``obj`` where it lies (``pose`` names the symbolic source; the live position is used),
+        the fingers turned to the object's faces (its yaw folded into +-45 degrees: a box's faces repeat
+        every quarter turn) when it is turned by more than SQUARES_UP."""
         start = self.arm.steps
         s = self.world.config.primitives
         args = (obj,) if pose is None else (obj, pose)
+        self.arm.yaw = _face_yaw(self.world.yaw(obj))
         target = self.world.position(obj)
         above = target + [0.0, 0.0, s.approach_height]
         self.arm.move_to(above, gripper=OPEN, pitch=self.arm.pitch_for(float(target[0])), tolerance=0.01)
@@ -100,6 +103,26 @@ class Primitives:
         self._grasp_offset = None
         ok = self.holds(f"at_pose({obj},{pose})") and self.holds("gripper_open()")
         return self._result("place", (obj, pose), start, ok, "placed" if ok else "object not at pose after release")
+
+    def put(self, obj: str, source: str, goal: str) -> PrimitiveResult:
+        """Put the held ``obj`` down from pose ``source`` (where it is held) at pose ``goal``."""
+        result = self.place(obj, goal)
+        return PrimitiveResult("put", (obj, source, goal), result.success, result.steps, result.reason)
+
+    def lift_to(self, obj: str, source: str, goal: str) -> PrimitiveResult:
+        """Grasp ``obj`` at ``source`` and hold it with its centre at ``goal`` (a point in the air)."""
+        start = self.arm.steps
+        s = self.world.config.primitives
+        picked = self.pick(obj, source)
+        if not picked.success:
+            return self._result("lift_to", (obj, source, goal), start, False, picked.reason)
+        for _ in range(2):  # the grasp offset as it is now: the object settles in the fingers while it rises
+            offset = self.arm.tcp() - self.world.position(obj)
+            self.arm.move_to(self.world.position(goal) + offset, gripper=CLOSED, pitch=self._grasp_pitch)
+        self.arm.hold(s.settle_steps, gripper=CLOSED, pitch=self._grasp_pitch)
+        ok = self.holds(f"holding({obj})") and self.holds(f"at_pose({obj},{goal})")
+        reason = "held at the goal" if ok else "not held at the goal"
+        return self._result("lift_to", (obj, source, goal), start, ok, reason)
 
     def push(self, obj: str, source: str, goal: str) -> PrimitiveResult:
         """Push ``obj`` along +x with closed fingertips until it is ``stop_short`` before the goal's x."""
@@ -150,6 +173,7 @@ class Primitives:
 
     def upright(self) -> None:
         """Return the wrist upright where it stands and give control back to the base mode."""
+        self.arm.yaw = 0.0
         self.arm.move_to(self.arm.tcp(), pitch=0.0, tolerance=0.01, max_steps=40)
         self.arm.release_control()
 
@@ -158,3 +182,16 @@ class Primitives:
         from invman.sim.skills import SKILLS
 
         return {name: functools.partial(function, self) for name, function in SKILLS.items()}
+
+
+# a box turned less than this about z is squared up by the closing fingers: the wrist stays unturned
+# (PushCube's cube after a push, a few degrees at most)
+SQUARES_UP = np.radians(10.0)
+
+
+def _face_yaw(yaw: float) -> float:
+    """``yaw`` folded into [-pi/4, pi/4) (the same faces of a box, the smallest turn of the wrist), or 0
+    below SQUARES_UP."""
+    quarter = np.pi / 2
+    folded = float((yaw + quarter / 2) % quarter - quarter / 2)
+    return folded if abs(folded) > SQUARES_UP else 0.0

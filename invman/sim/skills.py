@@ -60,6 +60,16 @@ def _place(primitives: Any, obj: str, pose: str) -> Any:
     return primitives.place(obj, pose)
 
 
+@skill("put")
+def _put(primitives: Any, obj: str, source: str, goal: str) -> Any:
+    return primitives.put(obj, source, goal)
+
+
+@skill("lift_to")
+def _lift_to(primitives: Any, obj: str, source: str, goal: str) -> Any:
+    return primitives.lift_to(obj, source, goal)
+
+
 def load_task_skills(config: TaskConfig) -> None:
     """Import the task folder's skills.py (once), then check every skill and primitive has an implementation."""
     path = config.directory / "skills.py"

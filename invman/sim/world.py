@@ -102,6 +102,13 @@ class World:
             return np.asarray(self.pose_positions[name])
         return np.asarray(actor_pose(self.env, self._object(name).actor)[0])
 
+    def yaw(self, name: str) -> float:
+        """An object's rotation about the world z axis (rad), from its live pose."""
+        from scipy.spatial.transform import Rotation
+
+        w, x, y, z = actor_pose(self.env, self._object(name).actor)[1]
+        return float(Rotation.from_quat([x, y, z, w]).as_euler("zyx")[0])
+
     def success(self) -> bool:
         """ManiSkill's own success flag for the current state."""
         info = self.unwrapped.evaluate()

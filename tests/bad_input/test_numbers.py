@@ -47,7 +47,7 @@ def test_bad_numbers_on_the_command_line(refused, argv):
         "episode_steps=true",
         "perturbation=nan",
         "perturbation=-0.01",
-        "demo_q_weight=inf",
+        "residual_scale=inf",
         "predicates.at_pose.tau=-0.01",
         "predicates.at_pose.tau=true",
         "predicates.gripper_open.temperature=0",

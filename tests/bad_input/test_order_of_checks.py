@@ -40,7 +40,7 @@ def test_planners_and_rewards_are_checked_first(refused, tmp_path):
     )
     _quick(
         refused,
-        ["train", "--task", "pushcube", "--steps", "100", "--seed", "0", "--out", tmp_path / "t"],
-        "leaves nothing to learn",
+        ["train", "--task", "pushcube", "--steps", "100", "--seed", "0", "--out", tmp_path / "t", "--set", "base=x"],
+        "unknown base controller 'x'",
     )
     _quick(refused, ["ground", "--task", "pushcube", "--seed", "0", "--after", "fly"], "no skill 'fly'")

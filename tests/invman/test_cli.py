@@ -51,7 +51,7 @@ def test_tasks_lists_the_shipped_and_the_users_folders(capsys, tmp_path, pushcub
     shutil.copytree(pushcube.directory, tmp_path / "mypush", ignore=shutil.ignore_patterns("policy.zip"))
     assert main(["--domains", str(tmp_path), "tasks", "--json"]) == 0
     tasks = {t["name"]: t for t in json.loads(capsys.readouterr().out)["tasks"]}
-    assert {"pushcube", "mypush"} <= set(tasks)
+    assert {"pushcube", "pullcube", "pickcube", "mypush"} <= set(tasks)
     assert tasks["pushcube"]["env_id"] == "PushCube-v1" and tasks["pushcube"]["objects"] == ["cube"]
     assert tasks["mypush"]["path"] == str(tmp_path / "mypush")
     assert main(["ground", "--task", "nosuch", "--seed", "0"]) == 2
@@ -61,10 +61,10 @@ def test_tasks_lists_the_shipped_and_the_users_folders(capsys, tmp_path, pushcub
 def test_settings_overlay(capsys, tmp_path):
     from invman.config import load_task, setting_overlay
 
-    config = load_task("pushcube", overlay=setting_overlay(["demo_q_weight=0", "residual.sac.gamma=0.9"]))
-    assert config.residual.demo_q_weight == 0.0 and config.residual.sac.gamma == 0.9
+    config = load_task("pushcube", overlay=setting_overlay(["base=none", "residual.sac.gamma=0.9"]))
+    assert config.residual.base == "none" and config.residual.sac.gamma == 0.9
     overlay = tmp_path / "short.toml"
-    overlay.write_text("[residual]\ndemo_episodes = 20\n")
+    overlay.write_text("[residual]\ncritic_warmup = 20\n")
     argv = ["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "0:1", "--config-overlay", str(overlay)]
     assert main([*argv, "--set", "nosuch=1"]) == 2
     assert "unknown setting" in capsys.readouterr().err

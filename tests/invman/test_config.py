@@ -51,8 +51,10 @@ def test_unknown_residual_setting(tmp_path, pushcube):
 @pytest.mark.parametrize(
     ("setting", "message"),
     [
-        ("demo_pretrain_lr = -1.0", "demo_pretrain_lr must be > 0"),
-        ("demo_q_weight = -1.0", "demo_q_weight must be >= 0"),
+        ("residual_scale = 0.0", "residual_scale must be > 0"),
+        ("residual_scale = 3.0", r"residual_scale must lie in \(0, 2\]"),
+        ("initial_std = -1.0", "initial_std must be > 0"),
+        ("critic_warmup = -1", "critic_warmup must be >= 0"),
         ("relabel_goals = -1", "relabel_goals must be >= 0"),
         ("checkpoint_every = 0", "checkpoint_every must be >= 1"),
         ("eval_every = 0", "eval_every must be >= 1"),
@@ -61,11 +63,11 @@ def test_unknown_residual_setting(tmp_path, pushcube):
         ("episode_steps = true", "episode_steps must be a number, got True"),
         ("perturbation = nan", "perturbation must be finite"),
         ("perturbation = 50.0", "at most 0.2"),
-        ("demo_label_visited = 1", "demo_label_visited must be true or false"),
+        ("base = 1", "base must be the name of a base controller"),
         ("episode_steps = 2.5", "episode_steps must be a whole number"),
     ],
 )
-def test_bad_demonstration_settings(tmp_path, pushcube, setting, message):
+def test_bad_residual_settings(tmp_path, pushcube, setting, message):
     text = (pushcube.directory / "task.toml").read_text().replace("[residual]\n", f"[residual]\n{setting}\n")
     key = setting.split(" =")[0]
     # drop the file's own line for that key so the bad value is the only one

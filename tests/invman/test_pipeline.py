@@ -35,3 +35,29 @@ def test_demos_of_a_task_without_committed_ones_go_to_the_user_cache(tmp_path, m
     bare = dataclasses.replace(pushcube, directory=tmp_path / "mytask")
     path = recorded_demos_path(bare)
     assert path.is_relative_to(tmp_path / "cache" / "invman") and path.name == "demos.json"
+
+
+@pytest.mark.sim
+def test_pickcube_puts_the_held_cube_back_from_the_air():
+    from invman.config import load_task
+
+    pickcube = load_task("pickcube")
+    world = World(pickcube)
+    try:
+        extraction = forward_operator(pickcube)
+        target = target_for(pickcube, extraction)
+        seed = next(s for s in range(20, 60) if abs(_yaw_after_reset(world, s)) > 0.5)  # a cube turned > 28 deg
+        prefix = run_prefix(pickcube, world, seed, "bfs", extraction, target)
+        summary = prefix_summary(world, prefix, target)
+        assert summary["plan"] == ["(put cube goal_ src)"]  # from the held state, one step
+        assert summary["valid"] and "not holding(cube)" in summary["fence"]
+        assert world.unwrapped.agent.control_mode == "pd_ee_delta_pos"
+    finally:
+        world.close()
+
+
+def _yaw_after_reset(world, seed):
+    from invman.sim.primitives import _face_yaw
+
+    world.reset(seed)
+    return _face_yaw(world.yaw("cube"))

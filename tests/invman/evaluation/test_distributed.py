@@ -80,7 +80,7 @@ def test_sweep_specs_are_checked_before_anything_runs(tmp_path, capsys):
 
 @pytest.mark.sim
 def test_a_sweep_runs_once_and_resumes_by_skipping(tmp_path, capsys):
-    small = '["handoff_pool=2", "demo_episodes=2", "demo_pretrain_steps=20", "eval_episodes=1", "eval_every=100"]'
+    small = '["handoff_pool=2", "critic_warmup=20", "eval_episodes=1", "eval_every=100"]'
     spec = tmp_path / "spec.toml"
     spec.write_text(
         f'run = "{tmp_path / "run"}"\nsteps = 150\ntrain_seeds = "0:1"\neval_seeds = "0:1"\nuntrained = ["prefix"]\n'
@@ -89,7 +89,7 @@ def test_a_sweep_runs_once_and_resumes_by_skipping(tmp_path, capsys):
     assert main(["sweep", str(spec)]) == 0
     run = tmp_path / "run"
     assert (run / "train" / "ours-seed0" / "policy.zip").is_file() and (run / "eval" / "prefix.json").is_file()
-    assert "demo_episodes=2" in (run / "meta.json").read_text() and (run / "REPORT.md").is_file()
+    assert "critic_warmup=20" in (run / "meta.json").read_text() and (run / "REPORT.md").is_file()
     before = (run / "eval" / "ours-seed0.json").stat().st_mtime_ns
     capsys.readouterr()
     assert main(["sweep", str(spec)]) == 0

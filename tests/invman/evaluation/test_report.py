@@ -56,7 +56,19 @@ def test_eval_and_train_bad_input(capsys, tmp_path):
         ["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:2", "--policy", str(tmp_path / "none.zip")],
         ["train", "--task", "pushcube", "--steps", "0", "--seed", "0", "--out", str(tmp_path / "t")],
         ["train", "--task", "pushcube", "--steps", "10000", "--seed", "0", "--out", str(tmp_path / "t"), "--resume"],
-        ["train", "--task", "pushcube", "--steps", "100", "--seed", "0", "--out", str(tmp_path / "t")],
+        [
+            "train",
+            "--task",
+            "pushcube",
+            "--steps",
+            "100",
+            "--seed",
+            "0",
+            "--out",
+            str(tmp_path / "t"),
+            "--set",
+            "base=x",
+        ],
     ]
     errors = []
     for argv in cases:
@@ -64,7 +76,7 @@ def test_eval_and_train_bad_input(capsys, tmp_path):
         errors.append(capsys.readouterr().err)
         assert "error:" in errors[-1]
     assert "no checkpoint" in errors[-2]
-    assert "leaves nothing to learn after 5000 teacher steps" in errors[-1]
+    assert "unknown base controller 'x'; valid are ['none', 'restore']" in errors[-1]
 
 
 def test_a_task_without_residual_section_gets_the_shipped_settings(tmp_path, pushcube):
@@ -76,30 +88,38 @@ def test_a_task_without_residual_section_gets_the_shipped_settings(tmp_path, pus
     assert load_task(tmp_path / "task.toml").residual == ResidualSettings() == pushcube.residual
 
 
-def test_table2_and_the_short_protocol_table(tmp_path):
+def test_table2(tmp_path):
     (tmp_path / "eval").mkdir()
     (tmp_path / "eval" / "ours-seed0.json").write_text(json.dumps(_eval("ours", 1.0, [1.0, 1.0])))
     (tmp_path / "eval" / "two_sided-seed0.json").write_text(
         json.dumps(_eval("ours", 0.9, [1.0, 3.0], failing=[[], ["at_pose(cube,src)", "holding(cube)"]]))
     )
-    ablation = tmp_path / "ablation" / "eval"
-    ablation.mkdir(parents=True)
-    (ablation / "two_sided-seed0.json").write_text(json.dumps(_eval("ours", 0.1, [30.0, 10.0])))
-    (ablation / "ours-seed0.json").write_text(json.dumps(_eval("ours", 0.5, [2.0, 4.0])))
-    (tmp_path / "ablation" / "meta.json").write_text(json.dumps({"protocol": "6000 env steps"}))
     report = write_report(tmp_path).read_text()
-    table2 = report[report.index("## Table 2") : report.index("### Table 2b")]
-    table2b = report[report.index("### Table 2b") : report.index("## Figures")]
-    assert "| Fences with tanh (two-sided) | 2.00 ± 1.00 | 90.0 % |" in table2  # trained like ours: RUN/eval
+    table2 = report[report.index("## Table 2") : report.index("## Figures")]
+    assert "| Fences with tanh (two-sided) | 2.00 ± 1.00 | 90.0 % |" in table2
     assert "| 10 % | at_pose(cube,src) 1, holding(cube) 1 |" in table2  # what failed, counted over episodes
     assert "| Unbounded margin (no tanh) | not trained with this configuration" in table2
     assert "| **Symbolic + learned residual (ours)** | 1.00 ± 1.00 | 100.0 % |" in table2
-    assert "| † Fences with tanh (two-sided) | 20.00 ± 1.00 | 10.0 % |" in table2b
-    assert "| † **Symbolic + learned residual (ours)** | 3.00 ± 1.00 | 50.0 % |" in table2b  # the same protocol
-    assert "Unbounded margin (no tanh)" not in table2b  # not in the ablation run: no row
-    assert "6000 env steps" in table2b
-    assert "Protocol: 6000 env steps." in write_report(tmp_path / "ablation").read_text()
-    assert "| **Symbolic + learned residual (ours)** | 1.00 ± 1.00 | 100.0 % |" in report  # Table 1 unchanged
+
+
+def test_learned_vs_base_pairs_episodes_by_seed(tmp_path):
+    def evaluation(distances):
+        data = _eval("ours", 1.0, distances)
+        for seed, episode in enumerate(data["episodes"]):
+            episode["seed"] = seed
+        return json.dumps(data)
+
+    (tmp_path / "eval").mkdir()
+    (tmp_path / "eval" / "scripted.json").write_text(evaluation([1.0, 2.0, 3.0, 4.0]))
+    (tmp_path / "eval" / "ours-seed0.json").write_text(evaluation([0.5, 2.5, 1.0, 4.0]))
+    (tmp_path / "eval" / "ours-seed1.json").write_text(evaluation([1.0, 1.0, 1.0, 1.0]))
+    report = write_report(tmp_path).read_text()
+    paired = report[report.index("## Learned vs base") :]
+    assert "| base controller alone (scripted) | 2.50 |" in paired
+    # seed 0: closer on episodes 0 and 2, farther on 1, equal on 3; mean difference (-0.5 + 0.5 - 2) / 4
+    assert "| ours-seed0 | 2.00 | 3.77 | 50 % | 2 / 1 | -0.500 |" in paired
+    assert "| ours-seed1 | 1.00 | 1.00 | 100 % | 3 / 0 | -1.500 |" in paired
+    assert (tmp_path / "figures" / "learned_vs_base.png").stat().st_size > 1000
 
 
 def test_training_runs_show_what_tensorboard_logged(tmp_path):

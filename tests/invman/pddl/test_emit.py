@@ -1,4 +1,5 @@
 import json
+import re
 
 import pytest
 from pyperplan.pddl.parser import Parser
@@ -29,7 +30,8 @@ def test_generated_files_regenerate_identically(tmp_path, task):
 def test_generated_files_parse_with_invman_and_pyperplan(task):
     config = load_task(task)
     directory = config.directory / "generated"
-    actions = {"pick", "place", config.forward_skill}
+    primitives = config.primitives_pddl.read_text()
+    actions = {*re.findall(r"\(:action (\S+)", primitives), config.forward_skill}
     parsed = read_task(directory / "domain.pddl", directory / "problem.pddl")
     assert {o.name for o in parsed.operators} == actions
     parser = Parser(str(directory / "domain.pddl"), str(directory / "problem.pddl"))

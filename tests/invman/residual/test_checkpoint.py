@@ -1,7 +1,6 @@
 import json
 
 from invman.residual.checkpoint import save_checkpoint
-from invman.residual.train import curriculum_radius
 
 
 def test_checkpoint_swap_leaves_a_loadable_model(tmp_path):
@@ -20,9 +19,3 @@ def test_checkpoint_swap_leaves_a_loadable_model(tmp_path):
     # the previous checkpoint is kept beside the newest one; no temporary folder is left
     assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint", "checkpoint.prev"]
     assert json.loads((tmp_path / "checkpoint.prev" / "state.json").read_text()) == {"steps": 20}
-
-
-def test_curriculum_ramps_to_the_full_radius(pushcube):
-    settings = pushcube.residual
-    assert curriculum_radius(settings, 0, 1000) == settings.curriculum_start
-    assert curriculum_radius(settings, 10**6, 1000) == settings.perturbation

@@ -1,18 +1,17 @@
-"""DemoSAC's critic step is SAC's step with the actor's rate at zero and alpha held, minus the
-wasted actor pass; its combined actor step (cloning + normalised -Q) does not depend on the reward's scale."""
-
-import copy
+"""ResidualSAC: its warm-up step is SAC's critic step alone; it starts at a zero residual, acts with its
+policy from the first step, and its file says which base it acts over."""
 
 import gymnasium as gym
 import numpy as np
 import torch as th
 from stable_baselines3 import SAC
 
-from invman.residual.learner import DemoSAC
+from invman.residual.learner import ResidualSAC
+from invman.residual.policy import acting
 
 
-def _trained(critic_only: bool) -> DemoSAC:
-    model = DemoSAC(
+def _model(**kwargs) -> ResidualSAC:
+    return ResidualSAC(
         "MlpPolicy",
         gym.make("Pendulum-v1"),
         learning_starts=50,
@@ -20,17 +19,14 @@ def _trained(critic_only: bool) -> DemoSAC:
         buffer_size=500,
         seed=0,
         device="cpu",
-        bc_weight=0.0,
         policy_kwargs={"net_arch": [32, 32]},
+        **kwargs,
     )
-    if critic_only:  # SAC draws the actor loss's actions first: the same draw, unused, keeps the streams aligned
 
-        def train(gradient_steps: int, batch_size: int = 64) -> None:
-            th.randn(batch_size, 1)
-            DemoSAC.train(model, gradient_steps, batch_size)
 
-        model.train = train  # type: ignore[method-assign]
-    else:  # SAC's own step; its actor step then runs at a zero rate, its alpha held
+def _trained(critic_only: bool) -> ResidualSAC:
+    model = _model(critic_warmup=10**6)
+    if not critic_only:  # SAC's own step; its actor step then runs at a zero rate, its alpha held
         model.train = lambda gradient_steps, batch_size=64: SAC.train(model, gradient_steps, batch_size)  # type: ignore[method-assign]
 
         def frozen_actor(optimizers: list) -> None:
@@ -45,7 +41,7 @@ def _trained(critic_only: bool) -> DemoSAC:
     return model
 
 
-def test_critic_only_step_matches_sac_with_a_frozen_actor():
+def test_warm_up_step_is_sacs_critic_step_with_a_frozen_actor():
     ours, sacs = _trained(critic_only=True), _trained(critic_only=False)
     for name in ("critic", "critic_target", "actor"):
         a, b = getattr(ours, name).state_dict(), getattr(sacs, name).state_dict()
@@ -55,41 +51,52 @@ def test_critic_only_step_matches_sac_with_a_frozen_actor():
     assert ours._n_updates == sacs._n_updates == 100
 
 
-class _DictObservation(gym.ObservationWrapper):
-    """Pendulum with its observation under one key, as the residual env's dict observation."""
-
-    def __init__(self, env: gym.Env) -> None:
-        super().__init__(env)
-        self.observation_space = gym.spaces.Dict({"obs": env.observation_space})
-
-    def observation(self, observation: np.ndarray) -> dict:
-        return {"obs": observation}
+def test_the_actor_moves_only_after_the_warm_up():
+    model = _model(critic_warmup=60)
+    start = {k: v.clone() for k, v in model.actor.state_dict().items()}
+    model.learn(100)  # 50 updates, all in the warm-up
+    assert all(th.equal(start[k], v) for k, v in model.actor.state_dict().items())
+    model.learn(50, reset_num_timesteps=False)  # updates 51-100: the actor trains from the 61st
+    assert any(not th.equal(start[k], v) for k, v in model.actor.state_dict().items())
 
 
-def _actor_after_one_step(model: DemoSAC, q_scale: float, q_weight: float) -> dict:
-    model = copy.deepcopy(model)
-    model.q_weight = q_weight
-    with th.no_grad():  # every Q value times q_scale: the critics' last layers scaled
-        for q_net in model.critic.q_networks:
-            q_net[-1].weight.mul_(q_scale)
-            q_net[-1].bias.mul_(q_scale)
-    observations = {"obs": th.as_tensor(np.random.default_rng(1).uniform(-1, 1, (32, 3)), dtype=th.float32)}
-    np.random.seed(2)  # the cloning batch
-    th.manual_seed(3)  # the policy's sampled actions
-    model._actor_step(observations, batch_size=16)
-    return {k: v.clone() for k, v in model.actor.state_dict().items()}
+def test_it_starts_at_a_zero_residual_with_a_small_spread_and_acts_from_the_first_step():
+    model = _model(initial_std=0.05)
+    obs = np.random.default_rng(0).uniform(-1, 1, (64, 3)).astype(np.float32)
+    assert np.all(model.predict(obs, deterministic=True)[0] == 0.0)
+    model.learn(40)  # before learning_starts SAC would act uniformly in [-1, 1]
+    actions = model.replay_buffer.actions[:40].reshape(-1)
+    assert np.abs(actions).max() < 0.3 and 0.02 < actions.std() < 0.1
 
 
-def test_combined_actor_step_is_invariant_to_the_reward_scale():
-    env = _DictObservation(gym.make("Pendulum-v1"))
-    model = DemoSAC("MultiInputPolicy", env, seed=0, device="cpu", bc_weight=1.0)
-    rng = np.random.default_rng(0)
-    model.set_demonstrations({"obs": rng.uniform(-1, 1, (64, 3))}, rng.uniform(-1, 1, (64, 1)))
-    before = {k: v.clone() for k, v in model.actor.state_dict().items()}
-    one, ten = _actor_after_one_step(model, 1.0, 0.5), _actor_after_one_step(model, 10.0, 0.5)
-    clone_only = _actor_after_one_step(model, 1.0, 0.0)
-    for key in before:
-        np.testing.assert_allclose(one[key].numpy(), ten[key].numpy(), rtol=1e-4, atol=1e-6, err_msg=key)
-    moved = [key for key in before if not th.allclose(one[key], before[key])]
-    assert moved  # the step changed the actor ...
-    assert any(not th.allclose(one[key], clone_only[key]) for key in before)  # ... and the critic steered it
+def test_a_saved_policy_knows_its_base_and_scale(tmp_path):
+    model = _model(base="none", residual_scale=0.5)
+    model.save(tmp_path / "policy.zip")
+    loaded = SAC.load(tmp_path / "policy.zip", device="cpu")  # how invman eval loads policies
+    assert (loaded.base, loaded.residual_scale) == ("none", 0.5)
+    with th.no_grad():
+        loaded.actor.mu.bias.fill_(float(np.arctanh(0.5)))  # a residual of 1.0 in Pendulum's [-2, 2] box
+    np.testing.assert_allclose(acting(loaded)(np.zeros(3, dtype=np.float32)), [0.5], atol=1e-4)
+
+
+def test_after_the_warm_up_without_a_penalty_the_step_is_sacs():
+    ours = _model(critic_warmup=0)  # each model made just before it learns: making one reseeds torch
+    ours.learn(120)
+    sacs = _model(critic_warmup=0)
+    sacs.train = lambda gradient_steps, batch_size=64: SAC.train(sacs, gradient_steps, batch_size)  # type: ignore[method-assign]
+    sacs.learn(120)
+    for name in ("critic", "critic_target", "actor"):
+        a, b = getattr(ours, name).state_dict(), getattr(sacs, name).state_dict()
+        for key in a:
+            np.testing.assert_allclose(a[key].numpy(), b[key].numpy(), rtol=1e-5, atol=1e-6, err_msg=f"{name}.{key}")
+    assert float(ours.log_ent_coef) == float(sacs.log_ent_coef) != 0.0  # alpha tuned as SAC tunes it
+
+
+def test_the_penalty_keeps_the_residual_smaller():
+    free = _model(critic_warmup=0)
+    free.learn(300)
+    held = _model(critic_warmup=0, residual_penalty=100.0)
+    held.learn(300)
+    obs = np.random.default_rng(0).uniform(-1, 1, (256, 3)).astype(np.float32)
+    size = [np.abs(m.predict(obs, deterministic=True)[0]).mean() for m in (free, held)]
+    assert size[1] < 0.5 * size[0]

@@ -1,4 +1,4 @@
-"""Training on the real simulator: SAC is deterministic for a seed; teacher, cloning, DAgger, checkpoints, resume."""
+"""Training on the real simulator: SAC is deterministic for a seed; the residual run checkpoints and resumes."""
 
 from __future__ import annotations
 
@@ -36,34 +36,24 @@ def test_sac_is_deterministic_for_a_seed(pushcube, handoff_setup):
     np.testing.assert_allclose(actions[0], actions[1], atol=1e-6)
 
 
-def test_training_with_dagger_checkpoints_and_resumes(pushcube, tmp_path):
-    """A tiny real training: demonstrations, cloning, DAgger labels, a checkpoint, then --resume."""
+def test_training_checkpoints_and_resumes(pushcube, tmp_path):
+    """A tiny real training over the base: the curve starts at the base alone, a checkpoint, then --resume."""
     import dataclasses
 
     from invman.residual.train import train
 
     small = dataclasses.replace(
-        pushcube.residual,
-        handoff_pool=2,
-        demo_episodes=2,
-        demo_pretrain_steps=20,
-        eval_episodes=1,
-        eval_every=100,
-        checkpoint_every=100,
+        pushcube.residual, handoff_pool=2, critic_warmup=100, eval_episodes=1, eval_every=100, checkpoint_every=100
     )
     config = dataclasses.replace(pushcube, residual=small)
     out = tmp_path / "run"
     first = train(config, 250, 0, out, progress=False)
-    demo_steps = 2 * small.episode_steps
-    assert first["steps"] == 250 and first["demos"]["steps"] == demo_steps
-    assert first["curve"][0]["steps"] == demo_steps  # the cloned policy, before any RL
-    with np.load(out / "checkpoint" / "demos.npz") as data:
-        # the demonstrations, then one demonstrator label per state the learner visited
-        assert len(data["actions"]) == demo_steps + (250 - demo_steps)
-        assert set(data) == {"actions", "obs_observation", "obs_achieved_goal", "obs_desired_goal"}
+    assert first["steps"] == 250 and first["base"] == "restore"
+    assert first["curve"][0]["steps"] == 0 and first["curve"][0]["success"] == 1.0  # the base, residual at 0
+    phases = first["phases"]  # 100 steps before learning starts, then 100 critic-only updates
+    assert phases["critic_warmup"]["steps"] == 201 and phases["sac"]["steps"] == 49
+    assert phases["handoffs_s"] > 0 and phases["periodic_evaluation_s"] > 0
     again = train(config, 350, 0, out, progress=False, resume_run=True)
     assert again["steps"] == 350
-    with np.load(out / "checkpoint" / "demos.npz") as data:
-        assert len(data["actions"]) == 350  # the resumed run kept the pairs and went on labelling
-    assert [c["steps"] for c in json.loads((out / "curve.json").read_text())] == [100, 200, 250, 300, 350]
+    assert [c["steps"] for c in json.loads((out / "curve.json").read_text())] == [0, 100, 200, 250, 300, 350]
     assert again["curve"] == json.loads((out / "curve.json").read_text())

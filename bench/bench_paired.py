@@ -1,0 +1,82 @@
+"""The base controller alone against learned policies, paired episode by episode, off the held-out seeds.
+
+Episodes come from the training handoff pool with offsets drawn from ``invman select``'s validation
+seed, so choosing a design by these figures never looks at the evaluation seeds. For each policy:
+mean, p95 and share within 2 mm of the final distance, success and fence violations, and on how many
+episodes it ended closer / farther than the base alone, with the mean paired difference.
+
+    python bench/bench_paired.py --task pushcube --episodes 100 runs/a/policy.zip runs/b/policy.zip
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from invman.config import load_task
+from invman.pipeline import forward_operator, target_for
+from invman.residual.base_controller import restoring_action
+from invman.residual.env import ResidualEnv, observation_space_for
+from invman.residual.handoffs import training_handoffs
+from invman.residual.policy import Act, acting, load_policy, rollout
+from invman.residual.selection import VALIDATION_SEED
+from invman.sim.world import World
+
+
+def final_distances(env: ResidualEnv, act: Act, episodes: list[tuple[int, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Final distance (mm), success and fence violation of ``act`` on each (handoff, offset) episode."""
+    rows = []
+    for handoff, offset in episodes:
+        obs, _ = env.reset(options={"handoff": handoff, "offset": offset})
+        info, _ = rollout(env, obs, act)
+        rows.append((info["distance_mm"], info["success"], info["fence_violations"] > 0))
+    distance, success, fence = (np.array(column) for column in zip(*rows, strict=True))
+    return {"distance": distance, "success": success, "fence": fence}
+
+
+def line(name: str, result: dict[str, np.ndarray], base: np.ndarray | None) -> str:
+    d = result["distance"]
+    text = (
+        f"| {name} | {d.mean():.3f} | {np.percentile(d, 95):.3f} | {100 * np.mean(d < 2):.0f} % | "
+        f"{100 * result['success'].mean():.0f} % | {100 * result['fence'].mean():.0f} % |"
+    )
+    if base is None:
+        return text + " — | — |"
+    return text + f" {int(np.sum(d < base))} / {int(np.sum(d > base))} | {np.mean(d - base):+.3f} |"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("policies", nargs="*", type=Path)
+    parser.add_argument("--task", default="pushcube")
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--handoffs", type=Path, help="a training run's handoffs.pt (skips making the pool)")
+    args = parser.parse_args()
+    config = load_task(args.task)
+    world = World(config)
+    try:
+        pool = training_handoffs(config, world, args.handoffs)
+        target = target_for(config, forward_operator(config))
+        env = ResidualEnv(config, world, pool, target)
+        rng = np.random.default_rng(VALIDATION_SEED)
+        radius = config.residual.perturbation
+        episodes = [(int(rng.integers(len(pool))), rng.uniform(-radius, radius, 2)) for _ in range(args.episodes)]
+        print(f"{args.task}: {args.episodes} validation episodes from {len(pool)} training handoffs, +-{radius} m")
+        print(
+            "| policy | mean (mm) | p95 (mm) | within 2 mm | success | fences | closer / farther | paired diff (mm) |"
+        )
+        print("|---|---|---|---|---|---|---|---|")
+        base = final_distances(env, restoring_action, episodes)
+        print(line("base controller alone", base, None), flush=True)
+        space = observation_space_for(config, target)
+        for path in args.policies:
+            result = final_distances(env, acting(load_policy(path, space)), episodes)
+            print(line(str(path), result, base["distance"]), flush=True)
+    finally:
+        world.close()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,119 @@
+"""The base controller as a function of the observation; on the simulator, the residual is added to it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from invman.errors import ConfigError
+from invman.residual.base_controller import (
+    AT_GOAL,
+    LET_GO,
+    PLACED,
+    ResidualActions,
+    base_controller,
+    composed,
+    restoring_action,
+)
+from invman.residual.env import ObservationLayout, ResidualEnv
+from invman.residual.train import replay_buffer
+
+GOAL_SCALE, TIME_LEFT, TOOL_SCALE = (
+    ObservationLayout.GOAL_SCALE,
+    ObservationLayout.TIME_LEFT,
+    ObservationLayout.TOOL_SCALE,
+)
+
+
+def _obs(tcp_minus_obj, width, obj, goal=(0.0, 0.0, 0.02), time_left=1.0):
+    observation = np.zeros(10, dtype=np.float32)
+    observation[:3] = np.asarray(tcp_minus_obj) / TOOL_SCALE
+    observation[3] = width
+    observation[TIME_LEFT] = time_left
+    return {
+        "observation": observation,
+        "achieved_goal": (np.asarray(obj) / GOAL_SCALE).astype(np.float32),
+        "desired_goal": (np.asarray(goal) / GOAL_SCALE).astype(np.float32),
+    }
+
+
+def test_the_phase_follows_from_the_observation():
+    away = (0.02, 0.0, 0.02)  # the cube 2 cm from the goal in x
+    # hand above the cube, open: descend onto it (down, fingers open)
+    action = restoring_action(_obs((0.0, 0.0, 0.05), 1.0, away))
+    assert action[2] < -0.9 and action[3] == 1.0
+    # hand around the cube, still open: close without moving
+    action = restoring_action(_obs((0.0, 0.0, 0.001), 1.0, away))
+    np.testing.assert_allclose(action[:3], 0.0, atol=1e-6)
+    assert action[3] == -1.0
+    # holding it (fingers at the cube's 4 cm): carry it toward the goal (-x), fingers closed
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 0.5, away))
+    assert action[0] < -0.5 and action[3] == -1.0
+    # holding it at the goal: open without moving
+    at_goal = (AT_GOAL / 2, 0.0, 0.02)
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 0.5, at_goal))
+    assert action[3] == 1.0 and np.abs(action[:3]).max() < 1e-6
+    # let go near the goal: back off upwards instead of grasping again
+    placed = (PLACED / 2, 0.0, 0.02)
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 1.0, placed))
+    assert action[2] > 0.9 and action[3] == 1.0
+    # the same open hand with the cube beyond PLACED: grasp it again
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 1.0, (2 * PLACED, 0.0, 0.02)))
+    assert action[3] == -1.0
+
+
+def test_it_lets_go_when_the_budget_runs_out():
+    away = (0.02, 0.0, 0.02)
+    late = LET_GO / 2
+    # still carrying the cube 2 cm short: open in place (rising while closed would lift and drop it)
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 0.5, away, time_left=late))
+    assert action[3] == 1.0 and np.abs(action[:3]).max() < 1e-6
+    # fingers open around it, far from the goal: back off upwards instead of grasping again
+    action = restoring_action(_obs((0.0, 0.0, 0.0), 1.0, away, time_left=late))
+    assert action[2] > 0.9 and action[3] == 1.0
+    # hand above it: no new descent
+    action = restoring_action(_obs((0.0, 0.0, 0.05), 1.0, away, time_left=late))
+    assert action[2] >= 0.0 and action[3] == 1.0
+    # the same states with time left: carry, grasp again, descend
+    assert restoring_action(_obs((0.0, 0.0, 0.0), 0.5, away))[3] == -1.0
+    assert restoring_action(_obs((0.0, 0.0, 0.0), 1.0, away))[3] == -1.0
+    assert restoring_action(_obs((0.0, 0.0, 0.05), 1.0, away))[2] < -0.9
+
+
+def test_actions_stay_in_the_action_box():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        obs = _obs(rng.uniform(-0.2, 0.2, 3), rng.uniform(0, 1), rng.uniform(-0.1, 0.1, 3), time_left=rng.uniform())
+        action = restoring_action(obs)
+        assert action.shape == (4,) and action.dtype == np.float32
+        assert np.all(np.abs(action) <= 1.0)
+
+
+def test_the_residual_is_added_to_the_base_and_clipped():
+    obs = _obs((0.0, 0.0, 0.05), 1.0, (0.02, 0.0, 0.02))  # above the cube: the base descends, fingers open
+    base = restoring_action(obs)
+    act = composed("restore", 0.1, lambda _: np.array([1.0, -1.0, 0.5, 1.0]))
+    np.testing.assert_allclose(act(obs), np.clip(base + [0.1, -0.1, 0.05, 0.1], -1, 1), atol=1e-6)
+    assert composed("none", 1.0, lambda _: np.array([2.0, 0.0, 0.0, -3.0]))(obs).tolist() == [1.0, 0.0, 0.0, -1.0]
+    with pytest.raises(ConfigError, match=r"unknown base controller 'scripted'; valid are \['none', 'restore'\]"):
+        base_controller("scripted")
+
+
+@pytest.mark.sim
+def test_sac_acts_on_the_residual_and_relabels_through_the_env(pushcube, handoff_setup):
+    from invman.residual.learner import ResidualSAC
+
+    world, handoffs, target = handoff_setup
+    env = ResidualEnv(pushcube, world, handoffs, target)
+    wrapped = ResidualActions(env, "restore", 0.1)
+    obs, _ = wrapped.reset(options={"handoff": 0, "offset": [0.01, 0.0]})
+    before = env.status()["distance_mm"]
+    for _ in range(pushcube.residual.episode_steps):  # a zero residual: the base alone restores the cube
+        obs, _, _, truncated, info = wrapped.step(np.zeros(4))
+    assert truncated and info["success"] and info["distance_mm"] < min(2.0, before)
+    model = ResidualSAC(
+        "MultiInputPolicy", wrapped, seed=0, device="cpu", learning_starts=60, residual_scale=0.1, **replay_buffer(4)
+    )
+    model.learn(60)
+    assert np.abs(model.replay_buffer.actions[:60]).max() < 1.0  # residuals stored, not the composed actions
+    model.replay_buffer.sample(8)  # relabelled samples get their rewards from the env's compute_reward
