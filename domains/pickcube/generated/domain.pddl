@@ -14,6 +14,10 @@
   :parameters ( ?o - block ?p - pose)
   :precondition (and (at_pose ?o ?p) (gripper_open))
   :effect (and (holding ?o) (not_at_pose ?o ?p) (tcp_near ?o) (not (at_pose ?o ?p)) (not (gripper_open)) (not (not_holding ?o))))
+ (:action place
+  :parameters ( ?o - block ?p - pose)
+  :precondition (and (holding ?o))
+  :effect (and (at_pose ?o ?p) (gripper_open) (not_holding ?o) (tcp_near ?o) (not (holding ?o)) (not (not_at_pose ?o ?p))))
  (:action put
   :parameters ( ?o - block ?from - pose ?to - pose)
   :precondition (and (at_pose ?o ?from) (holding ?o))
