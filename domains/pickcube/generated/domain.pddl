@@ -20,7 +20,7 @@
   :effect (and (at_pose ?o ?p) (gripper_open) (not_holding ?o) (tcp_near ?o) (not (holding ?o)) (not (not_at_pose ?o ?p))))
  (:action put
   :parameters ( ?o - block ?from - pose ?to - pose)
-  :precondition (and (at_pose ?o ?from) (holding ?o))
+  :precondition (and (at_pose ?o ?from) (holding ?o) (not_at_pose ?o ?to))
   :effect (and (at_pose ?o ?to) (gripper_open) (not_at_pose ?o ?from) (not_holding ?o) (tcp_near ?o) (not (at_pose ?o ?from)) (not (holding ?o)) (not (not_at_pose ?o ?to))))
  (:action lift_to
   :parameters ( ?o - block ?from - pose ?to - pose)

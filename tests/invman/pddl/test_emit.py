@@ -65,3 +65,15 @@ def test_malformed_pddl_names_the_file():
         read_task(PDDL / "blocksworld-domain.pddl", PDDL / "malformed.pddl")
     with pytest.raises(PddlError, match="does not exist"):
         read_task(PDDL / "nope.pddl", PDDL / "malformed.pddl")
+
+
+@pytest.mark.parametrize("planner", ["bfs", "pyperplan", "up:fast-downward"])
+def test_every_planner_puts_pickcubes_held_cube_back_in_one_step(planner):
+    from invman.planners.registry import get_planner
+
+    directory = load_task("pickcube").directory / "generated"
+    engine = get_planner(planner)
+    if not engine.available():
+        pytest.skip(f"{planner} is not installed")
+    # put never targets the pose the cube is held at: a satisficing planner once "put" it there first
+    assert list(engine.solve(directory / "domain.pddl", directory / "problem.pddl").plan) == ["(put cube goal_ src)"]
