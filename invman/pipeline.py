@@ -163,19 +163,22 @@ def run_prefix(
         retries += 1
 
 
-def replan(config: TaskConfig, world: World, planner: str, extraction: Extraction, target: InverseTarget) -> int:
+def replan(
+    config: TaskConfig, world: World, planner: str, extraction: Extraction, target: InverseTarget
+) -> tuple[int, PlanResult]:
     """Close the loop symbolically: name the object's current place as a pose, plan I(o) again, execute.
 
-    Returns the simulator steps the second plan took. The residual step budget does not bind it.
+    Returns the simulator steps the second plan took (the residual step budget does not bind it) and
+    the planner's result: unsolved, nothing was executed.
     """
     scene = world.scene()
     obj, _ = restored_placement(target)
     here = ObjectState("here", "pose", scene.get(obj).position)
     state = SceneGraph(objects=(*scene.objects, here), robot=scene.robot, meta=scene.meta)
     primitives = Primitives(world)
-    plan_and_execute(config, extraction, target, state, planner, primitives)
+    plan, _, _ = plan_and_execute(config, extraction, target, state, planner, primitives)
     primitives.upright()
-    return primitives.arm.steps
+    return primitives.arm.steps, plan
 
 
 def prefix_summary(world: World, prefix: Prefix, target: InverseTarget) -> dict[str, Any]:

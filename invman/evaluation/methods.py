@@ -8,6 +8,7 @@ budget. Seeds at or above TRAIN_SEED_BASE are refused: training handoffs come fr
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -22,6 +23,7 @@ from invman.config import TaskConfig
 from invman.errors import ConfigError
 from invman.extraction import Extraction
 from invman.pipeline import forward_operator, replan, run_prefix, target_for
+from invman.planners.base import PlanStatus
 from invman.planners.registry import get_planner
 from invman.residual.base_controller import restoring_action
 from invman.residual.env import ResidualEnv, episode_from_here, observation_space_for
@@ -116,7 +118,9 @@ def _scripted(run: Evaluation, seed: int) -> Outcome:
 
 def _replan(run: Evaluation, seed: int) -> Outcome:
     env, _, _ = run.after_prefix(seed)
-    steps = replan(run.config, run.world, run.planner, run.extraction, run.target)
+    steps, plan = replan(run.config, run.world, run.planner, run.extraction, run.target)
+    if plan.status is not PlanStatus.SOLVED:  # the episode ends where the prefix left it: say so, once per seed
+        print(f"invman eval: replan from seed {seed}'s displaced state: {plan.planner} found no plan", file=sys.stderr)
     return env, env.status(), steps
 
 
