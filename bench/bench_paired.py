@@ -20,20 +20,19 @@ from invman.pipeline import forward_operator, target_for
 from invman.residual.base_controller import restoring_action
 from invman.residual.env import ResidualEnv, observation_space_for
 from invman.residual.handoffs import training_handoffs
-from invman.residual.policy import Act, acting, load_policy, rollout
+from invman.residual.policy import Act, acting, final_infos, load_policy
 from invman.residual.selection import VALIDATION_SEED
 from invman.sim.world import World
 
 
-def final_distances(env: ResidualEnv, act: Act, episodes: list[tuple[int, np.ndarray]]) -> dict[str, np.ndarray]:
-    """Final distance (mm), success and fence violation of ``act`` on each (handoff, offset) episode."""
-    rows = []
-    for handoff, offset in episodes:
-        obs, _ = env.reset(options={"handoff": handoff, "offset": offset})
-        info, _ = rollout(env, obs, act)
-        rows.append((info["distance_mm"], info["success"], info["fence_violations"] > 0))
-    distance, success, fence = (np.array(column) for column in zip(*rows, strict=True))
-    return {"distance": distance, "success": success, "fence": fence}
+def final_distances(env: ResidualEnv, act: Act, episodes: int) -> dict[str, np.ndarray]:
+    """Final distance (mm), success and fence violation of ``act`` on each validation episode."""
+    infos = final_infos(env, act, episodes, VALIDATION_SEED)
+    return {
+        "distance": np.array([i["distance_mm"] for i in infos]),
+        "success": np.array([i["success"] for i in infos]),
+        "fence": np.array([i["fence_violations"] > 0 for i in infos]),
+    }
 
 
 def line(name: str, result: dict[str, np.ndarray], base: np.ndarray | None) -> str:
@@ -60,19 +59,17 @@ def main() -> None:
         pool = training_handoffs(config, world, args.handoffs)
         target = target_for(config, forward_operator(config))
         env = ResidualEnv(config, world, pool, target)
-        rng = np.random.default_rng(VALIDATION_SEED)
         radius = config.residual.perturbation
-        episodes = [(int(rng.integers(len(pool))), rng.uniform(-radius, radius, 2)) for _ in range(args.episodes)]
         print(f"{args.task}: {args.episodes} validation episodes from {len(pool)} training handoffs, +-{radius} m")
         print(
             "| policy | mean (mm) | p95 (mm) | within 2 mm | success | fences | closer / farther | paired diff (mm) |"
         )
         print("|---|---|---|---|---|---|---|---|")
-        base = final_distances(env, restoring_action, episodes)
+        base = final_distances(env, restoring_action, args.episodes)
         print(line("base controller alone", base, None), flush=True)
         space = observation_space_for(config, target)
         for path in args.policies:
-            result = final_distances(env, acting(load_policy(path, space)), episodes)
+            result = final_distances(env, acting(load_policy(path, space)), args.episodes)
             print(line(str(path), result, base["distance"]), flush=True)
     finally:
         world.close()

@@ -65,7 +65,8 @@ def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
     return np.array([*np.clip((target - tcp) * GAIN, -1.0, 1.0), gripper], dtype=np.float32)
 
 
-Act = Callable[[dict[str, np.ndarray]], np.ndarray]
+Observation = dict[str, np.ndarray]
+Act = Callable[[Observation], np.ndarray]
 
 BASE_CONTROLLERS: dict[str, Act | None] = {"restore": restoring_action, "none": None}
 

@@ -7,7 +7,7 @@ restores the object and random residuals only undo that:
 - the policy acts from the first step (SAC's uniform warm-up actions are residuals of the full box);
 - for the first ``critic_warmup`` gradient steps only the critic trains (the entropy coefficient
   held): an actor step on an untrained critic moves the residual away from 0, and the base with it
-  (measured: a collapse to 15 % success after 2 500 steps with a reach of 0.3, results/NOTES.md).
+  (results/NOTES.md).
 - after the warm-up every step is SAC's (twin soft Q of the derived reward, HER-relabelled; alpha tuned
 toward SAC's target entropy) with one term added to the actor's loss: ``residual_penalty`` x the mean
 squared residual of the policy's mean action. Near the goal the reward (Eq. 4) changes by ~0.04 per
@@ -58,7 +58,7 @@ class ResidualSAC(SAC):
             log_std.weight.zero_()
             log_std.bias.fill_(float(np.log(std)))
 
-    def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> Any:  # noqa: D102
+    def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> Any:
         # the policy acts from the first step: learning_starts only delays the first gradient step
         return super()._sample_action(0, action_noise, n_envs)
 

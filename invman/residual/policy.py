@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -10,10 +9,8 @@ import gymnasium as gym
 import numpy as np
 
 from invman.errors import PolicyError
+from invman.residual.base_controller import BASE_CONTROLLERS, Act, Observation, composed
 from invman.residual.env import ResidualEnv
-
-Observation = dict[str, np.ndarray]
-Act = Callable[[Observation], np.ndarray]
 
 
 def _space_shapes(space: Any) -> Any:
@@ -45,8 +42,6 @@ def load_policy(path: str | Path, observation_space: gym.Space, action_shape: tu
         )
     if tuple(model.action_space.shape or ()) != tuple(action_shape):
         raise PolicyError(f"policy {path} acts in shape {model.action_space.shape}, the env takes {action_shape}")
-    from invman.residual.base_controller import BASE_CONTROLLERS
-
     base = getattr(model, "base", "none")
     if base not in BASE_CONTROLLERS:
         raise PolicyError(f"policy {path} was trained over base {base!r}; this invman has {sorted(BASE_CONTROLLERS)}")
@@ -59,8 +54,6 @@ def acting(model: Any) -> Act:
     The base and the residual's scale are the ones the policy was trained with (saved in the file); a
     policy saved without them acts on the whole action box by itself.
     """
-    from invman.residual.base_controller import composed
-
     base, scale = getattr(model, "base", "none"), float(getattr(model, "residual_scale", 1.0))
     return composed(base, scale, lambda obs: model.predict(obs, deterministic=True)[0])
 
@@ -78,20 +71,24 @@ def rollout(env: ResidualEnv, obs: Observation, act: Act, steps: int | None = No
     return info, taken
 
 
-def evaluate_policy_on(env: ResidualEnv, act: Act, episodes: int, seed: int) -> dict[str, float]:
-    """Deterministic episodes on fixed (handoff, offset) pairs drawn from ``seed``, at the full radius."""
+def final_infos(env: ResidualEnv, act: Act, episodes: int, seed: int) -> list[dict[str, Any]]:
+    """The last info of each deterministic episode on fixed (handoff, offset) pairs drawn from ``seed``,
+    at the full radius."""
     rng = np.random.default_rng(seed)
-    successes, distances, violations = [], [], []
     radius = env.settings.perturbation
+    infos = []
     for _ in range(episodes):
         options = {"handoff": int(rng.integers(len(env.handoffs))), "offset": rng.uniform(-radius, radius, 2)}
         obs, _ = env.reset(options=options)
-        info, _ = rollout(env, obs, act)
-        successes.append(info["success"])
-        distances.append(info["distance_mm"])
-        violations.append(info["fence_violations"] > 0)
+        infos.append(rollout(env, obs, act)[0])
+    return infos
+
+
+def evaluate_policy_on(env: ResidualEnv, act: Act, episodes: int, seed: int) -> dict[str, float]:
+    """Success rate, mean distance and fence-violation rate over ``final_infos``' episodes."""
+    infos = final_infos(env, act, episodes, seed)
     return {
-        "success": float(np.mean(successes)),
-        "distance_mm": float(np.mean(distances)),
-        "fence_violation_rate": float(np.mean(violations)),
+        "success": float(np.mean([i["success"] for i in infos])),
+        "distance_mm": float(np.mean([i["distance_mm"] for i in infos])),
+        "fence_violation_rate": float(np.mean([i["fence_violations"] > 0 for i in infos])),
     }

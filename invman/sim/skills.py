@@ -40,34 +40,14 @@ def skill(name: str) -> Callable[[Skill], Skill]:
     return register
 
 
-@skill("push")
-def _push(primitives: Any, obj: str, source: str, goal: str) -> Any:
-    return primitives.push(obj, source, goal)
+def _primitive(name: str) -> Skill:
+    """The skill that runs the Primitives method ``name`` on its scene objects."""
+    return lambda primitives, *objects: getattr(primitives, name)(*objects)
 
 
-@skill("pull")
-def _pull(primitives: Any, obj: str, source: str, goal: str) -> Any:
-    return primitives.pull(obj, source, goal)
-
-
-@skill("pick")
-def _pick(primitives: Any, obj: str, pose: str | None = None) -> Any:
-    return primitives.pick(obj, pose)
-
-
-@skill("place")
-def _place(primitives: Any, obj: str, pose: str) -> Any:
-    return primitives.place(obj, pose)
-
-
-@skill("put")
-def _put(primitives: Any, obj: str, source: str, goal: str) -> Any:
-    return primitives.put(obj, source, goal)
-
-
-@skill("lift_to")
-def _lift_to(primitives: Any, obj: str, source: str, goal: str) -> Any:
-    return primitives.lift_to(obj, source, goal)
+# invman's own skills are the Primitives methods of the same name
+for _name in ("push", "pull", "pick", "place", "put", "lift_to"):
+    SKILLS[_name] = _primitive(_name)
 
 
 def load_task_skills(config: TaskConfig) -> None:

@@ -75,5 +75,5 @@ def test_every_planner_puts_pickcubes_held_cube_back_in_one_step(planner):
     engine = get_planner(planner)
     if not engine.available():
         pytest.skip(f"{planner} is not installed")
-    # put never targets the pose the cube is held at: a satisficing planner once "put" it there first
+    # put never targets the pose the cube is held at, so no planner can open the fingers in the air
     assert list(engine.solve(directory / "domain.pddl", directory / "problem.pddl").plan) == ["(put cube goal_ src)"]
