@@ -10,6 +10,7 @@ import numpy as np
 from tqdm import tqdm
 
 from invman.config import load_task
+from invman.inverse import restored_placements
 from invman.options import parse_seeds
 from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
 from invman.sim.world import World
@@ -45,8 +46,9 @@ def main() -> None:
     print("active sets:")
     for active, count in splits.most_common():
         print(f"  {count:4d} x A = {list(active)}")
-    ok = all(r["active"] == ["at_pose(cube,src)"] for r in missed)
-    print(f"active = [at_pose(cube,src)] wherever the placement missed 1 cm: {ok} ({len(missed)} misses)")
+    placements = [f"at_pose({obj},{pose})" for obj, pose in restored_placements(target)]
+    ok = all(set(r["active"]) & set(placements) for r in missed)
+    print(f"an at_pose literal of {placements} active wherever a placement missed 1 cm: {ok} ({len(missed)} misses)")
 
 
 if __name__ == "__main__":

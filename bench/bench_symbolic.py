@@ -26,7 +26,7 @@ def per_episode(task: str, episodes: int) -> None:
     from invman.pipeline import forward_operator, inverse_planning_task, target_for
     from invman.planners.registry import get_planner
     from invman.sim.executor import execute_plan
-    from invman.sim.forward import run_skill
+    from invman.sim.forward import run_forward
     from invman.sim.primitives import Primitives
     from invman.sim.world import World
 
@@ -49,7 +49,7 @@ def per_episode(task: str, episodes: int) -> None:
             world.reset(seed)
             lap("physics: reset")
             primitives = Primitives(world)
-            run_skill(primitives, config, config.forward_skill)
+            run_forward(primitives, config)
             after = world.scene()
             lap("physics: forward skill")
             with tempfile.TemporaryDirectory() as tmp:

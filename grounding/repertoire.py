@@ -62,6 +62,30 @@ def on_margin(state: SceneArrays, args: tuple[str, ...], params: Mapping[str, fl
     return minimum(xy, z)
 
 
+def next_to_margin(state: SceneArrays, args: tuple[str, ...], params: Mapping[str, float]) -> Array:
+    """``a`` stands beside ``b``: centres within ``d_max`` in xy, at the same height within ``tau_z``."""
+    first, second = args
+    offset = state.position(first) - state.position(second)
+    return minimum(params["d_max"] - norm(offset[..., :2]), params["tau_z"] - (offset[..., 2] * offset[..., 2]) ** 0.5)
+
+
+def clear_margin(state: SceneArrays, args: tuple[str, ...], params: Mapping[str, float]) -> Array:
+    """Nothing rests on ``o``: the least any other object misses ``on(other, o)`` by (``on``'s margin with
+    this predicate's own ``tau_xy`` and ``tau_z``), negated; ``tau_xy`` with no other object.
+
+    The other objects are the entries with a height: a reference pose has none (its size is
+    ``(2r, 2r, 0)``).
+    """
+    (obj,) = args
+    others = [name for name in state.positions if name != obj and _max(state.sizes[name][..., 2]) > 0]
+    if not others:
+        return params["tau_xy"] + 0.0 * state.position(obj)[..., 0]
+    margin = -on_margin(state, (others[0], obj), params)
+    for other in others[1:]:
+        margin = minimum(margin, -on_margin(state, (other, obj), params))
+    return margin
+
+
 def _max(value: Any) -> float:
     return float(value.max()) if hasattr(value, "max") else float(value)
 
@@ -73,6 +97,8 @@ REPERTOIRE: dict[str, tuple[tuple[str, ...], MarginFn, tuple[str, ...]]] = {
     "tcp_near": (("block",), tcp_near_margin, ("delta",)),
     "holding": (("block",), holding_margin, ("radius", "w_lo", "w_hi")),
     "on": (("block", "block"), on_margin, ("tau_xy", "tau_z")),
+    "next_to": (("block", "block"), next_to_margin, ("d_max", "tau_z")),
+    "clear": (("block",), clear_margin, ("tau_xy", "tau_z")),
 }
 
 COMMON_PARAMS = ("temperature", "scale", "tolerance")

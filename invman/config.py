@@ -180,7 +180,7 @@ class TaskConfig:
     directory: Path
     env_id: str
     control_mode: str
-    forward_skill: str
+    forward_skills: tuple[str, ...]  # the forward execution: one skill, or a sequence run in order
     max_episode_steps: int
     objects: tuple[ObjectBinding, ...]
     poses: tuple[PoseSpec, ...]
@@ -191,6 +191,12 @@ class TaskConfig:
     primitives: PrimitiveSettings
     forward: Mapping[str, Mapping[str, float]]
     residual: ResidualSettings = field(default_factory=ResidualSettings)
+
+    @property
+    def forward_skill(self) -> str:
+        """The forward execution's name: its one skill, or the sequence's (``a_then_b``, the composed
+        operator's PDDL action)."""
+        return SEQUENCE_JOIN.join(self.forward_skills)
 
     @property
     def predicates(self) -> dict[str, SoftPredicate]:
@@ -208,6 +214,8 @@ class TaskConfig:
             raise ConfigError(f"task {self.name} has no skill {name!r}; skills are {sorted(self.skills)}")
         return self.skills[name]
 
+
+SEQUENCE_JOIN = "_then_"  # a sequence's name: its skills joined, in order
 
 TABLES = (
     "task",
@@ -444,6 +452,19 @@ def _handoff(raw: Mapping[str, Any], repertoire: Mapping[str, SoftPredicate], na
     )
 
 
+def _forward_skills(value: Any, skills: Mapping[str, Any]) -> tuple[str, ...]:
+    """``forward_skill``: one skill's name, or a list of them (a sequence, run and composed in order)."""
+    names = [value] if isinstance(value, str) else value
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) and n for n in names):
+        raise ConfigError(f"[task] forward_skill must be a skill name or a list of them, got {value!r}")
+    for name in names:
+        if name not in skills:
+            raise ConfigError(
+                f"[task] forward_skill names {name!r}, which has no [skills.{name}]; skills are {sorted(skills)}"
+            )
+    return tuple(names)
+
+
 def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
     task = _section(raw, "task")
     objects, poses = _objects(raw), _poses(raw)
@@ -454,17 +475,13 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
     residual = raw.get("residual", {})
     if not isinstance(residual, Mapping):
         raise ConfigError(f"[residual] must be a table, got {residual!r}")
-    forward_skill = str(task["forward_skill"])
-    if forward_skill not in skills:
-        raise ConfigError(
-            f"forward_skill {forward_skill!r} has no [skills.{forward_skill}]; skills are {sorted(skills)}"
-        )
+    forward_skills = _forward_skills(task["forward_skill"], skills)
     return TaskConfig(
         name=str(task["name"]),
         directory=directory,
         env_id=str(task["env_id"]),
         control_mode=str(task.get("control_mode", "pd_ee_delta_pos")),
-        forward_skill=forward_skill,
+        forward_skills=forward_skills,
         max_episode_steps=_check_number(
             "task", "max_episode_steps", task.get("max_episode_steps", 2000), int, (1.0, True)
         ),

@@ -46,6 +46,7 @@ class Extraction:
     binding: Mapping[str, str]
     theta: float
     demos: int
+    steps: tuple[Extraction, ...] = ()  # a sequence's: each step's own extraction (invman.composition)
 
     def to_dict(self) -> dict[str, object]:
         """The ``invman extract --json`` shape."""
@@ -60,6 +61,7 @@ class Extraction:
             "theta": self.theta,
             "demos": self.demos,
             "evidence": [e.to_dict() for e in self.evidence],
+            **({"steps": [step.to_dict() for step in self.steps]} if self.steps else {}),
         }
 
 

@@ -29,21 +29,33 @@ def inverse_target(
         if lit.atom.predicate not in predicates:
             raise OperatorError(f"literal {lit} uses unknown predicate; known are {sorted(predicates)}")
     terms = tuple(TargetLiteral(lit, predicates[lit.atom.predicate].scale) for lit in unique)
-    return InverseTarget(operator.name, terms)
+    restores = tuple(Literal(atom.substitute(mapping), True) for atom in sorted(operator.delete))
+    return InverseTarget(operator.name, terms, restores)
 
 
-def restored_placement(target: InverseTarget) -> tuple[str, str]:
-    """The (object, pose) of I(o)'s positive ``at_pose`` literal: what the residual restores, and where."""
-    placements = [
-        (t.literal.atom.args[0], t.literal.atom.args[1])
+def restored_placements(target: InverseTarget) -> list[tuple[str, str]]:
+    """The (object, pose) of every ``at_pose`` literal the inverse must re-establish, in I(o) order.
+
+    Those the forward skill deleted (the objects it moved); a target that records no deletions (one
+    built by hand) restores every positive ``at_pose`` literal. An ``at_pose`` literal the forward skill
+    left true (StackCube's base cube) is a fence, not a placement to restore.
+    """
+    candidates = [
+        t.literal
         for t in target.literals
         if t.literal.positive and t.literal.atom.predicate == "at_pose" and len(t.literal.atom.args) == 2
     ]
-    if not placements:
+    moved = [lit for lit in candidates if lit in target.restores] if target.restores else candidates
+    if not moved:
         raise OperatorError(
             f"I(o) of {target.operator} has no at_pose(object, pose) literal to restore; it is {target.strs()}"
         )
-    return placements[0]
+    return [(lit.atom.args[0], lit.atom.args[1]) for lit in moved]
+
+
+def restored_placement(target: InverseTarget) -> tuple[str, str]:
+    """The first of ``restored_placements``: where a single-object summary measures its distance."""
+    return restored_placements(target)[0]
 
 
 @dataclass(frozen=True)

@@ -18,16 +18,17 @@ from typing import Any
 import numpy as np
 
 from grounding import ObjectState, SceneGraph
+from invman.composition import compose
 from invman.config import TaskConfig
 from invman.demos import load_demos, save_demos
 from invman.extraction import Extraction, extract_operator
-from invman.inverse import Handoff, inverse_target, restored_placement, split_handoff
+from invman.inverse import Handoff, inverse_target, restored_placements, split_handoff
 from invman.pddl.emit import emit, inverse_task, load_bindings
 from invman.pddl.task import PlanningTask
 from invman.planners.base import PlanResult, PlanStatus
 from invman.planners.registry import get_planner
 from invman.sim.executor import ExecutedStep, execute_plan
-from invman.sim.forward import record_demos, run_skill
+from invman.sim.forward import record_demos, run_forward
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
 from invman.structs import InverseTarget
@@ -64,8 +65,13 @@ def forward_operator(config: TaskConfig, demos_file: str | Path | None = None) -
     if not path.is_file():
         save_demos(path, config.name, record_demos(config, DEMO_SEEDS[1], DEMO_SEEDS[0], progress=False))
     _, demos = load_demos(path)
-    order = [p.name for p in config.skill(config.forward_skill)]
-    return extract_operator(demos, config.predicates, config.forward_skill, config.extraction_theta, order)
+    steps = [
+        extract_operator(
+            demos, config.predicates, skill, config.extraction_theta, [p.name for p in config.skill(skill)]
+        )
+        for skill in config.forward_skills
+    ]
+    return steps[0] if len(steps) == 1 else compose(steps, config.forward_skill)
 
 
 def target_for(config: TaskConfig, extraction: Extraction) -> InverseTarget:
@@ -150,7 +156,7 @@ def run_prefix(
         if on_start:
             on_start(world)
         primitives = Primitives(world)
-        forward = run_skill(primitives, config, config.forward_skill)
+        forward = run_forward(primitives, config)
         after = world.scene()
         if on_forward:
             on_forward(world)
@@ -166,15 +172,16 @@ def run_prefix(
 def replan(
     config: TaskConfig, world: World, planner: str, extraction: Extraction, target: InverseTarget
 ) -> tuple[int, PlanResult]:
-    """Close the loop symbolically: name the object's current place as a pose, plan I(o) again, execute.
+    """Close the loop symbolically: name each restored object's current place as a pose, plan I(o) again, execute.
 
     Returns the simulator steps the second plan took (the residual step budget does not bind it) and
     the planner's result: unsolved, nothing was executed.
     """
     scene = world.scene()
-    obj, _ = restored_placement(target)
-    here = ObjectState("here", "pose", scene.get(obj).position)
-    state = SceneGraph(objects=(*scene.objects, here), robot=scene.robot, meta=scene.meta)
+    objects = [obj for obj, _ in restored_placements(target)]
+    names = ["here"] if len(objects) == 1 else [f"here_{obj}" for obj in objects]
+    here = tuple(ObjectState(name, "pose", scene.get(obj).position) for name, obj in zip(names, objects, strict=True))
+    state = SceneGraph(objects=(*scene.objects, *here), robot=scene.robot, meta=scene.meta)
     primitives = Primitives(world)
     plan, _, _ = plan_and_execute(config, extraction, target, state, planner, primitives)
     primitives.upright()
@@ -184,7 +191,7 @@ def replan(
 def prefix_summary(world: World, prefix: Prefix, target: InverseTarget) -> dict[str, Any]:
     """The ``invman run --json`` shape."""
     status = {str(s.literal): s.to_dict() for s in prefix.handoff.statuses}
-    distance = final_distance_mm(world, *restored_placement(target))
+    distance = max(final_distance_mm(world, obj, pose) for obj, pose in restored_placements(target))
     return {
         "seed": prefix.seed,
         "plan": list(prefix.plan.plan),

@@ -112,6 +112,8 @@ class InverseTarget:
 
     operator: str
     literals: tuple[TargetLiteral, ...]
+    # the literals the forward skill deleted (Del): what the inverse must re-establish, not merely keep
+    restores: tuple[Literal, ...] = ()
 
     def __post_init__(self) -> None:
         seen: dict[Atom, bool] = {}

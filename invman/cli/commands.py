@@ -72,16 +72,20 @@ def cmd_demos(args: argparse.Namespace) -> int:
     demos = record_demos(config, args.n, args.seed, skill=args.skill)
     path = save_demos(args.out, config.name, demos)
     ok = sum(bool(d.success) for d in demos)
-    print(f"wrote {len(demos)} demos of {demos[0].skill} to {path} ({ok} successful)")
+    skills = "+".join(dict.fromkeys(d.skill for d in demos))
+    print(f"wrote {len(demos)} demos of {skills} to {path} ({ok} successful)")
     return 0
 
 
 def _extraction(args: argparse.Namespace, demos_file: str | Path, skill: str | None, task_name: str | None) -> Any:
     from invman.demos import load_demos
     from invman.extraction import extract_operator
+    from invman.pipeline import forward_operator
 
     task, demos = load_demos(demos_file)
     config = _task(args, task_name or task)
+    if len(config.forward_skills) > 1 and skill in (None, config.forward_skill):
+        return config, demos, forward_operator(config, demos_file)  # each step's operator and their composition
     skill = skill or demos[0].skill
     order = [p.name for p in config.skill(skill)] if skill in config.skills else None
     return config, demos, extract_operator(demos, config.predicates, skill, config.extraction_theta, order)
@@ -89,11 +93,26 @@ def _extraction(args: argparse.Namespace, demos_file: str | Path, skill: str | N
 
 def cmd_extract(args: argparse.Namespace) -> int:
     _, _, extraction = _extraction(args, args.demos, args.skill, args.task)
-    rows = [
-        [e.to_dict()["atom"], f"{e.start_mean:.3f} ± {e.start_std:.3f}", f"{e.end_mean:.3f} ± {e.end_std:.3f}", e.role]
-        for e in extraction.evidence
-    ]
-    table = extraction.operator.strips_str() + "\n\n" + _aligned(rows, ["atom", "start score", "end score", "role"])
+
+    def evidence(step: Any) -> str:
+        rows = [
+            [
+                e.to_dict()["atom"],
+                f"{e.start_mean:.3f} ± {e.start_std:.3f}",
+                f"{e.end_mean:.3f} ± {e.end_std:.3f}",
+                e.role,
+            ]
+            for e in step.evidence
+        ]
+        return step.operator.strips_str() + "\n\n" + _aligned(rows, ["atom", "start score", "end score", "role"])
+
+    if extraction.steps:
+        parts = [f"step {i + 1}: {evidence(step)}" for i, step in enumerate(extraction.steps)]
+        table = "\n\n".join(
+            [*parts, "the sequence (STRIPS composition of the steps):\n" + extraction.operator.strips_str()]
+        )
+    else:
+        table = evidence(extraction)
     _print(extraction.to_dict(), args.json, table)
     return 0
 
@@ -107,7 +126,8 @@ def cmd_emit(args: argparse.Namespace) -> int:
     check_folder(args.out)
     demos_file = args.demos or recorded_demos_path(task_config)
     config, demos, extraction = _extraction(args, demos_file, task_config.forward_skill, args.task)
-    state = demos[0].end  # the post-forward state of the first demo
+    # the post-forward state of the first demo (of a sequence: its last step's)
+    state = next((d.end for d in demos if d.skill == config.forward_skills[-1]), demos[0].end)
     target = target_for(config, extraction)
     files = emit(
         inverse_planning_task(config, extraction, target, state),
@@ -157,10 +177,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def _refine(config: Any, world: Any, target: Any, model: Any, seed: int, radius: float) -> dict[str, Any]:
     """Perturb the handoff by the episode's offset, run the residual policy, report the end."""
     from invman.evaluation.methods import episode_offset
+    from invman.inverse import restored_placements
     from invman.residual.env import episode_from_here
     from invman.residual.policy import acting, rollout
 
-    offset = episode_offset(seed, radius)
+    offset = episode_offset(seed, radius, len(restored_placements(target)))
     env, obs, info = episode_from_here(config, world, target, offset)
     start_mm = info["distance_mm"]
     split = dict(zip(env.literal_names, env.active_mask.tolist(), strict=True))
@@ -168,7 +189,7 @@ def _refine(config: Any, world: Any, target: Any, model: Any, seed: int, radius:
     literals = dict(zip(env.literal_names, info["literals_hold"], strict=True))
     return {
         "residual_steps": steps,
-        "perturbation_mm": [round(float(v) * 1000, 2) for v in offset],
+        "perturbation_mm": [round(float(v) * 1000, 2) for v in env.offset.reshape(-1)],  # as applied
         "perturbed_distance_mm": round(start_mm, 3),
         "residual_fence": [k for k, active in split.items() if not active],
         "residual_active": [k for k, active in split.items() if active],

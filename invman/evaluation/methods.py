@@ -22,6 +22,7 @@ from invman.atomic import write_json
 from invman.config import TaskConfig
 from invman.errors import ConfigError
 from invman.extraction import Extraction
+from invman.inverse import restored_placements
 from invman.pipeline import forward_operator, replan, run_prefix, target_for
 from invman.planners.base import PlanStatus
 from invman.planners.registry import get_planner
@@ -29,7 +30,7 @@ from invman.residual.base_controller import restoring_action
 from invman.residual.env import ResidualEnv, episode_from_here, observation_space_for
 from invman.residual.handoffs import TRAIN_SEED_BASE
 from invman.residual.policy import Act, acting, load_policy, rollout
-from invman.sim.forward import run_skill
+from invman.sim.forward import run_forward
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
 from invman.structs import InverseTarget
@@ -61,7 +62,7 @@ class Evaluation:
 
     def offset(self, seed: int) -> np.ndarray:
         """The held-out perturbation of episode ``seed``."""
-        return episode_offset(seed, self.config.residual.perturbation)
+        return episode_offset(seed, self.config.residual.perturbation, len(restored_placements(self.target)))
 
     def after_prefix(self, seed: int) -> tuple[ResidualEnv, dict[str, np.ndarray], dict[str, Any]]:
         """Run the forward skill and the plan, settle the arm, perturb: the residual's starting point."""
@@ -74,7 +75,7 @@ class Evaluation:
         primitives = Primitives(self.world)
         if log is not None:
             primitives.arm.log = log
-        run_skill(primitives, self.config, self.config.forward_skill)
+        run_forward(primitives, self.config)
         return primitives
 
     def policy(self) -> Act:
@@ -179,9 +180,9 @@ def check_seeds(seeds: Sequence[int]) -> None:
         raise ConfigError(f"seed {highest} is a training seed (>= {TRAIN_SEED_BASE}); evaluate on seeds below it")
 
 
-def episode_offset(seed: int, radius: float) -> np.ndarray:
-    """The held-out perturbation of episode ``seed``."""
-    return np.random.default_rng(seed).uniform(-radius, radius, 2)
+def episode_offset(seed: int, radius: float, objects: int = 1) -> np.ndarray:
+    """The held-out perturbation of episode ``seed``: an xy offset for each of ``objects`` restored objects."""
+    return np.random.default_rng(seed).uniform(-radius, radius, 2 * objects).reshape(objects, 2)
 
 
 def run_episode(spec: Method, run: Evaluation, seed: int) -> EpisodeResult:

@@ -32,36 +32,45 @@ PLACED = 0.001
 NEAR = 0.006  # the TCP this close to the object's centre: the fingers are around it
 HOLD_WIDTH = 0.7  # normalised gripper width below which fingers around the object hold it
 LIFT = 0.05  # back off this far above the object once it is released
+# an open hand within this of a placed object's centre in xy is over it (fingers spread 8 cm apart)
+CLEAR = 0.05
 # in the last fifth of the budget (10 of 50 steps) let go and back off wherever the object is: the fences
 # (gripper_open) are judged when the budget ends, and under action noise a late release is what fails
 LET_GO = 0.2
 
 
 def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
-    """The base's action for one observation: grasp the object, carry it to the goal, let go, back off.
+    """The base's action for one observation: grasp an object, carry it to its goal, let go, back off.
 
     A function of the observation alone (no phase memory), so it acts the same whatever the residual
     did in the steps before. What the fingers do follows from where the hand is:
-    around the object and closed: carry it (or open, once it is at the goal); around it and open:
-    close; released near the goal: back off upwards; anywhere else: descend onto the object. Near the
-    end of the budget (``LET_GO``) it opens and backs off whatever the state.
+    around an object and closed: carry it (or open, once it is at its goal); around it and open:
+    close; every object released near its goal: back off upwards; anywhere else: descend onto the
+    first object not yet at its goal. With several objects, an open hand low over one already placed
+    first rises off it, so it does not sweep it along on the way to the next. Near the end of the
+    budget (``LET_GO``) it opens and backs off whatever the state.
     """
-    obj = ObservationLayout.object_position(obs)
-    goal = ObservationLayout.goal_position(obs)
+    objects = ObservationLayout.object_positions(obs)
+    goals = ObservationLayout.goal_positions(obs)
     relative = ObservationLayout.tool_relative(obs)
-    tcp = obj + relative
+    tcp = objects[0] + relative[0]
     width = ObservationLayout.gripper_width(obs)
-    off = float(np.linalg.norm((goal - obj)[:2]))
-    near = float(np.linalg.norm(relative)) < NEAR
+    off = np.linalg.norm((goals - objects)[:, :2], axis=1)
+    distance = np.linalg.norm(relative, axis=1)
+    near = distance < NEAR
     late = ObservationLayout.time_left(obs) < LET_GO
-    if near and width < HOLD_WIDTH:  # open in place first: rising while closed would lift and drop the object
-        target, gripper = (tcp, 1.0) if late or off < AT_GOAL else (tcp + (goal - obj), -1.0)
-    elif late or off < PLACED:
-        target, gripper = np.array([tcp[0], tcp[1], obj[2] + LIFT]), 1.0
-    elif near:
+    to_restore = off >= PLACED
+    over_placed = ~to_restore & (np.linalg.norm(relative[:, :2], axis=1) < CLEAR) & (relative[:, 2] < LIFT * 0.8)
+    if (near & (width < HOLD_WIDTH)).any():  # open in place first: rising while closed would lift and drop it
+        i = int(np.argmax(near))
+        target, gripper = (tcp, 1.0) if late or off[i] < AT_GOAL else (tcp + (goals[i] - objects[i]), -1.0)
+    elif late or not to_restore.any() or (len(objects) > 1 and over_placed.any()):
+        i = int(np.argmin(distance))
+        target, gripper = np.array([tcp[0], tcp[1], objects[i][2] + LIFT]), 1.0
+    elif (near & to_restore).any():
         target, gripper = tcp, -1.0
     else:
-        target, gripper = obj, 1.0
+        target, gripper = objects[int(np.argmax(to_restore))], 1.0
     return np.array([*np.clip((target - tcp) * GAIN, -1.0, 1.0), gripper], dtype=np.float32)
 
 

@@ -1,8 +1,8 @@
 """The residual env: each episode starts at a snapshotted valid handoff, perturbed, and ends after a fixed budget.
 
-The env is goal-conditioned on the pose the active literal restores (PushCube: ``src``), so SAC can
+The env is goal-conditioned on the poses its at_pose literals restore (PushCube: ``src``), so SAC can
 relabel episodes with goals they did reach (hindsight experience replay); the reward of a relabelled
-transition is the same Eq. 4 with the relabelled pose (``compute_reward``). The observation is laid
+transition is the same Eq. 4 with the relabelled poses (``compute_reward``). The observation is laid
 out by ``ObservationLayout``; the action is the 4-D pd_ee_delta_pos action in [-1, 1], unchanged;
 the reward is ``ResidualReward`` with F and A split at the perturbed handoff (Eq. 4).
 """
@@ -18,7 +18,7 @@ from grounding.maniskill import scene_arrays
 from grounding.predicates import SceneArrays, sigmoid
 from invman.config import TaskConfig
 from invman.errors import ConfigError
-from invman.inverse import InverseTarget, restored_placement
+from invman.inverse import InverseTarget, restored_placement, restored_placements
 from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_posture, snapshot
 from invman.residual.reward import ResidualReward
 from invman.sim.world import World
@@ -27,18 +27,24 @@ from invman.sim.world import World
 class ObservationLayout:
     """Where each number of the residual observation sits, and in which unit; shared with the base controller.
 
-    ``observation``  0-2  (x_tcp - x_obj) / TOOL_SCALE   the tool relative to the object
-                     3    gripper width / WIDTH_SCALE     the gripper_open literal's quantity
-                     4-5  object xy velocity / VELOCITY_SCALE
-                     6    share of the step budget left (1 at the start, 0 at the end): the fences are
-                          judged when the budget ends, so a policy must know when to let go (without it
-                          the return is not a function of the state; Pardo et al. 2018)
-                     7..  sigma_p tanh(m_p / c_p) of every literal of I(o) not mentioning the goal pose,
-                          in I(o) order (Eq. 3)
-    ``achieved_goal``     (x_obj - x_pose0) / GOAL_SCALE  what at_pose(obj, pose) compares ...
-    ``desired_goal``      (x_pose - x_pose0) / GOAL_SCALE ... with this (x_pose0: the goal pose at the
-                          episode's start, so the numbers stay small)
-    The paper used 12 numbers; the at_pose literal enters here as its two positions.
+    With k restored objects (the ``at_pose`` literals of I(o) the forward skill deleted; k = 1 on
+    PushCube, PullCube, PickCube and StackCube):
+
+    ``observation``  0 .. 3k-1      (x_tcp - x_obj_i) / TOOL_SCALE   the tool relative to each object
+                     3k             gripper width / WIDTH_SCALE      the gripper_open literal's quantity
+                     3k+1 .. 5k     each object's xy velocity / VELOCITY_SCALE
+                     5k+1           share of the step budget left (1 at the start, 0 at the end): the
+                                    fences are judged when the budget ends, so a policy must know when
+                                    to let go (without it the return is not a function of the state;
+                                    Pardo et al. 2018)
+                     5k+2 ..        sigma_p tanh(m_p / c_p) of every literal of I(o) that is not
+                                    recomputed from the goals, in I(o) order (Eq. 3)
+    ``achieved_goal``  (x_obj_i - x_pose0_i) / GOAL_SCALE, object after object: what the at_pose
+                       literals compare ...
+    ``desired_goal``   (x_pose_i - x_pose0_i) / GOAL_SCALE ... with this (x_pose0_i: pose i at the
+                       episode's start, so the numbers stay small)
+    The paper used 12 numbers; each at_pose literal enters here as its two positions. A reader of an
+    observation finds k from the goal's length.
     """
 
     # units fine enough for millimetre placement: a 2 mm error is 0.2 of a goal unit
@@ -46,22 +52,34 @@ class ObservationLayout:
     TOOL_SCALE = 0.02
     WIDTH_SCALE = 0.08
     VELOCITY_SCALE = 0.1
-    TOOL = slice(0, 3)
-    WIDTH = 3
-    TIME_LEFT = 6
-    LITERALS = 7
 
-    def __init__(self, literal_count: int) -> None:
+    def __init__(self, literal_count: int, objects: int = 1) -> None:
         self.literal_count = literal_count
+        self.objects = objects
 
     @property
     def size(self) -> int:
         """Length of the ``observation`` vector."""
-        return self.LITERALS + self.literal_count
+        return self.literals_at(self.objects) + self.literal_count
+
+    @staticmethod
+    def width_at(objects: int) -> int:
+        """Index of the gripper width."""
+        return 3 * objects
+
+    @staticmethod
+    def time_left_at(objects: int) -> int:
+        """Index of the share of the budget left."""
+        return 5 * objects + 1
+
+    @staticmethod
+    def literals_at(objects: int) -> int:
+        """Index of the first literal term."""
+        return 5 * objects + 2
 
     def space(self) -> gym.spaces.Dict:
         """The gymnasium observation space."""
-        goal = gym.spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float32)
+        goal = gym.spaces.Box(-np.inf, np.inf, shape=(3 * self.objects,), dtype=np.float32)
         return gym.spaces.Dict(
             {
                 "observation": gym.spaces.Box(-np.inf, np.inf, shape=(self.size,), dtype=np.float32),
@@ -77,48 +95,54 @@ class ObservationLayout:
         velocity_xy: np.ndarray,
         time_left: float,
         literal_terms: np.ndarray,
-        obj: np.ndarray,
-        goal: np.ndarray,
+        objects: np.ndarray,
+        goals: np.ndarray,
         frame: np.ndarray,
     ) -> dict[str, np.ndarray]:
-        """Lay the quantities out as the observation dict (positions in metres, world frame)."""
+        """Lay the quantities out as the observation dict (positions (k, 3) in metres, world frame)."""
         parts: list[Any] = [
-            tool_relative / self.TOOL_SCALE,
+            np.reshape(tool_relative, -1) / self.TOOL_SCALE,
             [gripper_width / self.WIDTH_SCALE],
-            velocity_xy / self.VELOCITY_SCALE,
+            np.reshape(velocity_xy, -1) / self.VELOCITY_SCALE,
             [time_left],
             literal_terms,
         ]
         return {
             "observation": np.concatenate(parts).astype(np.float32),
-            "achieved_goal": ((obj - frame) / self.GOAL_SCALE).astype(np.float32),
-            "desired_goal": ((goal - frame) / self.GOAL_SCALE).astype(np.float32),
+            "achieved_goal": (np.reshape(objects - frame, -1) / self.GOAL_SCALE).astype(np.float32),
+            "desired_goal": (np.reshape(goals - frame, -1) / self.GOAL_SCALE).astype(np.float32),
         }
 
-    @classmethod
-    def object_position(cls, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """The object's position in the episode frame, metres."""
-        return obs["achieved_goal"].astype(np.float64) * cls.GOAL_SCALE
+    @staticmethod
+    def object_count(obs: dict[str, np.ndarray]) -> int:
+        """k, the number of restored objects an observation describes."""
+        return int(np.shape(obs["achieved_goal"])[-1]) // 3
 
     @classmethod
-    def goal_position(cls, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """The goal pose's position in the episode frame, metres."""
-        return obs["desired_goal"].astype(np.float64) * cls.GOAL_SCALE
+    def object_positions(cls, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """Each object's position in the episode frame, metres, (k, 3)."""
+        return obs["achieved_goal"].astype(np.float64).reshape(-1, 3) * cls.GOAL_SCALE
+
+    @classmethod
+    def goal_positions(cls, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """Each goal pose's position in the episode frame, metres, (k, 3)."""
+        return obs["desired_goal"].astype(np.float64).reshape(-1, 3) * cls.GOAL_SCALE
 
     @classmethod
     def tool_relative(cls, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """TCP minus object, metres."""
-        return obs["observation"][cls.TOOL].astype(np.float64) * cls.TOOL_SCALE
+        """TCP minus each object, metres, (k, 3)."""
+        k = cls.object_count(obs)
+        return obs["observation"][: 3 * k].astype(np.float64).reshape(k, 3) * cls.TOOL_SCALE
 
     @classmethod
     def gripper_width(cls, obs: dict[str, np.ndarray]) -> float:
         """The normalised gripper width (1: fully open)."""
-        return float(obs["observation"][cls.WIDTH])
+        return float(obs["observation"][cls.width_at(cls.object_count(obs))])
 
     @classmethod
     def time_left(cls, obs: dict[str, np.ndarray]) -> float:
         """The share of the step budget left."""
-        return float(obs["observation"][cls.TIME_LEFT])
+        return float(obs["observation"][cls.time_left_at(cls.object_count(obs))])
 
 
 class ResidualEnv(gym.Env):
@@ -144,16 +168,23 @@ class ResidualEnv(gym.Env):
             world.reset(0)  # gym's order check wants one reset before snapshots are restored
         self.handoffs = handoffs
         self.target = target
-        # the object the residual restores and the pose it restores it to: I(o)'s at_pose literal
-        obj, source_pose = restored_placement(target)
-        self.obj = obj
+        # the objects the residual restores and the poses it restores them to: I(o)'s at_pose literals
+        # the forward skill deleted; each is perturbed at the start of an episode
+        placements = restored_placements(target)
+        self.objects = [obj for obj, _ in placements]
+        self.poses = [pose for _, pose in placements]
         actors = {o.name: o.actor for o in config.objects}
-        if obj not in actors:
+        unknown = [obj for obj in self.objects if obj not in actors]
+        if unknown:
             raise ConfigError(
-                f"the residual restores object {obj!r}, which task {config.name} lacks; objects are {sorted(actors)}"
+                f"the residual restores object {unknown[0]!r}, which task {config.name} lacks; objects are {sorted(actors)}"
             )
-        self.obj_actor = actors[obj]
-        self.source_pose = source_pose
+        pose_radii = {p.name: p.radius for p in config.poses}
+        unknown = [pose for pose in self.poses if pose not in pose_radii]
+        if unknown:
+            raise ConfigError(f"unknown pose {unknown[0]!r}; poses are {sorted(pose_radii)}")
+        self._actors = [actors[obj] for obj in self.objects]
+        self._footprints = {o.name: float(np.hypot(*o.size[:2])) / 2 for o in config.objects}
         self.radius = self.settings.perturbation if radius is None else radius
         self.reward_name = reward
         predicates = config.predicates
@@ -162,26 +193,27 @@ class ResidualEnv(gym.Env):
         self._signs = np.array([t.literal.sign for t in target.literals], dtype=np.float64)
         self._scales = np.array([t.scale for t in target.literals], dtype=np.float64)
         self._temperatures = np.array([p.temperature for p, _ in self._terms], dtype=np.float64)
-        # the literals that mention the goal pose are recomputed when a goal is relabelled
-        self._goal_terms = np.array([source_pose in args for _, args in self._terms], dtype=bool)
+        # the literals over restored objects and goal poses only, one of the poses among them, are
+        # recomputed from the goals when a goal is relabelled; the others keep their stored margins
+        restored = set(self.objects) | set(self.poses)
+        self._goal_terms = np.array(
+            [bool(set(args) & set(self.poses)) and set(args) <= restored for _, args in self._terms], dtype=bool
+        )
         self._goal_predicates = [t for t, goal in zip(self._terms, self._goal_terms, strict=True) if goal]
         if not self._goal_terms.any():
-            raise ConfigError(f"no literal of I(o) mentions the pose {source_pose!r}; nothing to restore")
-        radius = next((p.radius for p in config.poses if p.name == source_pose), None)
-        if radius is None:
-            raise ConfigError(f"unknown pose {source_pose!r}; poses are {[p.name for p in config.poses]}")
-        self._pose_size = np.array([2 * radius, 2 * radius, 0.0])
-        self._pose_radii = {p.name: p.radius for p in config.poses}
+            raise ConfigError(f"no literal of I(o) mentions the poses {self.poses}; nothing to restore")
+        self._pose_sizes = np.array([[2 * pose_radii[p], 2 * pose_radii[p], 0.0] for p in self.poses])
+        self._pose_radii = pose_radii
         ResidualReward(reward, self._signs, self._scales, np.zeros(len(self._signs), bool))  # validate the name
-        self.layout = ObservationLayout(int((~self._goal_terms).sum()))
+        self.layout = ObservationLayout(int((~self._goal_terms).sum()), len(self.objects))
         self.observation_space = self.layout.space()
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self.active_mask = np.zeros(len(self._signs), dtype=bool)
-        self._start = np.zeros(3)
-        self._frame = np.zeros(3)  # goals are relative to where the goal pose was at the episode's start
+        self._start = np.zeros((len(self.objects), 3))
+        self._frame = np.zeros((len(self.objects), 3))  # goals are relative to where their poses were at the start
         self._steps = 0
         self._rng = np.random.default_rng()
-        self.offset = np.zeros(2)
+        self.offset = np.zeros((len(self.objects), 2))
         self.handoff_index = 0
 
     # -- state reading -------------------------------------------------------------------------
@@ -193,47 +225,50 @@ class ResidualEnv(gym.Env):
         arrays = arrays or self._arrays()
         return np.array([float(p.margin(arrays, args)) for p, args in self._terms])
 
+    def _positions(self, arrays: SceneArrays, names: list[str]) -> np.ndarray:
+        return np.stack([np.asarray(arrays.positions[name], dtype=np.float64) for name in names])
+
     def _observe(self, margins: np.ndarray, arrays: SceneArrays) -> dict[str, np.ndarray]:
-        obj = arrays.positions[self.obj]
-        velocity = getattr(self.world.unwrapped, self.obj_actor).linear_velocity[0].numpy()
+        objects = self._positions(arrays, self.objects)
+        velocity = np.stack([getattr(self.world.unwrapped, a).linear_velocity[0].numpy()[:2] for a in self._actors])
         fixed = ~self._goal_terms
         return self.layout.pack(
-            tool_relative=arrays.tcp_position - obj,
+            tool_relative=arrays.tcp_position - objects,
             gripper_width=float(arrays.gripper_width),
-            velocity_xy=velocity[:2],
+            velocity_xy=velocity,
             time_left=1.0 - self._steps / self.settings.episode_steps,
             literal_terms=np.tanh(self._signs[fixed] * margins[fixed] / self._scales[fixed]),
-            obj=obj,
-            goal=arrays.positions[self.source_pose],
+            objects=objects,
+            goals=self._positions(arrays, self.poses),
             frame=self._frame,
         )
 
-    def _goal_margins(self, obj: np.ndarray, pose: np.ndarray) -> np.ndarray:
-        """Margins (batch, n_goal) of the goal-pose literals for object and pose positions (batch, 3)."""
-        batch = obj.shape[0]
-        arrays = SceneArrays(
-            {self.obj: obj, self.source_pose: pose},
-            {self.obj: np.zeros((batch, 3)), self.source_pose: np.broadcast_to(self._pose_size, (batch, 3))},
-            np.zeros((batch, 3)),
-            np.zeros(batch),
-        )
+    def _goal_margins(self, objects: np.ndarray, poses: np.ndarray) -> np.ndarray:
+        """Margins (batch, n_goal) of the goal literals for object and pose positions (batch, k, 3)."""
+        batch = objects.shape[0]
+        positions = {name: objects[:, i] for i, name in enumerate(self.objects)}
+        sizes = {name: np.zeros((batch, 3)) for name in self.objects}
+        for i, name in enumerate(self.poses):
+            positions[name] = poses[:, i]
+            sizes[name] = np.broadcast_to(self._pose_sizes[i], (batch, 3))
+        arrays = SceneArrays(positions, sizes, np.zeros((batch, 3)), np.zeros(batch))
         margins = [np.asarray(p.margin(arrays, args), dtype=np.float64) for p, args in self._goal_predicates]
         return np.stack(margins, axis=-1)
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
         """Eq. 4 for (possibly relabelled) goals: one transition, or a batch with a list of infos.
 
-        The goal-pose literals get their margins from the goals and are active when they did not
-        hold at the episode's start (``info["start"]``); the other literals keep the stored ones.
+        The goal literals get their margins from the goals and are active when they did not hold at
+        the episode's start (``info["start"]``); the other literals keep the stored ones.
         """
         single = np.ndim(achieved_goal) == 1
         infos = [info] if isinstance(info, dict) else list(info)
-        scale = ObservationLayout.GOAL_SCALE
-        achieved = np.atleast_2d(np.asarray(achieved_goal, dtype=np.float64)) * scale
-        desired = np.atleast_2d(np.asarray(desired_goal, dtype=np.float64)) * scale
+        k, scale = len(self.objects), ObservationLayout.GOAL_SCALE
+        achieved = np.atleast_2d(np.asarray(achieved_goal, dtype=np.float64)).reshape(-1, k, 3) * scale
+        desired = np.atleast_2d(np.asarray(desired_goal, dtype=np.float64)).reshape(-1, k, 3) * scale
         margins = np.stack([np.asarray(i["margins"], dtype=np.float64) for i in infos])
         active = np.stack([np.asarray(i["active"], dtype=bool) for i in infos])
-        start = np.stack([np.asarray(i["start"], dtype=np.float64) for i in infos])
+        start = np.stack([np.asarray(i["start"], dtype=np.float64).reshape(k, 3) for i in infos])
         goal = self._goal_terms
         margins[:, goal] = self._goal_margins(achieved, desired)
         at_start = self._signs[goal] * self._goal_margins(start, desired) / self._temperatures[goal]
@@ -251,21 +286,40 @@ class ResidualEnv(gym.Env):
         options = options or {}
         self.handoff_index = int(options.get("handoff", self._rng.integers(len(self.handoffs))))
         offset = options.get("offset")
-        self.offset = (
-            np.asarray(offset, dtype=np.float64)
-            if offset is not None
-            else self._rng.uniform(-self.radius, self.radius, 2)
-        )
+        k = len(self.objects)
+        offset = offset if offset is not None else self._rng.uniform(-self.radius, self.radius, 2 * k)
         restore(self.world, self.handoffs[self.handoff_index], self.config.control_mode)
-        perturb(self.world, self.obj_actor, self.offset)
+        self.offset = self._perturb(np.asarray(offset, dtype=np.float64).reshape(k, 2))
         # F and A are split at the perturbed handoff
         arrays = self._arrays()
         margins = self.margins(arrays)
         self.active_mask = sigmoid(self._signs * margins / self._temperatures) < self.config.handoff.theta
-        self._frame = np.asarray(self.world.pose_positions[self.source_pose], dtype=np.float64)
-        self._start = arrays.positions[self.obj] - self._frame
+        self._frame = np.stack([np.asarray(self.world.pose_positions[p], dtype=np.float64) for p in self.poses])
+        self._start = self._positions(arrays, self.objects) - self._frame
         self._steps = 0
         return self._observe(margins, arrays), self._info(margins, arrays)
+
+    def _perturb(self, offsets: np.ndarray) -> np.ndarray:
+        """Displace each restored object by its offset; an offset that would set it into another object
+        is halved until the two stand apart (their footprints' circles), so no perturbation starts
+        in contact. Returns the offsets applied."""
+        applied = []
+        for i, (obj, actor) in enumerate(zip(self.objects, self._actors, strict=True)):
+            here = self.world.position(obj)[:2]
+            others = [
+                (self.world.position(o.name)[:2], self._footprints[o.name])
+                for o in self.config.objects
+                if o.name != obj
+            ]
+            offset = offsets[i].copy()
+            for _ in range(8):
+                moved = here + offset
+                if all(np.linalg.norm(moved - at) > self._footprints[obj] + r + CLEARANCE for at, r in others):
+                    break
+                offset = offset / 2
+            perturb(self.world, actor, offset)
+            applied.append(offset)
+        return np.stack(applied)
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
         self.world.env.step(np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0))
@@ -285,25 +339,33 @@ class ResidualEnv(gym.Env):
     def _info(self, margins: np.ndarray, arrays: SceneArrays) -> dict[str, Any]:
         holds = self._signs * margins > 0
         fence = ~self.active_mask
-        obj = arrays.positions[self.obj]
-        src = arrays.positions[self.source_pose]
+        offsets = self._positions(arrays, self.objects) - self._positions(arrays, self.poses)
         return {
             "success": bool(holds.all()),
-            "distance_mm": float(np.linalg.norm((obj - src)[:2]) * 1000.0),
+            # the farthest restored object from its pose, in xy (the one object of single-object tasks)
+            "distance_mm": float(np.linalg.norm(offsets[:, :2], axis=1).max() * 1000.0),
             "fence_violations": int((fence & ~holds).sum()),
             "literals_hold": holds.tolist(),
             # what compute_reward needs to recompute this transition's reward for another goal
             "margins": margins.astype(np.float32),
             "active": self.active_mask.copy(),
-            "start": self._start.astype(np.float32),
+            "start": self._start.reshape(-1).astype(np.float32),
         }
+
+
+# gap kept between a perturbed object's footprint circle and any other object's
+CLEARANCE = 0.001
 
 
 def observation_space_for(config: TaskConfig, target: InverseTarget) -> gym.spaces.Dict:
     """The observation space a residual env of ``target`` has, without a simulator (to check policies early)."""
-    _, source_pose = restored_placement(target)
-    fixed = sum(source_pose not in t.literal.atom.args for t in target.literals)
-    return ObservationLayout(fixed).space()
+    placements = restored_placements(target)
+    restored = {name for placement in placements for name in placement}
+    poses = {pose for _, pose in placements}
+    recomputed = sum(
+        bool(set(t.literal.atom.args) & poses) and set(t.literal.atom.args) <= restored for t in target.literals
+    )
+    return ObservationLayout(len(target.literals) - recomputed, len(placements)).space()
 
 
 def episode_from_here(

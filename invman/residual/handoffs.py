@@ -19,7 +19,7 @@ from invman.config import TaskConfig
 from invman.errors import ConfigError
 from invman.inverse import restored_placement
 from invman.pipeline import forward_operator, run_prefix, target_for
-from invman.sim.forward import run_skill
+from invman.sim.forward import run_forward
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
 
@@ -142,7 +142,7 @@ def post_forward_states(
         for seed in tqdm(_training_seeds(config), desc="post-forward", disable=not progress):
             world.reset(seed)
             primitives = Primitives(world)
-            run_skill(primitives, config, config.forward_skill)
+            run_forward(primitives, config)
             primitives.upright()
             snaps.append(snapshot(world))
         return snaps

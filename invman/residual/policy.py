@@ -78,7 +78,10 @@ def final_infos(env: ResidualEnv, act: Act, episodes: int, seed: int) -> list[di
     radius = env.settings.perturbation
     infos = []
     for _ in range(episodes):
-        options = {"handoff": int(rng.integers(len(env.handoffs))), "offset": rng.uniform(-radius, radius, 2)}
+        options = {
+            "handoff": int(rng.integers(len(env.handoffs))),
+            "offset": rng.uniform(-radius, radius, 2 * len(env.objects)),
+        }
         obs, _ = env.reset(options=options)
         infos.append(rollout(env, obs, act)[0])
     return infos

@@ -63,6 +63,11 @@ class Arm:
     def _orientation(self) -> np.ndarray:
         return np.asarray(self.agent.tcp.pose.q.detach().cpu().numpy()).reshape(-1, 4)[0].astype(np.float64)
 
+    def wrist_yaw(self) -> float:
+        """The wrist's turn about world z now, relative to the upright grasp at yaw 0 (rad)."""
+        relative = _rotation(self._orientation()) * _rotation(_DOWN).inv()
+        return float(relative.as_euler("zyx")[0])
+
     def pitch_for(self, x: float) -> float:
         """Forward wrist pitch (rad) that lets the TCP reach world x."""
         s = self.settings

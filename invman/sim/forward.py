@@ -18,28 +18,54 @@ def run_skill(primitives: Primitives, config: TaskConfig, skill: str) -> Primiti
     return run_named(skill, primitives, args)  # type: ignore[no-any-return]
 
 
+def run_forward(primitives: Primitives, config: TaskConfig) -> PrimitiveResult:
+    """Run the task's forward execution: its skill, or each skill of its sequence in order (stopping at
+    the first that fails)."""
+    results = []
+    for skill in config.forward_skills:
+        results.append(run_skill(primitives, config, skill))
+        if not results[-1].success:
+            break
+    if len(results) == 1 and len(config.forward_skills) == 1:
+        return results[0]
+    last = results[-1]
+    reason = last.reason if last.success else f"{last.name} failed: {last.reason}"
+    args = tuple(a for r in results for a in r.args)
+    ok = last.success and len(results) == len(config.forward_skills)
+    return PrimitiveResult(config.forward_skill, args, ok, sum(r.steps for r in results), reason)
+
+
 def record_demos(config: TaskConfig, n: int, seed: int, skill: str | None = None, progress: bool = True) -> list[Demo]:
-    """Run the forward skill from ``n`` resets (seeds seed .. seed+n-1) and record each demo."""
+    """Run the forward execution (or ``skill`` alone) from ``n`` resets (seeds seed .. seed+n-1) and
+    record each skill's demo: a sequence gives one demo per step and seed, each starting where the
+    step before ended."""
     if n < 1:
         raise ConfigError(f"-n must be >= 1, got {n}")
-    skill = skill or config.forward_skill
-    parameters = config.skill(skill)
+    skills = (skill,) if skill else config.forward_skills
+    for name in skills:
+        config.skill(name)
     world = World(config)
     demos = []
     try:
-        for episode_seed in tqdm(range(seed, seed + n), desc=f"demos {skill}", disable=not progress):
+        for episode_seed in tqdm(range(seed, seed + n), desc=f"demos {'+'.join(skills)}", disable=not progress):
             start = world.reset(episode_seed)
-            result = run_skill(Primitives(world), config, skill)
-            demos.append(
-                Demo(
-                    skill=skill,
-                    binding={p.name: p.bound_to for p in parameters},
-                    start=start,
-                    end=world.scene(),
-                    seed=episode_seed,
-                    success=result.success and world.success(),
+            primitives = Primitives(world)
+            for index, name in enumerate(skills):
+                result = run_skill(primitives, config, name)
+                end = world.scene()
+                last = index == len(skills) - 1
+                demos.append(
+                    Demo(
+                        skill=name,
+                        binding={p.name: p.bound_to for p in config.skill(name)},
+                        start=start,
+                        end=end,
+                        seed=episode_seed,
+                        # the env's own success flag judges the whole execution, so only its last step
+                        success=result.success and (world.success() if last else True),
+                    )
                 )
-            )
+                start = end
     finally:
         world.close()
     return demos

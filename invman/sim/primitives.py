@@ -61,14 +61,16 @@ class Primitives:
     def _size(self, obj: str) -> np.ndarray:
         return np.asarray(self.world.scene().get(obj).size)
 
-    def pick(self, obj: str, pose: str | None = None) -> PrimitiveResult:
+    def pick(self, obj: str, pose: str | None = None, toward: tuple[np.ndarray, ...] = ()) -> PrimitiveResult:
         """Grasp ``obj`` where it lies (``pose`` names the symbolic source; the live position is used),
         the fingers turned to the object's faces (its yaw folded into +-45 degrees: a box's faces repeat
-        every quarter turn) when it is turned by more than SQUARES_UP."""
+        every quarter turn) when it is turned by more than SQUARES_UP. With other objects within
+        CROWDED (or points ``toward`` which it will be set down), of the two pairs of faces it takes the
+        one whose fingers point away from them: open fingers span 8 cm and would land on a neighbour."""
         start = self.arm.steps
         s = self.world.config.primitives
         args = (obj,) if pose is None else (obj, pose)
-        self.arm.yaw = _face_yaw(self.world.yaw(obj))
+        self.arm.yaw = self._grasp_yaw(obj, toward)
         target = self.world.position(obj)
         above = target + [0.0, 0.0, s.approach_height]
         self.arm.move_to(above, gripper=OPEN, pitch=self.arm.pitch_for(float(target[0])), tolerance=0.01)
@@ -83,11 +85,45 @@ class Primitives:
         reason = "holding" if ok else f"not holding after grasp ({motion.reason})"
         return self._result("pick", args, start, ok, reason)
 
+    def _grasp_yaw(self, obj: str, toward: tuple[np.ndarray, ...]) -> float:
+        """The wrist's yaw for grasping ``obj``: its faces' (``_face_yaw``), or the other pair of faces where
+        that turns the fingers further from every neighbour's direction (they close along world y at
+        yaw 0: their axis is at yaw - 90 degrees)."""
+        face = _face_yaw(self.world.yaw(obj))
+        here = self.world.position(obj)[:2]
+        points = [*(np.asarray(p)[:2] for p in toward)]
+        points += [self.world.position(o.name)[:2] for o in self.world.config.objects if o.name != obj]
+        directions = [p - here for p in points if 0.005 < float(np.linalg.norm(p - here)) < CROWDED]
+        if not directions:
+            return face
+        other = face - np.pi / 2 if face >= 0 else face + np.pi / 2
+
+        def aligned(yaw: float) -> float:
+            return max(abs(float(np.sin(yaw - np.arctan2(d[1], d[0])))) for d in directions)
+
+        chosen = other if aligned(other) < aligned(face) - 1e-6 else face
+        # the same grasp half a turn round: the one nearer the wrist's yaw now (the wrist turns slowly,
+        # and a motion that has not turned it in time stalls)
+        now = self.arm.wrist_yaw()
+        return min((chosen, chosen + np.pi, chosen - np.pi), key=lambda yaw: abs(_wrapped(yaw - now)))
+
+    def _square_to(self, line: np.ndarray) -> None:
+        """Turn the wrist (and the held box with it) so the fingers close across ``line`` (xy): the box then
+        faces along it, and no finger points at what stands on it."""
+        yaw = float(np.arctan2(line[1], line[0]))  # fingers at yaw - 90 degrees: across the line
+        now = self.arm.wrist_yaw()
+        self.arm.yaw = min((yaw, yaw + np.pi, yaw - np.pi), key=lambda y: abs(_wrapped(y - now)))
+
     def place(self, obj: str, pose: str) -> PrimitiveResult:
         """Carry the held ``obj`` over ``pose``, lower it, open the fingers, retreat upright."""
         start = self.arm.steps
+        self._release_at(obj, self.world.position(pose))
+        ok = self.holds(f"at_pose({obj},{pose})") and self.holds("gripper_open()")
+        return self._result("place", (obj, pose), start, ok, "placed" if ok else "object not at pose after release")
+
+    def _release_at(self, obj: str, goal: np.ndarray) -> None:
+        """Carry the held ``obj`` until its centre is over ``goal``, lower it there, open, retreat upright."""
         s = self.world.config.primitives
-        goal = self.world.position(pose)
         offset = self._grasp_offset if self._grasp_offset is not None else np.zeros(3)
         carry = goal + offset + [0.0, 0.0, s.lift_height]
         pitch = self._grasp_pitch
@@ -101,8 +137,81 @@ class Primitives:
         retreat = self.arm.tcp() + [0.0, 0.0, s.approach_height]
         self.arm.move_to(retreat, gripper=OPEN, pitch=0.0, tolerance=0.01, speed=s.speed * 0.6)
         self._grasp_offset = None
-        ok = self.holds(f"at_pose({obj},{pose})") and self.holds("gripper_open()")
-        return self._result("place", (obj, pose), start, ok, "placed" if ok else "object not at pose after release")
+
+    def stack(self, obj: str, source: str, base: str, base_pose: str) -> PrimitiveResult:
+        """Pick ``obj`` at ``source`` and set it on top of ``base`` (which stands at ``base_pose``), centred."""
+        start = self.arm.steps
+        args = (obj, source, base, base_pose)
+        picked = self.pick(obj, source)
+        if not picked.success:
+            return self._result("stack", args, start, False, picked.reason)
+        height = (self._size(obj)[2] + self._size(base)[2]) / 2
+        self._release_at(obj, self.world.position(base) + [0.0, 0.0, height])
+        ok = self.holds(f"on({obj},{base})") and self.holds("gripper_open()")
+        return self._result("stack", args, start, ok, "stacked" if ok else f"{obj} not on {base} after release")
+
+    def place_beside(self, obj: str, source: str, base: str, base_pose: str) -> PrimitiveResult:
+        """Pick ``obj`` at ``source`` and set it down beside ``base`` (which stands at ``base_pose``): its centre
+        ``[forward.place_beside] spacing`` from base's, on the side ``obj`` came from, or the nearest side
+        (in steps of 30 degrees) with no third object within that spacing."""
+        start = self.arm.steps
+        args = (obj, source, base, base_pose)
+        spacing = float(self.world.config.forward.get("place_beside", {}).get("spacing", 0.058))
+        at = self.world.position(base)
+        away = (self.world.position(obj) - at)[:2]
+        heading = float(np.arctan2(away[1], away[0]))
+        others = [self.world.position(o.name)[:2] for o in self.world.config.objects if o.name not in (obj, base)]
+        sides = [heading + np.radians(d) for d in (0, 30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180)]
+        free = [
+            s
+            for s in sides
+            if all(np.linalg.norm(at[:2] + spacing * np.array([np.cos(s), np.sin(s)]) - o) > spacing for o in others)
+        ]
+        side = free[0] if free else heading
+        direction = np.array([np.cos(side), np.sin(side)])
+        picked = self.pick(obj, source, toward=(at,))
+        if not picked.success:
+            return self._result("place_beside", args, start, False, picked.reason)
+        self._square_to(direction)
+        self._release_at(obj, at + [*(spacing * direction), 0.0])
+        ok = self.holds(f"next_to({obj},{base})") and self.holds("gripper_open()")
+        return self._result("place_beside", args, start, ok, "beside" if ok else f"{obj} not beside {base}")
+
+    def stack_on_pair(self, obj: str, source: str, left: str, right: str) -> PrimitiveResult:
+        """Pick ``obj`` at ``source`` and set it across ``left`` and ``right``, centred between them."""
+        start = self.arm.steps
+        args = (obj, source, left, right)
+        picked = self.pick(obj, source)
+        if not picked.success:
+            return self._result("stack_on_pair", args, start, False, picked.reason)
+        self._square_to((self.world.position(right) - self.world.position(left))[:2])
+        under = (self.world.position(left) + self.world.position(right)) / 2
+        height = max(self.world.position(left)[2], self.world.position(right)[2]) - under[2]
+        height += (self._size(obj)[2] + self._size(left)[2]) / 2
+        self._release_at(obj, under + [0.0, 0.0, height])
+        ok = all(self.holds(a) for a in (f"on({obj},{left})", f"on({obj},{right})", "gripper_open()"))
+        return self._result("stack_on_pair", args, start, ok, "stacked" if ok else f"{obj} not on {left} and {right}")
+
+    def lift_off_pair(self, obj: str, left: str, right: str) -> PrimitiveResult:
+        """Grasp ``obj`` where it rests across ``left`` and ``right`` and lift it off both."""
+        picked = self.pick(obj)
+        ok = picked.success and not self.holds(f"on({obj},{left})") and not self.holds(f"on({obj},{right})")
+        reason = "holding" if ok else picked.reason if not picked.success else f"{obj} still on {left} or {right}"
+        return PrimitiveResult("lift_off_pair", (obj, left, right), ok, picked.steps, reason)
+
+    def pick_beside(self, obj: str, other: str) -> PrimitiveResult:
+        """Grasp ``obj`` where it stands beside ``other`` and lift it away."""
+        picked = self.pick(obj)
+        ok = picked.success and not self.holds(f"next_to({obj},{other})")
+        reason = "holding" if ok else picked.reason if not picked.success else f"{obj} still beside {other}"
+        return PrimitiveResult("pick_beside", (obj, other), ok, picked.steps, reason)
+
+    def unstack(self, obj: str, base: str) -> PrimitiveResult:
+        """Grasp ``obj`` where it rests on ``base`` and lift it off."""
+        picked = self.pick(obj)
+        ok = picked.success and not self.holds(f"on({obj},{base})")
+        reason = "holding" if ok else picked.reason if not picked.success else f"{obj} still on {base}"
+        return PrimitiveResult("unstack", (obj, base), ok, picked.steps, reason)
 
     def put(self, obj: str, source: str, goal: str) -> PrimitiveResult:
         """Put the held ``obj`` down from pose ``source`` (where it is held) at pose ``goal``."""
@@ -184,9 +293,17 @@ class Primitives:
         return {name: functools.partial(function, self) for name, function in SKILLS.items()}
 
 
+# a neighbour's centre within this (m, in xy) of an object's can be hit by the open fingers grasping it
+CROWDED = 0.10
+
 # a box turned less than this about z is squared up by the closing fingers: the wrist stays unturned
 # (PushCube's cube after a push, a few degrees at most)
 SQUARES_UP = np.radians(10.0)
+
+
+def _wrapped(angle: float) -> float:
+    """``angle`` wrapped into [-pi, pi)."""
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
 
 
 def _face_yaw(yaw: float) -> float:

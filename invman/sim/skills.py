@@ -46,7 +46,20 @@ def _primitive(name: str) -> Skill:
 
 
 # invman's own skills are the Primitives methods of the same name
-for _name in ("push", "pull", "pick", "place", "put", "lift_to"):
+for _name in (
+    "push",
+    "pull",
+    "pick",
+    "place",
+    "put",
+    "lift_to",
+    "stack",
+    "unstack",
+    "place_beside",
+    "stack_on_pair",
+    "lift_off_pair",
+    "pick_beside",
+):
     SKILLS[_name] = _primitive(_name)
 
 

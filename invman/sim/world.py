@@ -14,14 +14,15 @@ from invman.errors import ConfigError
 
 
 class _QuietActorPoses(logging.Filter):
-    """Drop ManiSkill's per-reset warning that an env's own actor builder has no initial pose.
+    """Drop ManiSkill's per-reset warning that an env's own actor or robot builder has no initial pose.
 
-    PullCube-v1 builds its goal marker so: the warning repeats on every fresh scene (every episode
-    here) and is ManiSkill's to fix, not the user's.
+    PullCube-v1 builds its goal marker so, StackPyramid-v1 its robot: the warning repeats on every
+    fresh scene (every episode here) and is ManiSkill's to fix, not the user's.
     """
 
     def filter(self, record: logging.LogRecord) -> bool:
-        return "No initial pose set for actor builder" not in record.getMessage()
+        message = record.getMessage()
+        return not any(f"No initial pose set for {kind} builder" in message for kind in ("actor", "articulation"))
 
 
 def make_env(config: TaskConfig, *, render: bool = False, max_episode_steps: int | None = None) -> Any:

@@ -90,3 +90,30 @@ def test_ground_atoms_cover_typed_objects(preds):
         "tcp_near(cube)",
         "holding(cube)",
     }  # on(a,b) needs two distinct blocks
+
+
+def _blocks(**positions):
+    """Arrays of 4 cm blocks at ``positions`` plus one reference pose (size without height)."""
+    names = dict(positions, src=(0.5, 0.5, 0.02))
+    sizes = {n: np.array([0.04, 0.04, 0.04]) for n in positions} | {"src": np.array([0.0, 0.0, 0.0])}
+    return SceneArrays(
+        {n: np.asarray(p, dtype=np.float64) for n, p in names.items()}, sizes, np.zeros(3), np.float64(0.08)
+    )
+
+
+def test_next_to_and_clear_by_hand():
+    preds = build_repertoire(
+        {
+            "next_to": {"d_max": 0.06, "tau_z": 0.005, "temperature": 0.002, "scale": 0.02, "tolerance": 0.01},
+            "clear": {"tau_xy": 0.035, "tau_z": 0.005, "temperature": 0.002, "scale": 0.02, "tolerance": 0.01},
+        }
+    )
+    # a beside b (5 cm apart), c on top of both (centred between them, resting on their tops)
+    pyramid = _blocks(a=(0.0, 0.0, 0.02), b=(0.05, 0.0, 0.02), c=(0.025, 0.0, 0.06))
+    assert preds["next_to"].margin(pyramid, ("a", "b")) == pytest.approx(0.005)  # min(0.06 - 0.05, tau_z - 0)
+    assert preds["next_to"].margin(pyramid, ("a", "c")) == pytest.approx(0.005 - 0.04)  # not at the same height
+    # a and b carry c: clear misses by on(c, a)'s margin, min(0.035 - 0.025, tau_z - 0)
+    assert preds["clear"].margin(pyramid, ("a",)) == pytest.approx(-0.005)
+    assert preds["clear"].margin(pyramid, ("c",)) > 0.0
+    # the pose "src" has no height: it never rests on anything, alone a block is clear by tau_xy
+    assert preds["clear"].margin(_blocks(a=(0.5, 0.5, 0.0)), ("a",)) == pytest.approx(0.035)

@@ -38,9 +38,11 @@ def test_generated_files_parse_with_invman_and_pyperplan(task):
     domain = parser.parse_domain()
     problem = parser.parse_problem(domain)
     assert set(domain.actions) == actions
-    assert "cube" in problem.objects
+    assert {o.name.lower() for o in config.objects} <= set(problem.objects)
     bindings = json.loads((directory / "bindings.json").read_text())
-    assert bindings["objects"]["goal_"]["scene"] == "goal"
+    # every scene object and pose maps back (a PDDL keyword such as "goal" is renamed "goal_")
+    scene = {entry["scene"] for entry in bindings["objects"].values()}
+    assert {o.name for o in config.objects} | {p.name for p in config.poses} <= scene
 
 
 def test_keep_negations_writes_native_negative_goal(tmp_path):
@@ -77,3 +79,39 @@ def test_every_planner_puts_pickcubes_held_cube_back_in_one_step(planner):
         pytest.skip(f"{planner} is not installed")
     # put never targets the pose the cube is held at, so no planner can open the fingers in the air
     assert list(engine.solve(directory / "domain.pddl", directory / "problem.pddl").plan) == ["(put cube goal_ src)"]
+
+
+@pytest.mark.parametrize("planner", ["bfs", "pyperplan", "up:fast-downward"])
+def test_every_planner_takes_stackpyramids_top_cube_off_first(planner):
+    from invman.planners.registry import get_planner
+
+    directory = load_task("stackpyramid").directory / "generated"
+    engine = get_planner(planner)
+    if not engine.available():
+        pytest.skip(f"{planner} is not installed")
+    plan = list(engine.solve(directory / "domain.pddl", directory / "problem.pddl").plan)
+    assert len(plan) == 4
+    names = [step.strip("()").split()[:2] for step in plan]
+    assert names.index(["lift_off_pair", "cubec"]) < names.index(["pick_beside", "cubea"])
+
+
+def test_stackpyramid_in_the_wrong_order_is_rejected_by_both_validators():
+    from invman.errors import PlannerError
+    from invman.planners.base import validate_with_up
+
+    directory = load_task("stackpyramid").directory / "generated"
+    task = read_task(directory / "domain.pddl", directory / "problem.pddl")
+    # cubeA first, while cubeC still rests on it: pick_beside needs clear(cubeA)
+    wrong = [
+        "(pick_beside cubea cubeb)",
+        "(place cubea srca)",
+        "(lift_off_pair cubec cubea cubeb)",
+        "(place cubec srcc)",
+    ]
+    with pytest.raises(PlannerError, match="step 1 .*not applicable"):
+        simulate(ground(task), wrong)
+    with pytest.raises(PlannerError, match="fails validation"):
+        validate_with_up(task, wrong)
+    right = [wrong[2], wrong[3], wrong[0], wrong[1]]
+    assert ground(task).satisfied(simulate(ground(task), right))
+    validate_with_up(task, right)

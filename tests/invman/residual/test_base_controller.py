@@ -20,7 +20,7 @@ from invman.residual.train import replay_buffer
 
 GOAL_SCALE, TIME_LEFT, TOOL_SCALE = (
     ObservationLayout.GOAL_SCALE,
-    ObservationLayout.TIME_LEFT,
+    ObservationLayout.time_left_at(1),
     ObservationLayout.TOOL_SCALE,
 )
 
@@ -117,3 +117,34 @@ def test_sac_acts_on_the_residual_and_relabels_through_the_env(pushcube, handoff
     model.learn(60)
     assert np.abs(model.replay_buffer.actions[:60]).max() < 1.0  # residuals stored, not the composed actions
     model.replay_buffer.sample(8)  # relabelled samples get their rewards from the env's compute_reward
+
+
+def _two(tcp, width, objects, goals, time_left=1.0):
+    """An observation of two restored objects (positions in the episode frame)."""
+    objects, goals = np.asarray(objects, dtype=np.float64), np.asarray(goals, dtype=np.float64)
+    observation = np.zeros(ObservationLayout.literals_at(2), dtype=np.float32)
+    observation[:6] = ((np.asarray(tcp) - objects) / TOOL_SCALE).reshape(-1)
+    observation[ObservationLayout.width_at(2)] = width
+    observation[ObservationLayout.time_left_at(2)] = time_left
+    return {
+        "observation": observation,
+        "achieved_goal": (objects.reshape(-1) / GOAL_SCALE).astype(np.float32),
+        "desired_goal": (goals.reshape(-1) / GOAL_SCALE).astype(np.float32),
+    }
+
+
+def test_with_two_objects_it_restores_one_then_rises_off_it_for_the_other():
+    goals = [(0.0, 0.0, 0.02), (0.1, 0.0, 0.02)]
+    # neither placed, hand above the second: descend onto the first (the one not yet at its goal, in order)
+    action = restoring_action(_two((0.1, 0.0, 0.07), 1.0, [(0.02, 0.0, 0.02), (0.12, 0.0, 0.02)], goals))
+    assert action[0] < -0.9 and action[3] == 1.0
+    # the first placed, the open hand low over it: rise straight up before going for the second
+    placed = [(PLACED / 2, 0.0, 0.02), (0.12, 0.0, 0.02)]
+    action = restoring_action(_two((0.0, 0.0, 0.02), 1.0, placed, goals))
+    assert action[2] > 0.9 and abs(action[0]) < 1e-6 and action[3] == 1.0
+    # high enough above it: go for the second
+    action = restoring_action(_two((0.0, 0.0, 0.07), 1.0, placed, goals))
+    assert action[0] > 0.9 and action[3] == 1.0
+    # holding the second: carry it to its own goal (-x)
+    action = restoring_action(_two((0.12, 0.0, 0.02), 0.5, placed, goals))
+    assert action[0] < -0.5 and action[3] == -1.0

@@ -8,7 +8,7 @@ import pytest
 from invman.residual.env import ObservationLayout, ResidualEnv, observation_space_for
 
 pytestmark = pytest.mark.sim
-GOAL_SCALE, TIME_LEFT = ObservationLayout.GOAL_SCALE, ObservationLayout.TIME_LEFT
+GOAL_SCALE, TIME_LEFT = ObservationLayout.GOAL_SCALE, ObservationLayout.time_left_at(1)
 
 
 def test_check_env_and_fast_snapshot_reset(pushcube, handoff_setup):

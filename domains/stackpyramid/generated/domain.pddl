@@ -1,0 +1,36 @@
+(define (domain stackpyramid_inverse)
+ (:requirements :strips :typing)
+ (:types block pose)
+ (:predicates 
+             (at_pose ?a0 - block ?a1 - pose)
+             (on ?a0 - block ?a1_0 - block)
+             (next_to ?a0 - block ?a1_0 - block)
+             (clear ?a0 - block)
+             (gripper_open)
+             (tcp_near ?a0 - block)
+             (holding ?a0 - block)
+             (can_place_beside_then_stack_on_pair ?a0 - block ?a1 - pose ?a2 - block ?a3 - pose ?a4 - block ?a5 - pose)
+             (not_next_to ?a0 - block ?a1_0 - block)
+             (not_on ?a0 - block ?a1_0 - block)
+ )
+ (:action pick
+  :parameters ( ?o - block ?p - pose)
+  :precondition (and (at_pose ?o ?p) (clear ?o) (gripper_open))
+  :effect (and (holding ?o) (tcp_near ?o) (not (at_pose ?o ?p)) (not (gripper_open))))
+ (:action lift_off_pair
+  :parameters ( ?o - block ?left - block ?right - block)
+  :precondition (and (clear ?o) (gripper_open) (on ?o ?left) (on ?o ?right))
+  :effect (and (clear ?left) (clear ?right) (holding ?o) (not_on ?o ?left) (not_on ?o ?right) (tcp_near ?o) (not (gripper_open)) (not (on ?o ?left)) (not (on ?o ?right))))
+ (:action pick_beside
+  :parameters ( ?o - block ?other - block)
+  :precondition (and (clear ?o) (gripper_open) (next_to ?o ?other))
+  :effect (and (holding ?o) (not_next_to ?o ?other) (not_next_to ?other ?o) (tcp_near ?o) (not (gripper_open)) (not (next_to ?o ?other)) (not (next_to ?other ?o))))
+ (:action place
+  :parameters ( ?o - block ?p - pose)
+  :precondition (and (holding ?o))
+  :effect (and (at_pose ?o ?p) (gripper_open) (tcp_near ?o) (not (holding ?o))))
+ (:action place_beside_then_stack_on_pair
+  :parameters ( ?cubea - block ?srca - pose ?cubeb - block ?srcb - pose ?cubec - block ?srcc - pose)
+  :precondition (and (at_pose ?cubea ?srca) (at_pose ?cubeb ?srcb) (at_pose ?cubec ?srcc) (can_place_beside_then_stack_on_pair ?cubea ?srca ?cubeb ?srcb ?cubec ?srcc) (clear ?cubea) (clear ?cubeb) (clear ?cubec) (gripper_open) (tcp_near ?cubea) (tcp_near ?cubeb) (tcp_near ?cubec))
+  :effect (and (next_to ?cubea ?cubeb) (next_to ?cubeb ?cubea) (on ?cubec ?cubea) (on ?cubec ?cubeb) (not (at_pose ?cubea ?srca)) (not (at_pose ?cubec ?srcc)) (not (clear ?cubea)) (not (clear ?cubeb)) (not (not_next_to ?cubea ?cubeb)) (not (not_next_to ?cubeb ?cubea)) (not (not_on ?cubec ?cubea)) (not (not_on ?cubec ?cubeb))))
+)
