@@ -46,9 +46,10 @@ def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
     did in the steps before. What the fingers do follows from where the hand is:
     around an object and closed: carry it (or open, once it is at its goal); around it and open:
     close; every object released near its goal: back off upwards; anywhere else: descend onto the
-    first object not yet at its goal. With several objects, an open hand low over one already placed
-    first rises off it, so it does not sweep it along on the way to the next. Near the end of the
-    budget (``LET_GO``) it opens and backs off whatever the state.
+    first object not yet at its goal. With several objects it must not disturb the others: an open
+    hand low over one already placed first rises off it, the hand travels to the next one high and
+    descends onto it from above, and an object within PLACED of its goal is let go while another
+    waits. Near the end of the budget (``LET_GO``) it opens and backs off whatever the state.
     """
     objects = ObservationLayout.object_positions(obs)
     goals = ObservationLayout.goal_positions(obs)
@@ -60,17 +61,27 @@ def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
     near = distance < NEAR
     late = ObservationLayout.time_left(obs) < LET_GO
     to_restore = off >= PLACED
-    over_placed = ~to_restore & (np.linalg.norm(relative[:, :2], axis=1) < CLEAR) & (relative[:, 2] < LIFT * 0.8)
+    several = len(objects) > 1
+    low = relative[:, 2] < LIFT * 0.8
+    over_placed = ~to_restore & (np.linalg.norm(relative[:, :2], axis=1) < CLEAR) & low
     if (near & (width < HOLD_WIDTH)).any():  # open in place first: rising while closed would lift and drop it
         i = int(np.argmax(near))
-        target, gripper = (tcp, 1.0) if late or off[i] < AT_GOAL else (tcp + (goals[i] - objects[i]), -1.0)
-    elif late or not to_restore.any() or (len(objects) > 1 and over_placed.any()):
+        # with another object waiting, within PLACED is placed: the rest of the budget is the other's
+        waiting = several and bool(np.delete(to_restore, i).any())
+        release = late or off[i] < AT_GOAL or (waiting and off[i] < PLACED)
+        target, gripper = (tcp, 1.0) if release else (tcp + (goals[i] - objects[i]), -1.0)
+    elif late or not to_restore.any() or (several and over_placed.any()):
         i = int(np.argmin(distance))
         target, gripper = np.array([tcp[0], tcp[1], objects[i][2] + LIFT]), 1.0
     elif (near & to_restore).any():
         target, gripper = tcp, -1.0
     else:
-        target, gripper = objects[int(np.argmax(to_restore))], 1.0
+        j = int(np.argmax(to_restore))
+        # with several objects the hand travels high and descends from above (straight down it
+        # passes no neighbour); one object alone it approaches directly
+        far = float(np.linalg.norm(relative[j, :2])) > NEAR
+        target = objects[j] + [0.0, 0.0, LIFT] if several and far and low[j] else objects[j]
+        gripper = 1.0
     return np.array([*np.clip((target - tcp) * GAIN, -1.0, 1.0), gripper], dtype=np.float32)
 
 

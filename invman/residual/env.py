@@ -18,7 +18,7 @@ from grounding.maniskill import scene_arrays
 from grounding.predicates import SceneArrays, sigmoid
 from invman.config import TaskConfig
 from invman.errors import ConfigError
-from invman.inverse import InverseTarget, restored_placement, restored_placements
+from invman.inverse import InverseTarget, restored_placements
 from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_posture, snapshot
 from invman.residual.reward import ResidualReward
 from invman.sim.world import World
@@ -373,7 +373,7 @@ def episode_from_here(
 ) -> tuple[ResidualEnv, dict[str, np.ndarray], dict[str, Any]]:
     """A residual episode from the world's current state: (settle the posture,) snapshot, perturb by ``offset``."""
     if settle:
-        settle_posture(world, config.residual.handoff_height, restored_placement(target)[0])
+        settle_posture(world, config.residual.handoff_height, [obj for obj, _ in restored_placements(target)])
     env = ResidualEnv(config, world, [snapshot(world)], target)
     obs, info = env.reset(options={"handoff": 0, "offset": offset})
     return env, obs, info

@@ -17,7 +17,7 @@ from tqdm import tqdm
 from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
 from invman.errors import ConfigError
-from invman.inverse import restored_placement
+from invman.inverse import restored_placements
 from invman.pipeline import forward_operator, run_prefix, target_for
 from invman.sim.forward import run_forward
 from invman.sim.primitives import Primitives
@@ -35,10 +35,13 @@ class HandoffSnapshot:
     pose_positions: dict[str, tuple[float, float, float]]
 
 
-def settle_posture(world: World, height: float, obj: str) -> None:
-    """Put the TCP ``height`` above ``obj``, upright, open, and hand control to the base mode."""
+def settle_posture(world: World, height: float, objects: list[str]) -> None:
+    """Put the TCP ``height`` above the first of ``objects`` (those the residual restores), upright,
+    open, the wrist turned so its fingers point away from their neighbours (``hand_yaw_for``: the
+    base mode keeps that turn), and hand control to the base mode."""
     primitives = Primitives(world)
-    position = world.position(obj)
+    position = world.position(objects[0])
+    primitives.arm.yaw = primitives.hand_yaw_for(objects)
     primitives.arm.move_to(position + [0.0, 0.0, height], gripper=1.0, pitch=0.0, tolerance=0.003)
     primitives.arm.release_control()
 
@@ -70,7 +73,7 @@ def make_handoffs(
         prefix = run_prefix(config, world, seed, planner, extraction, target)
         if not prefix.handoff.valid:
             continue
-        settle_posture(world, config.residual.handoff_height, restored_placement(target)[0])
+        settle_posture(world, config.residual.handoff_height, [obj for obj, _ in restored_placements(target)])
         snaps.append(snapshot(world))
     return snaps
 

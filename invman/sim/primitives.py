@@ -107,6 +107,28 @@ class Primitives:
         now = self.arm.wrist_yaw()
         return min((chosen, chosen + np.pi, chosen - np.pi), key=lambda yaw: abs(_wrapped(yaw - now)))
 
+    def hand_yaw_for(self, objects: list[str]) -> float:
+        """A wrist yaw for grasping each of ``objects`` with the wrist unturned afterwards (the residual's
+        4-D action cannot turn it): the one, in steps of 15 degrees, whose fingers point furthest from
+        every other object within CROWDED of one of them; 0 where none is (a lone object)."""
+        directions = []
+        for obj in objects:
+            here = self.world.position(obj)[:2]
+            for other in self.world.config.objects:
+                offset = self.world.position(other.name)[:2] - here
+                if other.name != obj and 0.005 < float(np.linalg.norm(offset)) < CROWDED:
+                    directions.append(offset)
+        if not directions:
+            return 0.0
+        now = self.arm.wrist_yaw()
+
+        def aligned(yaw: float) -> float:
+            return max(abs(float(np.sin(yaw - np.arctan2(d[1], d[0])))) for d in directions)
+
+        candidates = [np.radians(d) for d in range(0, 180, 15)]
+        best = min(candidates, key=aligned)
+        return min((best, best + np.pi, best - np.pi), key=lambda yaw: abs(_wrapped(yaw - now)))
+
     def _square_to(self, line: np.ndarray) -> None:
         """Turn the wrist (and the held box with it) so the fingers close across ``line`` (xy): the box then
         faces along it, and no finger points at what stands on it."""
