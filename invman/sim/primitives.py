@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from grounding.atoms import score_atom
+from invman.errors import ConfigError
 from invman.sim.arm import CLOSED, OPEN, Arm, Motion
 from invman.sim.world import World
 
@@ -256,18 +257,23 @@ class Primitives:
         return self._result("lift_to", (obj, source, goal), start, ok, reason)
 
     def push(self, obj: str, source: str, goal: str) -> PrimitiveResult:
-        """Push ``obj`` along +x with closed fingertips until it is ``stop_short`` before the goal's x."""
-        return self._slide("push", obj, source, goal, direction=1.0)
+        """Push ``obj`` from ``source`` toward ``goal`` with closed fingertips until it is ``stop_short`` before
+        the goal (PushCube: along +x, away from the robot)."""
+        return self._slide("push", obj, source, goal)
 
     def pull(self, obj: str, source: str, goal: str) -> PrimitiveResult:
-        """Reach past ``obj`` and draw it along -x, toward the robot, until it is ``stop_short`` past the goal's x."""
-        return self._slide("pull", obj, source, goal, direction=-1.0)
+        """Reach past ``obj`` and draw it from ``source`` toward ``goal`` until it is ``stop_short`` before the
+        goal (PullCube: along -x, toward the robot)."""
+        return self._slide("pull", obj, source, goal)
 
-    def _slide(self, skill: str, obj: str, source: str, goal: str, direction: float) -> PrimitiveResult:
-        """Move ``obj`` along x (``direction`` +1 or -1) with the closed fingertips on its trailing face.
+    def _slide(self, skill: str, obj: str, source: str, goal: str) -> PrimitiveResult:
+        """Move ``obj`` along the line from pose ``source`` to pose ``goal`` (in xy) with the closed
+        fingertips on its trailing face; a push and a pull differ only in where that face is.
 
         Settings come from ``[forward.<skill>]``: ``stop_short``, ``contact_gap``, ``<skill>_steps``.
-        ``direction`` multiplies exactly (it is +-1.0), so push's arithmetic is the +x case unchanged.
+        Distances are measured along the line's unit vector ``d``; on an axis (``d`` = (+-1, 0), as in
+        PushCube and PullCube, whose goals lie on the cube's x line) every product with ``d`` is exact,
+        so the arithmetic is the axis-aligned one unchanged.
         """
         start = self.arm.steps
         s = self.world.config.primitives
@@ -276,21 +282,24 @@ class Primitives:
         gap = float(settings.get("contact_gap", 0.012))
         steps = int(settings.get(f"{skill}_steps", 300))
         half = float(self._size(obj)[0]) / 2
+        d = _slide_direction(self.world.position(source), self.world.position(goal))
         cube = self.world.position(obj)
-        target_x = float(self.world.position(goal)[0]) - direction * stop_short
-        staging = cube + [-direction * (half + gap + 0.04), 0.0, 0.0]
+        target = float(self.world.position(goal)[:2] @ d) - stop_short  # the stop, as a distance along d
+        staging = cube - [*((half + gap + 0.04) * d), 0.0]
         self.arm.move_to(staging + [0.0, 0.0, s.approach_height], gripper=CLOSED, tolerance=0.01)
         self.arm.move_to(staging, gripper=CLOSED, speed=s.speed * 0.6)
         motion = Motion(False, 0, "not started")
         for _ in range(steps):
             cube = self.world.position(obj)
-            if direction * cube[0] >= direction * target_x - 0.002:
+            along = float(cube[:2] @ d)
+            if along >= target - 0.002:
                 motion = Motion(True, 0, "reached")
                 break
-            # the trailing face, never past the stopping point
-            trailing = direction * min(direction * cube[0], direction * target_x) - direction * half - direction * gap
-            contact = np.array([trailing, cube[1], cube[2]])
-            lead = np.array([direction * 0.015, 0.0, 0.0])  # aim a little ahead so the fingertips keep contact
+            # the trailing face, never past the stopping point; across the line the cube's own offset
+            trailing = min(along, target) - half - gap
+            across = cube[:2] - along * d
+            contact = np.array([*(across + trailing * d), cube[2]])
+            lead = np.array([*(0.015 * d), 0.0])  # aim a little ahead so the fingertips keep contact
             error = contact + lead - self.arm.tcp()
             translation = np.clip(s.gain * error / 0.1, -0.25, 0.25)
             self.arm.step_toward(translation, self.arm.pitch_for(float(contact[0])), CLOSED)
@@ -321,6 +330,20 @@ CROWDED = 0.10
 # a box turned less than this about z is squared up by the closing fingers: the wrist stays unturned
 # (PushCube's cube after a push, a few degrees at most)
 SQUARES_UP = np.radians(10.0)
+
+
+def _slide_direction(source: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The unit xy vector from ``source`` to ``goal``; snapped onto an axis within 1e-6 rad so an
+    axis-aligned slide (float32 poses differ in the other coordinate by rounding) stays exactly on it."""
+    offset = np.asarray(goal, dtype=np.float64)[:2] - np.asarray(source, dtype=np.float64)[:2]
+    length = float(np.linalg.norm(offset))
+    if length < 1e-9:
+        raise ConfigError(f"a push or pull needs two distinct poses in xy; {list(source)} and {list(goal)} coincide")
+    d = offset / length
+    for axis in (np.array([1.0, 0.0]), np.array([-1.0, 0.0]), np.array([0.0, 1.0]), np.array([0.0, -1.0])):
+        if float(d @ axis) > np.cos(1e-6):
+            return axis
+    return d
 
 
 def _wrapped(angle: float) -> float:

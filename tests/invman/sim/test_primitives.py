@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from invman.demos import Demo
+from invman.errors import ConfigError
 from invman.extraction import extract_operator
 from invman.pddl.reader import read_operators
 from invman.sim.primitives import Primitives
@@ -60,3 +61,17 @@ def test_push_pick_place_and_their_operators(world, pushcube):
         assert learned.delete == written.delete, name
         assert written.pre <= learned.pre, name
         assert written.add - learned.add <= learned.pre, name  # true before, kept true
+
+
+def test_a_slide_goes_from_its_source_pose_toward_its_goal_pose():
+    from invman.sim.primitives import _slide_direction
+
+    # PushCube's goal lies on the cube's x line: exactly +x (float32 rounding across it is snapped away)
+    np.testing.assert_array_equal(
+        _slide_direction(np.array([0.0, 0.1, 0.02]), np.array([0.2, 0.1 + 1e-9, 0.02])), [1, 0]
+    )
+    np.testing.assert_array_equal(_slide_direction(np.array([0.0, 0.0, 0.02]), np.array([-0.2, 0.0, 0.02])), [-1, 0])
+    # any other direction is followed as it is
+    np.testing.assert_allclose(_slide_direction(np.zeros(3), np.array([0.1, 0.1, 0.0])), [2**-0.5, 2**-0.5])
+    with pytest.raises(ConfigError, match="coincide"):
+        _slide_direction(np.zeros(3), np.zeros(3))
