@@ -226,6 +226,33 @@ def _figures(figures: Path, evals: dict[str, list[dict[str, Any]]], curves: dict
     return lines
 
 
+TASK_ROWS = ("prefix", "ours", "replan", "scripted")
+
+
+def _tasks(run: Path) -> list[str]:
+    """One table per task whose run folder sits under ``run`` (``run/<task>/eval``), rows as Table 1's,
+    with its Fig. 3 strip and a link to its own report."""
+    lines: list[str] = []
+    for folder in sorted(p for p in run.iterdir() if (p / "eval").is_dir()):
+        evals = _load_evals(folder)
+        meta_path = folder / "meta.json"
+        meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+        lines += [
+            "",
+            f"### {meta.get('task', folder.name)} ([report]({folder.name}/REPORT.md))",
+            "",
+            "| Method | Distance (mm, mean ± std) | Success @ 1 cm | Fence violations | episodes |",
+            "|---|---|---|---|---|",
+            *(_row(label, evals[label]) for label in TASK_ROWS if label in evals),
+        ]
+        missing = [label for label in TASK_ROWS if label not in evals]
+        if missing:
+            lines.append(f"\nNot evaluated: {', '.join(missing)} (see {folder.name}/REPORT.md and the notes).")
+        if (folder / "figures" / "fig3_run.png").is_file():
+            lines += ["", f"![four moments of one {folder.name} episode]({folder.name}/figures/fig3_run.png)"]
+    return ["", "## Every task (same protocol: ±2 cm, held-out seeds)", *lines] if lines else []
+
+
 def write_report(run: str | Path) -> Path:
     """Write RUN/REPORT.md and RUN/figures/*.png from the run folder's eval and train files."""
     run = Path(run)
@@ -248,6 +275,7 @@ def write_report(run: str | Path) -> Path:
         *_table1(evals, paper),
         *(_table2(evals) if paper else []),
         *_paired(run / "figures", evals),
+        *_tasks(run),
     ]
     training, curves = _training_runs(run)
     lines += [*training, *_figures(run / "figures", evals, curves)]

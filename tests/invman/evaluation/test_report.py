@@ -140,3 +140,16 @@ def test_training_runs_show_what_tensorboard_logged(tmp_path):
     assert "| 40 (900) | 0.05 |" in write_report(tmp_path).read_text()
     (train / "diagnostics.json").unlink()
     assert "| not logged | not logged |" in write_report(tmp_path).read_text()
+
+
+def test_the_report_has_a_table_for_every_task_folder_under_the_run(tmp_path):
+    (tmp_path / "eval").mkdir()
+    (tmp_path / "eval" / "prefix.json").write_text(json.dumps(_eval("prefix", 0.2, [15.0, 12.0])))
+    other = tmp_path / "stackcube"
+    (other / "eval").mkdir(parents=True)
+    (other / "meta.json").write_text(json.dumps({"task": "StackCube-v1"}))
+    (other / "eval" / "prefix.json").write_text(json.dumps(_eval("prefix", 0.9, [3.0, 1.0])))
+    report = write_report(tmp_path).read_text()
+    assert "### StackCube-v1 ([report](stackcube/REPORT.md))" in report
+    assert "| Symbolic prefix (no RL) | 2.00 ± 1.00 | 90.0 % |" in report
+    assert "Not evaluated: ours, replan, scripted" in report
