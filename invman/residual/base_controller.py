@@ -47,9 +47,8 @@ def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
     around an object and closed: carry it (or open, once it is at its goal); around it and open:
     close; every object released near its goal: back off upwards; anywhere else: descend onto the
     first object not yet at its goal. With several objects it must not disturb the others: an open
-    hand low over one already placed first rises off it, the hand travels to the next one high and
-    descends onto it from above, and an object within PLACED of its goal is let go while another
-    waits. Near the end of the budget (``LET_GO``) it opens and backs off whatever the state.
+    hand low over one already placed first rises off it, and an object within PLACED of its goal is
+    let go while another waits. Near the end of the budget (``LET_GO``) it opens and backs off whatever the state.
     """
     objects = ObservationLayout.object_positions(obs)
     goals = ObservationLayout.goal_positions(obs)
@@ -76,12 +75,7 @@ def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
     elif (near & to_restore).any():
         target, gripper = tcp, -1.0
     else:
-        j = int(np.argmax(to_restore))
-        # with several objects the hand travels high and descends from above (straight down it
-        # passes no neighbour); one object alone it approaches directly
-        far = float(np.linalg.norm(relative[j, :2])) > NEAR
-        target = objects[j] + [0.0, 0.0, LIFT] if several and far and low[j] else objects[j]
-        gripper = 1.0
+        target, gripper = objects[int(np.argmax(to_restore))], 1.0
     return np.array([*np.clip((target - tcp) * GAIN, -1.0, 1.0), gripper], dtype=np.float32)
 
 
