@@ -92,6 +92,27 @@ def base_controller(name: str) -> Act | None:
     return BASE_CONTROLLERS[name]
 
 
+def restores(base: str, env: ResidualEnv) -> set[str]:
+    """The literals of ``env``'s I(o) that the base ``base`` drives toward: ``restore`` its at_pose
+    placements and, letting go, gripper_open(); ``none`` nothing."""
+    if base_controller(base) is None:
+        return set()
+    return {f"at_pose({obj},{pose})" for obj, pose in zip(env.objects, env.poses, strict=True)} | {"gripper_open()"}
+
+
+def left_to_the_residual(base: str, env: ResidualEnv) -> dict[str, int]:
+    """The literals active at the env's handoffs (unperturbed) that the base does not restore, with the
+    number of handoffs at which each is active: only the learned residual can restore those."""
+    served = restores(base, env)
+    counts: dict[str, int] = {}
+    for index in range(len(env.handoffs)):
+        env.reset(options={"handoff": index, "offset": np.zeros((len(env.objects), 2))})
+        for name, active in zip(env.literal_names, env.active_mask, strict=True):
+            if active and name not in served:
+                counts[name] = counts.get(name, 0) + 1
+    return counts
+
+
 def composed(base: str, scale: float, residual: Act) -> Act:
     """The arm's action: ``clip(base(obs) + scale * residual(obs), -1, 1)``."""
     controller = base_controller(base)

@@ -26,7 +26,7 @@ from invman.atomic import check_folder, write_bytes_via, write_json
 from invman.config import ResidualSettings, TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.pipeline import forward_operator, target_for
-from invman.residual.base_controller import ResidualActions, base_controller
+from invman.residual.base_controller import ResidualActions, base_controller, left_to_the_residual
 from invman.residual.checkpoint import has_checkpoint, resume, save_checkpoint
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import post_forward_states, training_handoffs
@@ -247,6 +247,12 @@ def train(
         target = target_for(config, forward_operator(config))
         env = ResidualEnv(config, world, handoffs, target, reward=reward)
         eval_env = ResidualEnv(config, eval_world, handoffs, target, reward=reward)
+        for literal, count in left_to_the_residual(config.residual.base, eval_env).items():
+            print(
+                f"invman train: no base restores {literal} (base {config.residual.base!r}; active at {count} of "
+                f"{len(handoffs)} handoffs): the residual alone must",
+                file=sys.stderr,
+            )
         run = TrainingRun(config, env, eval_env, out_dir, steps, progress)
         model = _start(run, seed, resume_run)
         run.state.setdefault("handoffs_s", round(handoffs_s, 1))  # a resumed run keeps the first one's

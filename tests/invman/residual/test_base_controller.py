@@ -148,3 +148,25 @@ def test_with_two_objects_it_restores_one_then_rises_off_it_for_the_other():
     # holding the second: carry it to its own goal (-x)
     action = restoring_action(_two((0.12, 0.0, 0.02), 0.5, placed, goals))
     assert action[0] < -0.5 and action[3] == -1.0
+
+
+def test_what_the_base_does_not_restore_is_named_with_its_handoff_count():
+    from invman.residual.base_controller import left_to_the_residual
+
+    class Handoffs:  # the env surface left_to_the_residual reads
+        objects, poses = ["cubeA"], ["srcA"]
+        handoffs = [0, 1, 2]
+        literal_names = ["at_pose(cubeA,srcA)", "gripper_open()", "not next_to(cubeA,cubeB)"]
+        active_mask = np.zeros(3, dtype=bool)
+
+        def reset(self, options):
+            index = options["handoff"]
+            self.active_mask = np.array([True, index == 0, index > 0])
+
+    env = Handoffs()
+    assert left_to_the_residual("restore", env) == {"not next_to(cubeA,cubeB)": 2}
+    assert left_to_the_residual("none", env) == {
+        "at_pose(cubeA,srcA)": 3,
+        "gripper_open()": 1,
+        "not next_to(cubeA,cubeB)": 2,
+    }
