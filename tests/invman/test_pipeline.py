@@ -61,3 +61,26 @@ def _yaw_after_reset(world, seed):
 
     world.reset(seed)
     return _face_yaw(world.yaw("cube"))
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize(
+    ("task", "steps"),
+    [("stackcube", ["unstack", "place"]), ("stackpyramid", ["lift_off_pair", "place", "pick_beside", "place"])],
+)
+def test_the_stacking_tasks_are_undone_in_the_order_the_plan_gives(task, steps):
+    from invman.config import load_task
+
+    config = load_task(task)
+    world = World(config)
+    try:
+        extraction = forward_operator(config)
+        target = target_for(config, extraction)
+        prefix = run_prefix(config, world, 0, "bfs", extraction, target)
+        summary = prefix_summary(world, prefix, target)
+        assert prefix.forward_ok  # the forward execution (StackPyramid: both steps) succeeded
+        assert [step.strip("()").split()[0] for step in summary["plan"]] == steps
+        assert all(step["success"] for step in summary["steps"]), summary["steps"]
+        assert summary["success"] and summary["active"] == []  # every literal of I(o), the base cube's fence too
+    finally:
+        world.close()
