@@ -74,10 +74,10 @@ def clear_margin(state: SceneArrays, args: tuple[str, ...], params: Mapping[str,
     this predicate's own ``tau_xy`` and ``tau_z``), negated; ``tau_xy`` with no other object.
 
     The other objects are the entries with a height: a reference pose has none (its size is
-    ``(2r, 2r, 0)``).
+    ``(2r, 2r, 0)``, or no size at all).
     """
     (obj,) = args
-    others = [name for name in state.positions if name != obj and _max(state.sizes[name][..., 2]) > 0]
+    others = [name for name, size in state.sizes.items() if name != obj and _max(size[..., 2]) > 0]
     if not others:
         return params["tau_xy"] + 0.0 * state.position(obj)[..., 0]
     margin = -on_margin(state, (others[0], obj), params)

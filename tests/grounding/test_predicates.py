@@ -117,3 +117,7 @@ def test_next_to_and_clear_by_hand():
     assert preds["clear"].margin(pyramid, ("c",)) > 0.0
     # the pose "src" has no height: it never rests on anything, alone a block is clear by tau_xy
     assert preds["clear"].margin(_blocks(a=(0.5, 0.5, 0.0)), ("a",)) == pytest.approx(0.035)
+    # a pose named after the fact (the replanner's "here") has a position and no size: not an object either
+    lone = _blocks(a=(0.5, 0.5, 0.0))
+    with_here = SceneArrays({**lone.positions, "here": np.zeros(3)}, lone.sizes, lone.tcp_position, lone.gripper_width)
+    assert preds["clear"].margin(with_here, ("a",)) == pytest.approx(0.035)
