@@ -48,10 +48,11 @@ reproduce: setup
 	$(VENV)/bin/invman sweep bench/reproduce.toml --workers auto
 	$(VENV)/bin/invman sweep bench/pullcube.toml --workers auto
 	$(VENV)/bin/invman sweep bench/pickcube.toml --workers auto
+	$(VENV)/bin/invman sweep bench/stackcube.toml --workers auto
+	$(VENV)/bin/invman sweep bench/stackpyramid.toml --workers auto
 	$(PY) bench/bench_critic_values.py $(foreach m,ours two_sided unbounded,$(foreach k,0 1 2,results/train/$(m)-seed$(k)))
+	for task in pullcube pickcube stackcube stackpyramid; do $(VENV)/bin/invman report results/$$task; done
 	$(VENV)/bin/invman report results
-	$(VENV)/bin/invman report results/pullcube
-	$(VENV)/bin/invman report results/pickcube
 
 # the shipped policies: this command made domains/<task>/policy.zip from the best of seeds 0-2 on
 # validation episodes from the training handoffs (invman select; see results/NOTES.md)

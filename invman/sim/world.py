@@ -94,7 +94,9 @@ class World:
 
     def scene(self) -> SceneGraph:
         """Snapshot the current state as a scene graph."""
-        poses = [PoseBinding(p.name, self.pose_positions[p.name], p.radius) for p in self.config.poses]
+        # the task's poses, then any a plan's bindings named (the replanner's "here"), as points
+        radii = {p.name: p.radius for p in self.config.poses}
+        poses = [PoseBinding(name, at, radii.get(name, 0.0)) for name, at in self.pose_positions.items()]
         return scene_from_env(self.env, self.config.objects, poses, meta={"task": self.config.name, "seed": self.seed})
 
     def position(self, name: str) -> np.ndarray:
