@@ -82,10 +82,10 @@ def _failing(runs: list[dict[str, Any]]) -> str:
     return ", ".join(f"{name} {count}" for name, count in counts.most_common())
 
 
-def _ablation_row(label: str, runs: list[dict[str, Any]], mark: str = "") -> str:
-    """A Table 2 row: the method's cells, the paper's success and what failed at the end."""
+def _ablation_row(label: str, runs: list[dict[str, Any]], mark: str = "", paper: bool = True) -> str:
+    """A Table 2 row: the method's cells, the paper's success (PushCube's only) and what failed at the end."""
     row = _row(label, runs)[:-1].replace("| ", f"| {mark}", 1)
-    return row + f"| {PAPER_TABLE2.get(label, '—')} | {_failing(runs)} |"
+    return row + f"| {PAPER_TABLE2.get(label, '—') if paper else '—'} | {_failing(runs)} |"
 
 
 def _first(curve: list[dict[str, Any]], level: float) -> str:
@@ -124,12 +124,12 @@ def _table1(evals: dict[str, list[dict[str, Any]]], paper: bool) -> list[str]:
     return lines
 
 
-def _table2(evals: dict[str, list[dict[str, Any]]]) -> list[str]:
+def _table2(evals: dict[str, list[dict[str, Any]]], paper: bool = True) -> list[str]:
     lines = ["", "## Table 2 — reward ablations, each trained like ours", "", *TABLE2_HEADER]
     for label in ABLATION_ROWS:
         if label in evals:
-            lines.append(_ablation_row(label, evals[label]))
-        elif label in PAPER_TABLE2:
+            lines.append(_ablation_row(label, evals[label], paper=paper))
+        elif label in PAPER_TABLE2 and paper:
             lines.append(
                 f"| {NAMES.get(label, label)} | not trained with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} | |"
             )
@@ -273,7 +273,8 @@ def write_report(run: str | Path) -> Path:
         *([f"Protocol: {meta['protocol']}."] if "protocol" in meta else []),
         "",
         *_table1(evals, paper),
-        *(_table2(evals) if paper else []),
+        # the paper's ablations are PushCube's; another task's appear where they were trained
+        *(_table2(evals, paper) if paper or any(label in evals for label in ("two_sided", "unbounded")) else []),
         *_paired(run / "figures", evals),
         *_tasks(run),
     ]

@@ -24,6 +24,7 @@ one progress bar counts the jobs.
 
 from __future__ import annotations
 
+import json
 import time
 import tomllib
 from collections.abc import Callable, Sequence
@@ -250,26 +251,35 @@ def run_sweep(
         bar.close()
     for task in spec.tasks:
         folder = spec.folder(task)
+        config = load_task(task, domains=spec.domains)
         if spec.screenshots:
             from invman.evaluation.screenshots import screenshots
 
-            config = load_task(task, domains=spec.domains)
             shipped = config.directory / "policy.zip"
             screenshots(config, spec.eval_seeds[0], folder / "figures", policy=shipped if shipped.is_file() else None)
-        write_json(
-            folder / "meta.json",
-            {
-                "machine": "CPU only; ManiSkill3 CPU sim, software Vulkan",
-                "task": task,
-                "eval_seeds": spec.eval_seeds_text,
-                "train_seeds": spec.train_seeds_text,
-                "steps": spec.steps,
-                "commands": [j.command for j in [*trainings, *evaluations] if j.task == task],
-                "wall_s": round(time.monotonic() - started, 1),
-            },
-        )
+        commands = [j.command for j in [*trainings, *evaluations] if j.task == task]
+        write_json(folder / "meta.json", _merged_meta(folder / "meta.json", config.env_id, spec, commands, started))
         report = write_report(folder)
     return report
+
+
+def _merged_meta(path: Path, env_id: str, spec: Spec, commands: list[str], started: float) -> dict[str, Any]:
+    """The run folder's meta.json with this sweep's commands added: what is there already (a
+    machine's description, earlier commands) is kept, so a sweep over part of the rows loses nothing."""
+    meta: dict[str, Any] = {}
+    if path.is_file():
+        try:
+            meta = json.loads(path.read_text(encoding="utf-8"))
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"{path}: not a JSON object ({exc}); move it away or fix it") from exc
+    meta.setdefault("machine", "CPU only; ManiSkill3 CPU sim, software Vulkan")
+    meta.setdefault("task", env_id)
+    meta.setdefault("eval_seeds", spec.eval_seeds_text)
+    meta.setdefault("train_seeds", spec.train_seeds_text)
+    meta.setdefault("steps", spec.steps)
+    meta["commands"] = [*meta.get("commands", []), *(c for c in commands if c not in meta.get("commands", []))]
+    meta["last_sweep_wall_s"] = round(time.monotonic() - started, 1)
+    return meta
 
 
 def _run_on_ray(
