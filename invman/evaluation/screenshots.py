@@ -49,7 +49,9 @@ def screenshots(config: TaskConfig, seed: int, out: str | Path, policy: str | Pa
             on_start=lambda w: frames.__setitem__("a_start", _frame(w)),
             on_forward=lambda w: frames.__setitem__("b_after_forward", _frame(w)),
         )
-        env, obs, _ = episode_from_here(config, world, target, episode_offset(seed, config.residual.perturbation, len(restored_placements(target))))
+        env, obs, _ = episode_from_here(
+            config, world, target, episode_offset(seed, config.residual.perturbation, len(restored_placements(target)))
+        )
         _frame(world)  # the first frame after a teleport still shows the old pose
         frames["c_after_prefix"] = _frame(world)
         if model is not None:
