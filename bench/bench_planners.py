@@ -1,7 +1,8 @@
 """Every planner on a suite of domain/problem pairs: solved, valid, plan length, optimal length, wall time.
 
 ``--suite DIR`` takes a folder of domain folders, each with ``domain.pddl`` and ``task*.pddl`` (as
-``tests/fixtures/ipc``). Each planner runs as ``invman plan`` does (in-process, ``--timeout``), and,
+``tests/fixtures/ipc``); ``--task T`` takes the task's generated inverse problem
+(``domains/T/generated``, e.g. StackPyramid's four-step unstacking). Each planner runs as ``invman plan`` does (in-process, ``--timeout``), and,
 for comparison, pyperplan's own command line runs on the same files. The optimal length is breadth-first
 search's (``bfs``, shortest plans). Also prints the split of one call (read, ground, search, validate).
 """
@@ -17,6 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from invman.config import load_task
 from invman.errors import InvmanError
 from invman.planners.registry import get_planner, list_planners
 
@@ -55,6 +57,7 @@ def _pyperplan_cli(domain: Path, problem: Path, timeout: float) -> tuple[float, 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--suite", default=str(ROOT / "tests/fixtures/ipc"))
+    parser.add_argument("--task", help="a task name or folder: its generated/domain.pddl and problem.pddl instead")
     parser.add_argument("--planners", help="comma-separated (default: every available one but cmd:)")
     parser.add_argument("--timeout", type=float, default=60.0)
     parser.add_argument("--repeat", type=int, default=1, help="median over this many calls")
@@ -66,7 +69,12 @@ def main() -> None:
     )
     print(f"{'problem':24s} {'planner':22s} {'status':10s} {'valid':5s} {'len':>4s} {'opt':>4s} {'wall s':>8s}")
     failures = 0
-    for label, domain, problem in _pairs(Path(args.suite)):
+    if args.task:
+        generated = load_task(args.task).directory / "generated"
+        pairs = [(args.task, generated / "domain.pddl", generated / "problem.pddl")]
+    else:
+        pairs = _pairs(Path(args.suite))
+    for label, domain, problem in pairs:
         cli_wall, cli_length = _pyperplan_cli(domain, problem, args.timeout)
         print(
             f"{label:24s} {'pyperplan CLI':22s} {'solved' if cli_length is not None else 'no plan':10s} "
