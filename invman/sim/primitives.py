@@ -98,15 +98,8 @@ class Primitives:
         if not directions:
             return face
         other = face - np.pi / 2 if face >= 0 else face + np.pi / 2
-
-        def aligned(yaw: float) -> float:
-            return max(abs(float(np.sin(yaw - np.arctan2(d[1], d[0])))) for d in directions)
-
-        chosen = other if aligned(other) < aligned(face) - 1e-6 else face
-        # the same grasp half a turn round: the one nearer the wrist's yaw now (the wrist turns slowly,
-        # and a motion that has not turned it in time stalls)
-        now = self.arm.wrist_yaw()
-        return min((chosen, chosen + np.pi, chosen - np.pi), key=lambda yaw: abs(_wrapped(yaw - now)))
+        chosen = other if _alignment(other, directions) < _alignment(face, directions) - 1e-6 else face
+        return self._nearest_turn(chosen)
 
     def hand_yaw_for(self, objects: list[str]) -> float:
         """A wrist yaw for grasping each of ``objects`` with the wrist unturned afterwards (the residual's
@@ -121,21 +114,19 @@ class Primitives:
                     directions.append(offset)
         if not directions:
             return 0.0
-        now = self.arm.wrist_yaw()
-
-        def aligned(yaw: float) -> float:
-            return max(abs(float(np.sin(yaw - np.arctan2(d[1], d[0])))) for d in directions)
-
-        candidates = [np.radians(d) for d in range(0, 180, 15)]
-        best = min(candidates, key=aligned)
-        return min((best, best + np.pi, best - np.pi), key=lambda yaw: abs(_wrapped(yaw - now)))
+        candidates = [float(np.radians(d)) for d in range(0, 180, 15)]
+        return self._nearest_turn(min(candidates, key=lambda yaw: _alignment(yaw, directions)))
 
     def _square_to(self, line: np.ndarray) -> None:
         """Turn the wrist (and the held box with it) so the fingers close across ``line`` (xy): the box then
         faces along it, and no finger points at what stands on it."""
-        yaw = float(np.arctan2(line[1], line[0]))  # fingers at yaw - 90 degrees: across the line
+        self.arm.yaw = self._nearest_turn(float(np.arctan2(line[1], line[0])))  # fingers at yaw - 90: across it
+
+    def _nearest_turn(self, yaw: float) -> float:
+        """``yaw`` or the same grasp half a turn round, whichever is nearer the wrist's yaw now (the wrist
+        turns slowly, and a motion that has not turned it in time stalls)."""
         now = self.arm.wrist_yaw()
-        self.arm.yaw = min((yaw, yaw + np.pi, yaw - np.pi), key=lambda y: abs(_wrapped(y - now)))
+        return min((yaw, yaw + np.pi, yaw - np.pi), key=lambda y: abs(_wrapped(y - now)))
 
     def place(self, obj: str, pose: str) -> PrimitiveResult:
         """Carry the held ``obj`` over ``pose``, lower it, open the fingers, retreat upright."""
@@ -217,24 +208,23 @@ class Primitives:
 
     def lift_off_pair(self, obj: str, left: str, right: str) -> PrimitiveResult:
         """Grasp ``obj`` where it rests across ``left`` and ``right`` and lift it off both."""
-        picked = self.pick(obj)
-        ok = picked.success and not self.holds(f"on({obj},{left})") and not self.holds(f"on({obj},{right})")
-        reason = "holding" if ok else picked.reason if not picked.success else f"{obj} still on {left} or {right}"
-        return PrimitiveResult("lift_off_pair", (obj, left, right), ok, picked.steps, reason)
+        ended = (f"on({obj},{left})", f"on({obj},{right})")
+        return self._pick_off("lift_off_pair", (obj, left, right), ended, f"{obj} still on {left} or {right}")
 
     def pick_beside(self, obj: str, other: str) -> PrimitiveResult:
         """Grasp ``obj`` where it stands beside ``other`` and lift it away."""
-        picked = self.pick(obj)
-        ok = picked.success and not self.holds(f"next_to({obj},{other})")
-        reason = "holding" if ok else picked.reason if not picked.success else f"{obj} still beside {other}"
-        return PrimitiveResult("pick_beside", (obj, other), ok, picked.steps, reason)
+        return self._pick_off("pick_beside", (obj, other), (f"next_to({obj},{other})",), f"{obj} still beside {other}")
+
+    def _pick_off(self, name: str, args: tuple[str, ...], ended: tuple[str, ...], still: str) -> PrimitiveResult:
+        """Grasp ``args[0]`` where it lies; it succeeds when holding it and none of ``ended`` holds any more."""
+        picked = self.pick(args[0])
+        ok = picked.success and not any(self.holds(atom) for atom in ended)
+        reason = "holding" if ok else picked.reason if not picked.success else still
+        return PrimitiveResult(name, args, ok, picked.steps, reason)
 
     def unstack(self, obj: str, base: str) -> PrimitiveResult:
         """Grasp ``obj`` where it rests on ``base`` and lift it off."""
-        picked = self.pick(obj)
-        ok = picked.success and not self.holds(f"on({obj},{base})")
-        reason = "holding" if ok else picked.reason if not picked.success else f"{obj} still on {base}"
-        return PrimitiveResult("unstack", (obj, base), ok, picked.steps, reason)
+        return self._pick_off("unstack", (obj, base), (f"on({obj},{base})",), f"{obj} still on {base}")
 
     def put(self, obj: str, source: str, goal: str) -> PrimitiveResult:
         """Put the held ``obj`` down from pose ``source`` (where it is held) at pose ``goal``."""
@@ -344,6 +334,12 @@ def _slide_direction(source: np.ndarray, goal: np.ndarray) -> np.ndarray:
         if float(d @ axis) > np.cos(1e-6):
             return axis
     return d
+
+
+def _alignment(yaw: float, directions: list[np.ndarray]) -> float:
+    """How closely fingers at wrist ``yaw`` (their axis at yaw - 90 degrees) point at the nearest of
+    ``directions`` (xy): 1 straight at one, 0 across all."""
+    return max(abs(float(np.sin(yaw - np.arctan2(d[1], d[0])))) for d in directions)
 
 
 def _wrapped(angle: float) -> float:
