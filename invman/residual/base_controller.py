@@ -38,45 +38,103 @@ CLEAR = 0.05
 # (gripper_open) are judged when the budget ends, and under action noise a late release is what fails
 LET_GO = 0.2
 
+# With several objects the hand travels between them, past neighbours its fingers can knock
+# (results/NOTES.md, "the base with several objects"):
+# each object within this of its goal is placed: the budget goes to every object first, the last
+# millimetres are the residual's
+PLACED_SEVERAL = 0.003
+HELD = 0.015  # closed fingers within this of an object's centre (xy and z) hold it: a turned cube sits off the TCP
+EMPTY = 0.3  # fingers closed below this width hold nothing: open again
+OPEN = 0.9  # fingers around a placed object open to this width before the hand rises (rising earlier drags it)
+# going to an object the hand stays CONE x its xy distance above it (at most LIFT): it comes down only
+# once over it, so overshooting does not sweep the fingers through a neighbour
+CONE = 3.0
+TRAVEL = 0.3  # the largest xy action going to an object: a saturated step overshoots by 1-2 cm
+SETTLE = 0.2  # the largest downward action in the last 3 cm over an object: the grasp closes at its centre, not below
+
 
 def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
     """The base's action for one observation: grasp an object, carry it to its goal, let go, back off.
 
     A function of the observation alone (no phase memory), so it acts the same whatever the residual
-    did in the steps before. What the fingers do follows from where the hand is:
-    around an object and closed: carry it (or open, once it is at its goal); around it and open:
-    close; every object released near its goal: back off upwards; anywhere else: descend onto the
-    first object not yet at its goal. With several objects it must not disturb the others: an open
-    hand low over one already placed first rises off it, and an object within PLACED of its goal is
-    let go while another waits. Near the end of the budget (``LET_GO``) it opens and backs off whatever the state.
+    did in the steps before. What the fingers do follows from where the hand is: around an object
+    and closed: carry it (or open, once it is at its goal); around it and open: close; the object
+    released near its goal: back off upwards; anywhere else: descend onto it. Near the end of the
+    budget (``LET_GO``) it opens and backs off whatever the state.
+
+    One object and several are two rule sets: the one-object rules are those every shipped
+    one-object policy was trained over (its residual is added to them, so changing them changes
+    those results); the several-object rules add the travel between objects.
+    """
+    if ObservationLayout.object_count(obs) == 1:
+        return _restore_one(obs)
+    return _restore_several(obs)
+
+
+def _restore_one(obs: dict[str, np.ndarray]) -> np.ndarray:
+    obj = ObservationLayout.object_positions(obs)[0]
+    goal = ObservationLayout.goal_positions(obs)[0]
+    relative = ObservationLayout.tool_relative(obs)[0]
+    tcp = obj + relative
+    width = ObservationLayout.gripper_width(obs)
+    off = float(np.linalg.norm((goal - obj)[:2]))
+    near = float(np.linalg.norm(relative)) < NEAR
+    late = ObservationLayout.time_left(obs) < LET_GO
+    if near and width < HOLD_WIDTH:  # open in place first: rising while closed would lift and drop it
+        release = late or off < AT_GOAL
+        target, gripper = (tcp, 1.0) if release else (tcp + (goal - obj), -1.0)
+    elif late or off < PLACED:
+        target, gripper = np.array([tcp[0], tcp[1], obj[2] + LIFT]), 1.0
+    elif near:
+        target, gripper = tcp, -1.0
+    else:
+        target, gripper = obj, 1.0
+    return np.array([*np.clip((target - tcp) * GAIN, -1.0, 1.0), gripper], dtype=np.float32)
+
+
+def _restore_several(obs: dict[str, np.ndarray]) -> np.ndarray:
+    """Restore each object in turn, the nearest one not yet placed first, never disturbing the others.
+
+    Every position is taken relative to the hand (``tool_relative``): each object's goal is in its own
+    episode frame, so only the hand-to-object and object-to-goal vectors compare across objects.
     """
     objects = ObservationLayout.object_positions(obs)
     goals = ObservationLayout.goal_positions(obs)
-    relative = ObservationLayout.tool_relative(obs)
-    tcp = objects[0] + relative[0]
+    relative = ObservationLayout.tool_relative(obs)  # TCP minus each object
     width = ObservationLayout.gripper_width(obs)
-    off = np.linalg.norm((goals - objects)[:, :2], axis=1)
-    distance = np.linalg.norm(relative, axis=1)
-    near = distance < NEAR
     late = ObservationLayout.time_left(obs) < LET_GO
-    to_restore = off >= PLACED
-    several = len(objects) > 1
-    low = relative[:, 2] < LIFT * 0.8
-    over_placed = ~to_restore & (np.linalg.norm(relative[:, :2], axis=1) < CLEAR) & low
-    if (near & (width < HOLD_WIDTH)).any():  # open in place first: rising while closed would lift and drop it
-        i = int(np.argmax(near))
-        # with another object waiting, within PLACED is placed: the rest of the budget is the other's
-        waiting = several and bool(np.delete(to_restore, i).any())
-        release = late or off[i] < AT_GOAL or (waiting and off[i] < PLACED)
-        target, gripper = (tcp, 1.0) if release else (tcp + (goals[i] - objects[i]), -1.0)
-    elif late or not to_restore.any() or (several and over_placed.any()):
-        i = int(np.argmin(distance))
-        target, gripper = np.array([tcp[0], tcp[1], objects[i][2] + LIFT]), 1.0
-    elif (near & to_restore).any():
-        target, gripper = tcp, -1.0
+    off = np.linalg.norm((goals - objects)[:, :2], axis=1)
+    xy = np.linalg.norm(relative[:, :2], axis=1)
+    z = relative[:, 2]
+    to_restore = off >= PLACED_SEVERAL
+    around = (xy < HELD) & (np.abs(z) < HELD)
+    move, gripper = np.zeros(3), 1.0
+    if (around & (width < HOLD_WIDTH) & (width > EMPTY)).any():  # holding one
+        i = int(np.argmin(np.where(around, xy, np.inf)))
+        waiting = bool(np.delete(to_restore, i).any())
+        if not (late or off[i] < AT_GOAL or (waiting and off[i] < PLACED)):
+            move, gripper = goals[i] - objects[i], -1.0
+    elif width <= EMPTY or (width < OPEN and (around & ~to_restore).any()):
+        pass  # open in place: closed on nothing, or letting go of a placed object
+    elif late or not to_restore.any():
+        i = int(np.argmin(xy))
+        move = np.array([0.0, 0.0, LIFT - z[i]])
     else:
-        target, gripper = objects[int(np.argmax(to_restore))], 1.0
-    return np.array([*np.clip((target - tcp) * GAIN, -1.0, 1.0), gripper], dtype=np.float32)
+        pending = np.flatnonzero(to_restore)
+        i = int(pending[np.argmin(xy[pending])])
+        over_other = (xy < CLEAR) & (z < LIFT * 0.8) & (np.arange(len(xy)) != i)
+        if over_other.any():  # low over another object: rise off it first
+            move = np.array([0.0, 0.0, LIFT - z[int(np.argmax(over_other))]])
+        elif xy[i] < NEAR and z[i] < 0.004:
+            gripper = -1.0
+        else:
+            height = min(LIFT, CONE * max(0.0, xy[i] - NEAR / 2))
+            action = np.clip(np.array([-relative[i, 0], -relative[i, 1], height - z[i]]) * GAIN, -1.0, 1.0)
+            if xy[i] < 2 * NEAR and z[i] < 0.03:
+                action[2] = max(action[2], -SETTLE)
+            action[:2] *= min(1.0, TRAVEL / max(float(np.linalg.norm(action[:2])), 1e-9))
+            return np.array([*action, gripper], dtype=np.float32)
+    return np.array([*np.clip(move * GAIN, -1.0, 1.0), gripper], dtype=np.float32)
 
 
 Observation = dict[str, np.ndarray]

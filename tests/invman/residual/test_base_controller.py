@@ -10,6 +10,9 @@ from invman.residual.base_controller import (
     AT_GOAL,
     LET_GO,
     PLACED,
+    PLACED_SEVERAL,
+    SETTLE,
+    TRAVEL,
     ResidualActions,
     base_controller,
     composed,
@@ -120,7 +123,8 @@ def test_sac_acts_on_the_residual_and_relabels_through_the_env(pushcube, handoff
 
 
 def _two(tcp, width, objects, goals, time_left=1.0):
-    """An observation of two restored objects (positions in the episode frame)."""
+    """An observation of two restored objects, from world positions: as in the env, each object and
+    its goal are given in that object's own frame (its goal pose at the episode's start)."""
     objects, goals = np.asarray(objects, dtype=np.float64), np.asarray(goals, dtype=np.float64)
     observation = np.zeros(ObservationLayout.literals_at(2), dtype=np.float32)
     observation[:6] = ((np.asarray(tcp) - objects) / TOOL_SCALE).reshape(-1)
@@ -128,26 +132,43 @@ def _two(tcp, width, objects, goals, time_left=1.0):
     observation[ObservationLayout.time_left_at(2)] = time_left
     return {
         "observation": observation,
-        "achieved_goal": (objects.reshape(-1) / GOAL_SCALE).astype(np.float32),
-        "desired_goal": (goals.reshape(-1) / GOAL_SCALE).astype(np.float32),
+        "achieved_goal": ((objects - goals).reshape(-1) / GOAL_SCALE).astype(np.float32),
+        "desired_goal": np.zeros(6, dtype=np.float32),
     }
 
 
-def test_with_two_objects_it_restores_one_then_rises_off_it_for_the_other():
-    goals = [(0.0, 0.0, 0.02), (0.1, 0.0, 0.02)]
-    # neither placed, hand above the second: descend onto the first (the one not yet at its goal, in order)
-    action = restoring_action(_two((0.1, 0.0, 0.07), 1.0, [(0.02, 0.0, 0.02), (0.12, 0.0, 0.02)], goals))
-    assert action[0] < -0.9 and action[3] == 1.0
+GOALS = [(0.0, 0.0, 0.02), (0.1, 0.0, 0.02)]
+
+
+def test_with_two_objects_it_goes_high_to_the_nearest_and_comes_down_over_it():
+    # neither placed, the hand high over the second: go for the second, the nearer one
+    action = restoring_action(_two((0.1, 0.0, 0.07), 1.0, [(0.02, 0.0, 0.02), (0.12, 0.0, 0.02)], GOALS))
+    assert action[0] > 0 and action[3] == 1.0
+    # 6 cm away from it in xy, 2 cm above the table: rise while travelling, no faster than TRAVEL
+    action = restoring_action(_two((0.06, 0.0, 0.04), 1.0, [(0.02, 0.05, 0.02), (0.12, 0.0, 0.02)], GOALS))
+    assert action[2] > 0.5 and action[0] == pytest.approx(TRAVEL)
+    # over it: come down, slowly in the last centimetres; at its centre: close
+    action = restoring_action(_two((0.12, 0.0, 0.03), 1.0, [(0.02, 0.05, 0.02), (0.12, 0.0, 0.02)], GOALS))
+    assert action[2] == pytest.approx(-SETTLE) and action[3] == 1.0
+    action = restoring_action(_two((0.12, 0.0, 0.022), 1.0, [(0.02, 0.05, 0.02), (0.12, 0.0, 0.02)], GOALS))
+    assert action[3] == -1.0
+
+
+def test_with_two_objects_it_carries_each_to_its_own_goal_and_rises_off_it_for_the_other():
+    placed = [(PLACED_SEVERAL / 2, 0.0, 0.02), (0.12, 0.0, 0.02)]
     # the first placed, the open hand low over it: rise straight up before going for the second
-    placed = [(PLACED / 2, 0.0, 0.02), (0.12, 0.0, 0.02)]
-    action = restoring_action(_two((0.0, 0.0, 0.02), 1.0, placed, goals))
+    action = restoring_action(_two((0.0, 0.0, 0.02), 1.0, placed, GOALS))
     assert action[2] > 0.9 and abs(action[0]) < 1e-6 and action[3] == 1.0
     # high enough above it: go for the second
-    action = restoring_action(_two((0.0, 0.0, 0.07), 1.0, placed, goals))
-    assert action[0] > 0.9 and action[3] == 1.0
-    # holding the second: carry it to its own goal (-x)
-    action = restoring_action(_two((0.12, 0.0, 0.02), 0.5, placed, goals))
-    assert action[0] < -0.5 and action[3] == -1.0
+    action = restoring_action(_two((0.0, 0.0, 0.07), 1.0, placed, GOALS))
+    assert action[0] > 0 and action[3] == 1.0
+    # holding the second, 2 cm beyond its goal: carry it 2 cm back (-x), whatever lies between the frames
+    action = restoring_action(_two((0.12, 0.0, 0.02), 0.5, placed, GOALS))
+    assert action[0] == pytest.approx(-0.02 * 30.0) and action[3] == -1.0  # GAIN x 2 cm
+    # fingers opening round a placed one: open in place (rising now would drag it); closed on nothing: open
+    for width in (0.8, 0.1):
+        action = restoring_action(_two((0.0, 0.0, 0.02), width, placed, GOALS))
+        assert np.allclose(action[:3], 0.0) and action[3] == 1.0
 
 
 def test_what_the_base_does_not_restore_is_named_with_its_handoff_count():
