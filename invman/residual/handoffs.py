@@ -36,13 +36,21 @@ class HandoffSnapshot:
 
 
 def settle_posture(world: World, height: float, objects: list[str]) -> None:
-    """Put the TCP ``height`` above the first of ``objects`` (those the residual restores), upright,
-    open, the wrist turned so its fingers point away from their neighbours (``hand_yaw_for``: the
-    base mode keeps that turn), and hand control to the base mode."""
+    """Put the TCP ``height`` above the first of ``objects`` (those the residual restores), open, the
+    wrist turned so its fingers point away from their neighbours (``hand_yaw_for``), and hand control
+    to the base mode, which keeps the wrist's orientation.
+
+    The wrist is upright unless a perturbed object may lie beyond ``tilt_from_x``: the base mode's IK
+    holds the orientation, and upright it cannot reach past x ~ 0.15 m (the hand then stops there), so
+    it is pitched as the primitives pitch it for the farthest x the perturbation can carry an object to.
+    """
     primitives = Primitives(world)
     position = world.position(objects[0])
+    reach = max(float(world.position(obj)[0]) for obj in objects) + np.sqrt(2) * world.config.residual.perturbation
     primitives.arm.yaw = primitives.hand_yaw_for(objects)
-    primitives.arm.move_to(position + [0.0, 0.0, height], gripper=1.0, pitch=0.0, tolerance=0.003)
+    primitives.arm.move_to(
+        position + [0.0, 0.0, height], gripper=1.0, pitch=primitives.arm.pitch_for(reach), tolerance=0.003
+    )
     primitives.arm.release_control()
 
 
