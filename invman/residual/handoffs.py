@@ -94,6 +94,8 @@ def cache_key(config: TaskConfig, kind: str) -> dict[str, Any]:
         "kind": kind,
         "seeds": [TRAIN_SEED_BASE, config.residual.handoff_pool],
         "handoff_height": config.residual.handoff_height,
+        # settle_posture's rule, named: a pool made under an earlier rule is remade, not reused
+        "posture": "pitched for the perturbed reach beyond tilt_from_x",
         "handoff": [config.handoff.theta, list(config.handoff.check), config.handoff.max_retries],
         "predicates": {k: dict(v) for k, v in config.predicate_config.items()},
         "primitives": repr(config.primitives),
