@@ -152,13 +152,14 @@ def _paired(figures: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
         "",
         "## Learned vs base controller, paired by seed",
         "",
-        "| policy | mean (mm) | p95 (mm) | within 2 mm | closer / farther than the base | mean paired difference (mm) |",
-        "|---|---|---|---|---|---|",
+        "| policy | mean (mm) | p95 (mm) | within 2 mm | closer / farther than the base | mean paired difference (mm) "
+        "| p (Wilcoxon, two-sided) |",
+        "|---|---|---|---|---|---|---|",
     ]
     every = sorted(set.union(*(set(d) for _, _, d in rows)))
     x = np.array([base[s] for s in every])
     lines.append(
-        f"| base controller alone (scripted) | {x.mean():.2f} | {np.percentile(x, 95):.2f} | {100 * np.mean(x < 2):.0f} % | — | — |"
+        f"| base controller alone (scripted) | {x.mean():.2f} | {np.percentile(x, 95):.2f} | {100 * np.mean(x < 2):.0f} % | — | — | — |"
     )
     learned = {}
     for label, seed, d in rows:
@@ -167,7 +168,7 @@ def _paired(figures: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
         run_name = f"{label}-seed{seed}" if len(evals[label]) > 1 else label
         lines.append(
             f"| {run_name} | {y.mean():.2f} | {np.percentile(y, 95):.2f} | {100 * np.mean(y < 2):.0f} % | "
-            f"{int(np.sum(y < b))} / {int(np.sum(y > b))} | {np.mean(y - b):+.3f} |"
+            f"{int(np.sum(y < b))} / {int(np.sum(y > b))} | {np.mean(y - b):+.3f} | {_signed_rank_p(y - b)} |"
         )
         if seeds == every:
             learned[run_name] = y
@@ -175,6 +176,16 @@ def _paired(figures: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
         paired_scatter_png(x, learned, figures / "learned_vs_base.png")
         lines += ["", "![learned vs base, per episode](figures/learned_vs_base.png)"]
     return lines
+
+
+def _signed_rank_p(differences: np.ndarray) -> str:
+    """The Wilcoxon signed-rank test's two-sided p for paired differences: whether "closer than the
+    base" is more than the episodes' noise; "—" where every difference is zero."""
+    from scipy.stats import wilcoxon
+
+    if not np.any(differences):
+        return "—"
+    return f"{float(wilcoxon(differences).pvalue):.2g}"
 
 
 def _training_runs(run: Path) -> tuple[list[str], dict[str, Any]]:

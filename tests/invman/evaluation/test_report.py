@@ -118,7 +118,8 @@ def test_learned_vs_base_pairs_episodes_by_seed(tmp_path):
     assert "| base controller alone (scripted) | 2.50 |" in paired
     # seed 0: closer on episodes 0 and 2, farther on 1, equal on 3; mean difference (-0.5 + 0.5 - 2) / 4
     assert "| ours-seed0 | 2.00 | 3.77 | 50 % | 2 / 1 | -0.500 |" in paired
-    assert "| ours-seed1 | 1.00 | 1.00 | 100 % | 3 / 0 | -1.500 |" in paired
+    # the signed-rank test drops the tie: three differences, all negative, two-sided p = 2 / 2**3
+    assert "| ours-seed1 | 1.00 | 1.00 | 100 % | 3 / 0 | -1.500 | 0.25 |" in paired
     assert (tmp_path / "figures" / "learned_vs_base.png").stat().st_size > 1000
 
 
