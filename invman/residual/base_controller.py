@@ -34,7 +34,7 @@ HOLD_WIDTH = 0.7  # normalised gripper width below which fingers around the obje
 LIFT = 0.05  # back off this far above the object once it is released
 # an open hand within this of a placed object's centre in xy is over it (fingers spread 8 cm apart)
 CLEAR = 0.05
-# in the last fifth of the budget (10 of 50 steps) let go and back off wherever the object is: the fences
+# in the last fifth of the budget (PushCube: 10 of 50 steps) let go and back off wherever the object is: the fences
 # (gripper_open) are judged when the budget ends, and under action noise a late release is what fails
 LET_GO = 0.2
 
