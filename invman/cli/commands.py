@@ -177,11 +177,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def _refine(config: Any, world: Any, target: Any, model: Any, seed: int, radius: float) -> dict[str, Any]:
     """Perturb the handoff by the episode's offset, run the residual policy, report the end."""
     from invman.evaluation.methods import episode_offset
-    from invman.inverse import restored_placements
     from invman.residual.env import episode_from_here
     from invman.residual.policy import acting, rollout
 
-    offset = episode_offset(seed, radius, len(restored_placements(target)))
+    offset = episode_offset(seed, radius, target)
     env, obs, info = episode_from_here(config, world, target, offset)
     start_mm = info["distance_mm"]
     split = dict(zip(env.literal_names, env.active_mask.tolist(), strict=True))

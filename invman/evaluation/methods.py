@@ -62,7 +62,7 @@ class Evaluation:
 
     def offset(self, seed: int) -> np.ndarray:
         """The held-out perturbation of episode ``seed``."""
-        return episode_offset(seed, self.config.residual.perturbation, len(restored_placements(self.target)))
+        return episode_offset(seed, self.config.residual.perturbation, self.target)
 
     def after_prefix(self, seed: int) -> tuple[ResidualEnv, dict[str, np.ndarray], dict[str, Any]]:
         """Run the forward skill and the plan, settle the arm, perturb: the residual's starting point."""
@@ -180,8 +180,9 @@ def check_seeds(seeds: Sequence[int]) -> None:
         raise ConfigError(f"seed {highest} is a training seed (>= {TRAIN_SEED_BASE}); evaluate on seeds below it")
 
 
-def episode_offset(seed: int, radius: float, objects: int = 1) -> np.ndarray:
-    """The held-out perturbation of episode ``seed``: an xy offset for each of ``objects`` restored objects."""
+def episode_offset(seed: int, radius: float, target: InverseTarget) -> np.ndarray:
+    """The held-out perturbation of episode ``seed``: an xy offset for each object ``target`` restores."""
+    objects = len(restored_placements(target))
     return np.random.default_rng(seed).uniform(-radius, radius, 2 * objects).reshape(objects, 2)
 
 

@@ -285,7 +285,7 @@ def write_report(run: str | Path) -> Path:
         "",
         *_table1(evals, paper),
         # the paper's ablations are PushCube's; another task's appear where they were trained
-        *(_table2(evals, paper) if paper or any(label in evals for label in ("two_sided", "unbounded")) else []),
+        *(_table2(evals, paper) if paper or any(label in evals for label in ABLATION_ROWS if label != "ours") else []),
         *_paired(run / "figures", evals),
         *_tasks(run),
     ]

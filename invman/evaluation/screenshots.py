@@ -10,7 +10,6 @@ import numpy as np
 from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
 from invman.evaluation.methods import episode_offset
-from invman.inverse import restored_placements
 from invman.pipeline import forward_operator, run_prefix, target_for
 from invman.residual.env import episode_from_here, observation_space_for
 from invman.residual.policy import acting, load_policy, rollout
@@ -50,7 +49,7 @@ def screenshots(config: TaskConfig, seed: int, out: str | Path, policy: str | Pa
             on_forward=lambda w: frames.__setitem__("b_after_forward", _frame(w)),
         )
         env, obs, _ = episode_from_here(
-            config, world, target, episode_offset(seed, config.residual.perturbation, len(restored_placements(target)))
+            config, world, target, episode_offset(seed, config.residual.perturbation, target)
         )
         _frame(world)  # the first frame after a teleport still shows the old pose
         frames["c_after_prefix"] = _frame(world)

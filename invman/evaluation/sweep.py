@@ -277,7 +277,7 @@ def _merged_meta(path: Path, env_id: str, spec: Spec, commands: list[str], start
     meta.setdefault("eval_seeds", spec.eval_seeds_text)
     meta.setdefault("train_seeds", spec.train_seeds_text)
     meta.setdefault("steps", spec.steps)
-    meta["commands"] = [*meta.get("commands", []), *(c for c in commands if c not in meta.get("commands", []))]
+    meta["commands"] = list(dict.fromkeys([*meta.get("commands", []), *commands]))
     meta["last_sweep_wall_s"] = round(time.monotonic() - started, 1)
     return meta
 

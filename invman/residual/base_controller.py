@@ -128,13 +128,20 @@ def _restore_several(obs: dict[str, np.ndarray]) -> np.ndarray:
         elif xy[i] < NEAR and z[i] < 0.004:
             gripper = -1.0
         else:
-            height = min(LIFT, CONE * max(0.0, xy[i] - NEAR / 2))
-            action = np.clip(np.array([-relative[i, 0], -relative[i, 1], height - z[i]]) * GAIN, -1.0, 1.0)
-            if xy[i] < 2 * NEAR and z[i] < 0.03:
-                action[2] = max(action[2], -SETTLE)
-            action[:2] *= min(1.0, TRAVEL / max(float(np.linalg.norm(action[:2])), 1e-9))
-            return np.array([*action, gripper], dtype=np.float32)
+            return np.array([*_approach(relative[i]), gripper], dtype=np.float32)
     return np.array([*np.clip(move * GAIN, -1.0, 1.0), gripper], dtype=np.float32)
+
+
+def _approach(relative: np.ndarray) -> np.ndarray:
+    """The open hand's xyz action toward an object it is ``relative`` (TCP minus object) to: over it
+    along a cone (CONE), no faster than TRAVEL sideways, slowly (SETTLE) in the last centimetres."""
+    xy, z = float(np.linalg.norm(relative[:2])), float(relative[2])
+    height = min(LIFT, CONE * max(0.0, xy - NEAR / 2))
+    action = np.clip(np.array([-relative[0], -relative[1], height - z]) * GAIN, -1.0, 1.0)
+    if xy < 2 * NEAR and z < 0.03:
+        action[2] = max(action[2], -SETTLE)
+    action[:2] *= min(1.0, TRAVEL / max(float(np.linalg.norm(action[:2])), 1e-9))
+    return action
 
 
 Observation = dict[str, np.ndarray]
