@@ -77,7 +77,8 @@ class Primitives:
         self.arm.move_to(above, gripper=OPEN, pitch=self.arm.pitch_for(float(target[0])), tolerance=0.01)
         target = self.world.position(obj)
         self._grasp_pitch = self.arm.pitch_for(float(target[0]))
-        motion = self.arm.move_to(target, gripper=OPEN, pitch=self._grasp_pitch, speed=s.speed * 0.6)
+        descent = DOWN_ONTO_SUPPORT if self._rests_on_others(obj) else 0.6
+        motion = self.arm.move_to(target, gripper=OPEN, pitch=self._grasp_pitch, speed=s.speed * descent)
         self.arm.hold(s.settle_steps * 2, gripper=CLOSED, pitch=self._grasp_pitch)
         self._grasp_offset = self.arm.tcp() - self.world.position(obj)
         lifted = self.world.position(obj) + [0.0, 0.0, s.lift_height]
@@ -85,6 +86,18 @@ class Primitives:
         ok = self.holds(f"holding({obj})")
         reason = "holding" if ok else f"not holding after grasp ({motion.reason})"
         return self._result("pick", args, start, ok, reason)
+
+    def _rests_on_others(self, obj: str) -> bool:
+        """Whether another object lies under ``obj``: its centre below obj's bottom and within their
+        half-widths of obj's in xy."""
+        here, size = self.world.position(obj), self._size(obj)
+        for other in self.world.config.objects:
+            if other.name == obj:
+                continue
+            there, reach = self.world.position(other.name), (size[:2] + self._size(other.name)[:2]) / 2
+            if there[2] < here[2] - size[2] / 2 and bool(np.all(np.abs(there[:2] - here[:2]) < reach)):
+                return True
+        return False
 
     def _grasp_yaw(self, obj: str, toward: tuple[np.ndarray, ...]) -> float:
         """The wrist's yaw for grasping ``obj``: its faces' (``_face_yaw``), or the other pair of faces where
@@ -112,8 +125,11 @@ class Primitives:
                 offset = self.world.position(other.name)[:2] - here
                 if other.name != obj and 0.005 < float(np.linalg.norm(offset)) < CROWDED:
                     directions.append(offset)
-        if not directions:
-            return 0.0
+        return self._yaw_away_from(directions) if directions else 0.0
+
+    def _yaw_away_from(self, directions: list[np.ndarray]) -> float:
+        """The wrist yaw, in steps of 15 degrees, whose fingers point furthest from every one of
+        ``directions`` (xy), as the turn nearest the wrist's present one."""
         candidates = [float(np.radians(d)) for d in range(0, 180, 15)]
         return self._nearest_turn(min(candidates, key=lambda yaw: _alignment(yaw, directions)))
 
@@ -129,9 +145,19 @@ class Primitives:
         return min((yaw, yaw + np.pi, yaw - np.pi), key=lambda y: abs(_wrapped(y - now)))
 
     def place(self, obj: str, pose: str) -> PrimitiveResult:
-        """Carry the held ``obj`` over ``pose``, lower it, open the fingers, retreat upright."""
+        """Carry the held ``obj`` over ``pose``, lower it, open the fingers, retreat upright. With other
+        objects within CROWDED of ``pose`` the held box is turned on the way so that the fingers open
+        away from them: opening, each finger reaches 3 cm beyond a 4 cm box's face and pushes a
+        neighbour standing in line with it (a held box turned about z lands on the same place)."""
         start = self.arm.steps
-        self._release_at(obj, self.world.position(pose))
+        goal = self.world.position(pose)
+        neighbours = [
+            self.world.position(o.name)[:2] - goal[:2] for o in self.world.config.objects if o.name != obj
+        ]
+        directions = [d for d in neighbours if 0.005 < float(np.linalg.norm(d)) < CROWDED]
+        if directions:
+            self.arm.yaw = self._yaw_away_from(directions)
+        self._release_at(obj, goal)
         ok = self.holds(f"at_pose({obj},{pose})") and self.holds("gripper_open()")
         return self._result("place", (obj, pose), start, ok, "placed" if ok else "object not at pose after release")
 
@@ -316,6 +342,11 @@ class Primitives:
 
 # a neighbour's centre within this (m, in xy) of an object's can be hit by the open fingers grasping it
 CROWDED = 0.10
+
+# the descent onto an object resting on others, as a fraction of the primitives' speed: at 0.6 the TCP
+# overshoots its target by ~6 mm and the fingertips come down on the supports' top edges, which the
+# closing fingers then drag along (StackPyramid's cubeB, 14 mm in one grasp)
+DOWN_ONTO_SUPPORT = 0.2
 
 # a box turned less than this about z is squared up by the closing fingers: the wrist stays unturned
 # (PushCube's cube after a push, a few degrees at most)

@@ -75,3 +75,47 @@ def test_a_slide_goes_from_its_source_pose_toward_its_goal_pose():
     np.testing.assert_allclose(_slide_direction(np.zeros(3), np.array([0.1, 0.1, 0.0])), [2**-0.5, 2**-0.5])
     with pytest.raises(ConfigError, match="coincide"):
         _slide_direction(np.zeros(3), np.zeros(3))
+
+
+def _moved_mm(world: World, name: str, before: np.ndarray) -> float:
+    return float(np.linalg.norm(world.position(name) - before) * 1000)
+
+
+def test_placing_beside_a_neighbour_leaves_it_where_it_stands():
+    """StackCube's held-out seed 80 sets cubeA back on srcA 6.8 cm from cubeB, in line with the fingers
+    as they grasped it: unturned, the opening fingers pushed cubeB 14 mm."""
+    from invman.config import load_task
+
+    world = World(load_task("stackcube"))
+    try:
+        world.reset(80)
+        primitives = Primitives(world)
+        assert primitives.stack("cubeA", "srcA", "cubeB", "srcB").success
+        cube_b = world.position("cubeB").copy()
+        assert primitives.unstack("cubeA", "cubeB").success
+        placed = primitives.place("cubeA", "srcA")
+        assert placed.success, placed
+        assert _moved_mm(world, "cubeB", cube_b) < 2.0
+    finally:
+        world.close()
+
+
+def test_lifting_a_cube_off_two_leaves_them_where_they_stand():
+    """StackPyramid's held-out seed 35: descending onto cubeC at the free-space speed, the fingertips
+    came down on cubeB's edge and the closing grasp dragged it 14 mm."""
+    from invman.config import load_task
+    from invman.sim.forward import run_forward
+
+    config = load_task("stackpyramid")
+    world = World(config)
+    try:
+        world.reset(35)
+        primitives = Primitives(world)
+        assert run_forward(primitives, config).success
+        supports = {name: world.position(name).copy() for name in ("cubeA", "cubeB")}
+        lifted = primitives.lift_off_pair("cubeC", "cubeA", "cubeB")
+        assert lifted.success, lifted
+        for name, before in supports.items():
+            assert _moved_mm(world, name, before) < 2.0, name
+    finally:
+        world.close()
