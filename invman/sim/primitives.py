@@ -147,7 +147,7 @@ class Primitives:
     def place(self, obj: str, pose: str) -> PrimitiveResult:
         """Carry the held ``obj`` over ``pose``, lower it, open the fingers, retreat upright. With other
         objects within CROWDED of ``pose`` the held box is turned on the way so that the fingers open
-        away from them: opening, each finger reaches 3 cm beyond a 4 cm box's face and pushes a
+        away from them: opening, each finger reaches about 3 cm beyond a 4 cm box's face and pushes a
         neighbour standing in line with it (a held box turned about z lands on the same place)."""
         start = self.arm.steps
         goal = self.world.position(pose)
@@ -344,8 +344,8 @@ class Primitives:
 CROWDED = 0.10
 
 # the descent onto an object resting on others, as a fraction of the primitives' speed: at 0.6 the TCP
-# overshoots its target by ~6 mm and the fingertips come down on the supports' top edges, which the
-# closing fingers then drag along (StackPyramid's cubeB, 14 mm in one grasp)
+# overshoots its target by millimetres and the fingertips come down on the supports' top edges, which
+# the closing fingers then drag along
 DOWN_ONTO_SUPPORT = 0.2
 
 # a box turned less than this about z is squared up by the closing fingers: the wrist stays unturned
