@@ -151,9 +151,7 @@ class Primitives:
         neighbour standing in line with it (a held box turned about z lands on the same place)."""
         start = self.arm.steps
         goal = self.world.position(pose)
-        neighbours = [
-            self.world.position(o.name)[:2] - goal[:2] for o in self.world.config.objects if o.name != obj
-        ]
+        neighbours = [self.world.position(o.name)[:2] - goal[:2] for o in self.world.config.objects if o.name != obj]
         directions = [d for d in neighbours if 0.005 < float(np.linalg.norm(d)) < CROWDED]
         if directions:
             self.arm.yaw = self._yaw_away_from(directions)
