@@ -83,7 +83,7 @@ def _moved_mm(world: World, name: str, before: np.ndarray) -> float:
 
 def test_placing_beside_a_neighbour_leaves_it_where_it_stands():
     """StackCube's held-out seed 80 sets cubeA back on srcA 6.8 cm from cubeB, in line with the fingers
-    as they grasped it: unturned, the opening fingers pushed cubeB 14 mm."""
+    as they grasped it: unturned, the opening fingers pushed cubeB off its place."""
     from invman.config import load_task
 
     world = World(load_task("stackcube"))
@@ -102,7 +102,7 @@ def test_placing_beside_a_neighbour_leaves_it_where_it_stands():
 
 def test_lifting_a_cube_off_two_leaves_them_where_they_stand():
     """StackPyramid's held-out seed 35: descending onto cubeC at the free-space speed, the fingertips
-    came down on cubeB's edge and the closing grasp dragged it 14 mm."""
+    came down on cubeB's edge and the closing grasp dragged it along."""
     from invman.config import load_task
     from invman.sim.forward import run_forward
 
