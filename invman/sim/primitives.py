@@ -107,7 +107,7 @@ class Primitives:
         here = self.world.position(obj)[:2]
         points = [*(np.asarray(p)[:2] for p in toward)]
         points += [self.world.position(o.name)[:2] for o in self.world.config.objects if o.name != obj]
-        directions = [p - here for p in points if 0.005 < float(np.linalg.norm(p - here)) < CROWDED]
+        directions = _crowding(here, points)
         if not directions:
             return face
         other = face - np.pi / 2 if face >= 0 else face + np.pi / 2
@@ -120,11 +120,8 @@ class Primitives:
         every other object within CROWDED of one of them; 0 where none is (a lone object)."""
         directions = []
         for obj in objects:
-            here = self.world.position(obj)[:2]
-            for other in self.world.config.objects:
-                offset = self.world.position(other.name)[:2] - here
-                if other.name != obj and 0.005 < float(np.linalg.norm(offset)) < CROWDED:
-                    directions.append(offset)
+            others = [self.world.position(o.name)[:2] for o in self.world.config.objects if o.name != obj]
+            directions += _crowding(self.world.position(obj)[:2], others)
         return self._yaw_away_from(directions) if directions else 0.0
 
     def _yaw_away_from(self, directions: list[np.ndarray]) -> float:
@@ -151,8 +148,8 @@ class Primitives:
         neighbour standing in line with it (a held box turned about z lands on the same place)."""
         start = self.arm.steps
         goal = self.world.position(pose)
-        neighbours = [self.world.position(o.name)[:2] - goal[:2] for o in self.world.config.objects if o.name != obj]
-        directions = [d for d in neighbours if 0.005 < float(np.linalg.norm(d)) < CROWDED]
+        others = [self.world.position(o.name)[:2] for o in self.world.config.objects if o.name != obj]
+        directions = _crowding(goal[:2], others)
         if directions:
             self.arm.yaw = self._yaw_away_from(directions)
         self._release_at(obj, goal)
@@ -363,6 +360,12 @@ def _slide_direction(source: np.ndarray, goal: np.ndarray) -> np.ndarray:
         if float(d @ axis) > np.cos(1e-6):
             return axis
     return d
+
+
+def _crowding(here: np.ndarray, points: list[np.ndarray]) -> list[np.ndarray]:
+    """The xy directions from ``here`` to those of ``points`` within CROWDED of it (one closer than 5 mm
+    is the object itself, or the one it stands on)."""
+    return [p - here for p in points if 0.005 < float(np.linalg.norm(p - here)) < CROWDED]
 
 
 def _alignment(yaw: float, directions: list[np.ndarray]) -> float:
