@@ -224,7 +224,10 @@ def ground(task: PlanningTask, deadline: float | None = None) -> GroundTask:
         init=task.init,
         goal_positive=frozenset(g.atom for g in task.goal if g.positive),
         goal_negative=frozenset(g.atom for g in task.goal if not g.positive),
-        actions=tuple(actions.values()),
+        # sorted by name: found in the order of hashed sets, the actions would come in an order that
+        # changes with PYTHONHASHSEED, and a search that keeps the first of equally short plans
+        # would pick another plan in every process
+        actions=tuple(sorted(actions.values(), key=lambda action: action.name)),
         reachable=reachable,
     )
 

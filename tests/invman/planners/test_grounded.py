@@ -78,3 +78,27 @@ def test_freecell_grounds_fast_and_the_deadline_holds():
     assert time.monotonic() - started < 20 and grounded.actions
     with pytest.raises(PlannerError, match="--timeout"):
         ground(task, deadline=time.monotonic() - 1)
+
+
+def test_the_plan_of_a_task_with_equally_short_plans_does_not_change_with_the_hash_seed():
+    import os
+    import subprocess
+    import sys
+
+    # StackPyramid's cubeC can come off the pair as (cubeA, cubeB) or (cubeB, cubeA): two shortest plans
+    script = (
+        "from invman.config import load_task; from invman.planners.registry import get_planner; "
+        "d = load_task('stackpyramid').directory / 'generated'; "
+        "print(get_planner('bfs').solve(d / 'domain.pddl', d / 'problem.pddl').plan)"
+    )
+    plans = {
+        subprocess.run(
+            [sys.executable, "-c", script],
+            env={**os.environ, "PYTHONHASHSEED": str(seed)},
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        for seed in range(4)
+    }
+    assert len(plans) == 1, plans
