@@ -69,7 +69,14 @@ def start_ray(workers: int | None, address: str | None) -> Any:
         _check_reachable(address)
         ray.init(address=address, log_to_driver=False)
     else:
-        ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, log_to_driver=False)
+        # Ray nices its workers to 15; a local sweep is the job itself, and at 15 it would crawl beside
+        # any other process the user starts (the trainings and evaluations are the workers)
+        ray.init(
+            num_cpus=workers or os.cpu_count(),
+            include_dashboard=False,
+            log_to_driver=False,
+            _system_config={"worker_niceness": 0},
+        )
     return ray
 
 

@@ -25,11 +25,18 @@ def serial(pushcube):
 
 @pytest.mark.sim
 def test_two_local_workers_give_the_serial_results(pushcube, serial):
+    import os
+
+    from invman.evaluation.distributed import start_ray
+
     try:
         results = evaluate_distributed(str(pushcube.directory), "prefix", range(3, 6), None, "bfs", 2, progress=False)
+        # the local workers run at the driver's priority, not Ray's default nice 15
+        niceness = start_ray(2, None).get(ray.remote(lambda: os.nice(0)).remote())
     finally:
         ray.shutdown()
     assert _episodes(results) == serial  # in seed order, wall times aside
+    assert niceness == os.nice(0)
 
 
 @pytest.mark.sim
