@@ -1,9 +1,9 @@
-"""Operator -> inverse target I(o) = Pre u Del u not Add (Eq. 2); handoff -> fence and active sets."""
+"""Operator -> inverse target I(o) = Pre u Del u not Add (Eq. 2), ground per episode; handoff -> fence and active sets."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from grounding import SceneGraph, SoftPredicate
 from grounding.predicates import SceneArrays
@@ -31,6 +31,24 @@ def inverse_target(
     terms = tuple(TargetLiteral(lit, predicates[lit.atom.predicate].scale) for lit in unique)
     restores = tuple(Literal(atom.substitute(mapping), True) for atom in sorted(operator.delete))
     return InverseTarget(operator.name, terms, restores)
+
+
+def episode_target(target: InverseTarget, start: SceneGraph, predicates: Mapping[str, SoftPredicate]) -> InverseTarget:
+    """I(o) for one episode: ``target`` with every not-a waived whose atom a held at ``start``.
+
+    Eq. 2 negates Add because, in the demonstrations, the skill made those atoms true. Where one was
+    already true before the skill ran (StackPyramid's next_to(cubeA, cubeB) when the scene put the
+    two sources close), the skill did not add it, and undoing the skill does not take it away: the
+    scene before the skill had it. Asking for not-a there would ask for more than the undo, often on
+    only part of the restoring poses' discs. A waived literal stays in the observation and in the
+    reports; it is no goal of the plan, no fence, no term of the reward and no part of success.
+    """
+    held = [
+        s.literal
+        for s in literal_status(target, start, predicates)
+        if not s.literal.positive and s.margin < 0  # the margin of not-a is negative where a holds
+    ]
+    return replace(target, waived=tuple(held))
 
 
 def restored_placements(target: InverseTarget) -> list[tuple[str, str]]:
@@ -107,7 +125,8 @@ def split_handoff(
     """F = {p : V_p(s_h) >= theta}, A = I \\ F; valid when every checked literal is within eps_p.
 
     A checked literal passes when it holds or misses by less than its predicate's tolerance
-    (sigma_p * m_p > -eps_p), so a coarse restoration counts and a grossly wrong one does not.
+    (sigma_p * m_p > -eps_p), so a coarse restoration counts and a grossly wrong one does not. The
+    literals ``target`` waives are in neither set and pass every check.
     """
     statuses = literal_status(target, state, predicates)
     by_text = {str(s.literal): s for s in statuses}
@@ -117,8 +136,9 @@ def split_handoff(
         if str(literal) not in by_text:
             raise OperatorError(f"handoff check {text!r} is not a literal of I(o) = {sorted(by_text)}")
         status = by_text[str(literal)]
-        if status.margin <= -predicates[literal.atom.predicate].tolerance:
+        if literal not in target.waived and status.margin <= -predicates[literal.atom.predicate].tolerance:
             failed.append(str(literal))
-    fence = tuple(s.literal for s in statuses if s.score >= theta)
-    active = tuple(s.literal for s in statuses if s.score < theta)
+    required = [s for s in statuses if s.literal not in target.waived]
+    fence = tuple(s.literal for s in required if s.score >= theta)
+    active = tuple(s.literal for s in required if s.score < theta)
     return Handoff(fence, active, not failed, tuple(failed), tuple(statuses))

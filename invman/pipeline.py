@@ -22,7 +22,7 @@ from invman.composition import compose
 from invman.config import TaskConfig
 from invman.demos import load_demos, save_demos
 from invman.extraction import Extraction, extract_operator
-from invman.inverse import Handoff, inverse_target, restored_placements, split_handoff
+from invman.inverse import Handoff, episode_target, inverse_target, restored_placements, split_handoff
 from invman.pddl.emit import emit, inverse_task, load_bindings
 from invman.pddl.task import PlanningTask
 from invman.planners.base import PlanResult, PlanStatus
@@ -128,6 +128,7 @@ class Prefix:
     handoff_scene: SceneGraph
     retries: int
     forward_ok: bool
+    target: InverseTarget  # I(o) ground for this episode (``episode_target``)
     files: dict[str, Path] = field(default_factory=dict)
 
 
@@ -147,12 +148,16 @@ def run_prefix(
     on_forward: Callable[[World], None] | None = None,
     on_start: Callable[[World], None] | None = None,
 ) -> Prefix:
-    """Reset, run the forward skill, emit the inverse files, plan, execute; retry invalid handoffs."""
+    """Reset, run the forward skill, emit the inverse files, plan, execute; retry invalid handoffs.
+
+    ``target`` is the task's I(o); each try grounds it at its own start (``episode_target``).
+    """
     get_planner(planner)  # an unknown name fails before any simulation
     retries = 0
     while True:
         episode_seed = (seed + retries * RETRY_SEED_STRIDE) % 2**32  # ManiSkill's seeds are 32-bit
         start = world.reset(episode_seed)
+        episode = episode_target(target, start, config.predicates)
         if on_start:
             on_start(world)
         primitives = Primitives(world)
@@ -160,12 +165,14 @@ def run_prefix(
         after = world.scene()
         if on_forward:
             on_forward(world)
-        plan, executed, files = plan_and_execute(config, extraction, target, after, planner, primitives, workdir)
+        plan, executed, files = plan_and_execute(config, extraction, episode, after, planner, primitives, workdir)
         primitives.upright()
         scene = world.scene()
-        handoff = split_handoff(target, scene, config.predicates, config.handoff.theta, config.handoff.check)
+        handoff = split_handoff(episode, scene, config.predicates, config.handoff.theta, config.handoff.check)
         if handoff.valid or retries >= config.handoff.max_retries:
-            return Prefix(episode_seed, start, after, plan, executed, handoff, scene, retries, forward.success, files)
+            return Prefix(
+                episode_seed, start, after, plan, executed, handoff, scene, retries, forward.success, episode, files
+            )
         retries += 1
 
 
@@ -191,6 +198,7 @@ def replan(
 def prefix_summary(world: World, prefix: Prefix, target: InverseTarget) -> dict[str, Any]:
     """The ``invman run --json`` shape."""
     status = {str(s.literal): s.to_dict() for s in prefix.handoff.statuses}
+    waived = [str(lit) for lit in prefix.target.waived]
     distance = max(final_distance_mm(world, obj, pose) for obj, pose in restored_placements(target))
     return {
         "seed": prefix.seed,
@@ -205,6 +213,7 @@ def prefix_summary(world: World, prefix: Prefix, target: InverseTarget) -> dict[
         "retries": prefix.retries,
         "forward_success": prefix.forward_ok,
         "final_distance_mm": round(distance, 3),
-        "success": bool(all(v["holds"] for v in status.values())),  # every literal of I(o) holds
+        "waived": waived,
+        "success": bool(all(v["holds"] for k, v in status.items() if k not in waived)),  # all I(o) asks for holds
         "literals": status,
     }

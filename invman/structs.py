@@ -114,6 +114,10 @@ class InverseTarget:
     literals: tuple[TargetLiteral, ...]
     # the literals the forward skill deleted (Del): what the inverse must re-establish, not merely keep
     restores: tuple[Literal, ...] = ()
+    # the literals this episode does not ask for (``inverse.episode_target``): a not-a whose atom a
+    # already held before the forward skill ran, which the skill therefore did not add; empty for the
+    # task's I(o)
+    waived: tuple[Literal, ...] = ()
 
     def __post_init__(self) -> None:
         seen: dict[Atom, bool] = {}
@@ -124,6 +128,14 @@ class InverseTarget:
                     f"inverse target of {self.operator} contradicts itself: it asks for both {atom} and not {atom}"
                 )
             seen[atom] = positive
+        stray = [str(lit) for lit in self.waived if lit not in {t.literal for t in self.literals}]
+        if stray:
+            raise OperatorError(f"inverse target of {self.operator} waives {stray}, which are not among {self.strs()}")
+
+    @property
+    def required(self) -> tuple[TargetLiteral, ...]:
+        """The terms an episode must meet: every literal of I(o) but the waived ones."""
+        return tuple(t for t in self.literals if t.literal not in self.waived)
 
     def strs(self) -> list[str]:
         """Literals written ``name(a)`` / ``not name(a)``."""

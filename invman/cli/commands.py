@@ -183,15 +183,21 @@ def _refine(config: Any, world: Any, target: Any, model: Any, seed: int, radius:
     offset = episode_offset(seed, radius, target)
     env, obs, info = episode_from_here(config, world, target, offset)
     start_mm = info["distance_mm"]
-    split = dict(zip(env.literal_names, env.active_mask.tolist(), strict=True))
+    split = {
+        name: active
+        for name, active, counted in zip(env.literal_names, env.active_mask, env.counted_mask, strict=True)
+        if counted
+    }
     info, steps = rollout(env, obs, acting(model))
-    literals = dict(zip(env.literal_names, info["literals_hold"], strict=True))
+    # what the episode asks for (a waived literal is listed under "waived", not here)
+    asked = zip(env.literal_names, info["literals_hold"], info["counted"], strict=True)
+    literals = {name: held for name, held, counted in asked if counted}
     return {
         "residual_steps": steps,
         "perturbation_mm": [round(float(v) * 1000, 2) for v in env.offset.reshape(-1)],  # as applied
         "perturbed_distance_mm": round(start_mm, 3),
         "residual_fence": [k for k, active in split.items() if not active],
-        "residual_active": [k for k, active in split.items() if active],
+        "residual_active": [k for k, active in split.items() if active],  # neither lists a waived literal
         "final_distance_mm": round(info["distance_mm"], 3),
         "success": info["success"],
         "fence_violations": info["fence_violations"],
@@ -204,6 +210,7 @@ def _run_table(summary: dict[str, Any]) -> str:
     lines = [_aligned(rows, ["step", "result", "sim steps", "why it stopped"]), "", "at the handoff:"]
     lines += [
         f"  {k:22s} {'holds' if v['holds'] else 'FAILS'}  margin {v['margin']:+.4f}"
+        + ("  (waived: it held before the skill)" if k in summary["waived"] else "")
         for k, v in summary["literals"].items()
     ]
     lines += [
@@ -246,7 +253,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         summary["handoff_distance_mm"] = summary["final_distance_mm"]
         if model is not None:
             radius = config.residual.perturbation if args.perturbation is None else args.perturbation
-            summary.update(_refine(config, world, target, model, args.seed, radius))
+            summary.update(_refine(config, world, prefix.target, model, args.seed, radius))
     finally:
         world.close()
     _print(summary, args.json, _run_table(summary))

@@ -22,7 +22,7 @@ from invman.atomic import write_json
 from invman.config import TaskConfig
 from invman.errors import ConfigError
 from invman.extraction import Extraction
-from invman.inverse import restored_placements
+from invman.inverse import episode_target, restored_placements
 from invman.pipeline import forward_operator, replan, run_prefix, target_for
 from invman.planners.base import PlanStatus
 from invman.planners.registry import get_planner
@@ -66,17 +66,17 @@ class Evaluation:
 
     def after_prefix(self, seed: int) -> tuple[ResidualEnv, dict[str, np.ndarray], dict[str, Any]]:
         """Run the forward skill and the plan, settle the arm, perturb: the residual's starting point."""
-        run_prefix(self.config, self.world, seed, self.planner, self.extraction, self.target)
-        return episode_from_here(self.config, self.world, self.target, self.offset(seed))
+        prefix = run_prefix(self.config, self.world, seed, self.planner, self.extraction, self.target)
+        return episode_from_here(self.config, self.world, prefix.target, self.offset(seed))
 
-    def after_forward(self, seed: int, log: list[np.ndarray] | None = None) -> Primitives:
-        """Run the forward skill only (its actions recorded into ``log``)."""
-        self.world.reset(seed)
+    def after_forward(self, seed: int, log: list[np.ndarray] | None = None) -> tuple[Primitives, InverseTarget]:
+        """Run the forward skill only (its actions recorded into ``log``); the episode's I(o) with it."""
+        start = self.world.reset(seed)
         primitives = Primitives(self.world)
         if log is not None:
             primitives.arm.log = log
         run_forward(primitives, self.config)
-        return primitives
+        return primitives, episode_target(self.target, start, self.config.predicates)
 
     def policy(self) -> Act:
         """The loaded policy (``evaluate`` loads one for every method that needs it)."""
@@ -119,7 +119,7 @@ def _scripted(run: Evaluation, seed: int) -> Outcome:
 
 def _replan(run: Evaluation, seed: int) -> Outcome:
     env, _, _ = run.after_prefix(seed)
-    steps, plan = replan(run.config, run.world, run.planner, run.extraction, run.target)
+    steps, plan = replan(run.config, run.world, run.planner, run.extraction, env.episode_target())
     if plan.status is not PlanStatus.SOLVED:  # the episode ends where the prefix left it: say so, once per seed
         print(f"invman eval: replan from seed {seed}'s displaced state: {plan.planner} found no plan", file=sys.stderr)
     return env, env.status(), steps
@@ -127,10 +127,10 @@ def _replan(run: Evaluation, seed: int) -> Outcome:
 
 def _rewind(run: Evaluation, seed: int) -> Outcome:
     forward_actions: list[np.ndarray] = []
-    run.after_forward(seed, forward_actions)
+    _, target = run.after_forward(seed, forward_actions)
     # nothing was handed off: rewind starts where the push ended, unperturbed
-    env, _, info = episode_from_here(run.config, run.world, run.target, np.zeros(2), settle=False)
-    held = np.asarray(info["literals_hold"])
+    env, _, info = episode_from_here(run.config, run.world, target, np.zeros(2), settle=False)
+    held = np.asarray(info["literals_hold"]) & np.asarray(info["counted"])
     steps = Primitives(run.world).arm.rewind(forward_actions)
     info = env.status()
     info["fence_violations"] = int((held & ~np.asarray(info["literals_hold"])).sum())
@@ -138,8 +138,9 @@ def _rewind(run: Evaluation, seed: int) -> Outcome:
 
 
 def _rl_only(run: Evaluation, seed: int) -> Outcome:
-    run.after_forward(seed).upright()
-    env, obs, _ = episode_from_here(run.config, run.world, run.target, run.offset(seed), settle=False)
+    primitives, target = run.after_forward(seed)
+    primitives.upright()
+    env, obs, _ = episode_from_here(run.config, run.world, target, run.offset(seed), settle=False)
     info, steps = rollout(env, obs, run.policy(), run.budget)
     return env, info, steps
 
@@ -190,7 +191,8 @@ def run_episode(spec: Method, run: Evaluation, seed: int) -> EpisodeResult:
     """One held-out episode of ``spec`` and its end state."""
     started = time.monotonic()
     env, info, steps = spec.run(run, seed)
-    failing = [n for n, h in zip(env.literal_names, info["literals_hold"], strict=True) if not h]
+    holds = zip(env.literal_names, info["literals_hold"], info["counted"], strict=True)
+    failing = [name for name, held, counted in holds if counted and not held]
     return EpisodeResult(
         seed,
         info["distance_mm"],

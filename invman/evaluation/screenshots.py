@@ -38,7 +38,7 @@ def screenshots(config: TaskConfig, seed: int, out: str | Path, policy: str | Pa
     model: Any = load_policy(policy, observation_space_for(config, target)) if policy is not None else None
     world = World(config, render=True)
     try:
-        run_prefix(
+        prefix = run_prefix(
             config,
             world,
             seed,
@@ -49,7 +49,7 @@ def screenshots(config: TaskConfig, seed: int, out: str | Path, policy: str | Pa
             on_forward=lambda w: frames.__setitem__("b_after_forward", _frame(w)),
         )
         env, obs, _ = episode_from_here(
-            config, world, target, episode_offset(seed, config.residual.perturbation, target)
+            config, world, prefix.target, episode_offset(seed, config.residual.perturbation, target)
         )
         _frame(world)  # the first frame after a teleport still shows the old pose
         frames["c_after_prefix"] = _frame(world)

@@ -41,7 +41,7 @@ def inverse_task(
     target: InverseTarget,
     theta: float,
 ) -> PlanningTask:
-    """Build the inverse planning task of task ``name``: init = atoms scored >= theta at ``state``, goal = I(o).
+    """Build the inverse planning task of task ``name``: init = atoms scored >= theta at ``state``, goal = I(o) less what it waives.
 
     ``primitives_pddl`` holds the hand-written primitive schemas; ``soft_predicates`` are the task's
     repertoire, whose atoms at ``state`` make the initial state.
@@ -74,7 +74,7 @@ def inverse_task(
         operators=(*operators, guarded),
         objects=objects,
         init=frozenset(init),
-        goal=tuple(t.literal for t in target.literals),
+        goal=tuple(t.literal for t in target.required),
     )
 
 

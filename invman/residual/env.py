@@ -4,11 +4,13 @@ The env is goal-conditioned on the poses its at_pose literals restore (PushCube:
 relabel episodes with goals they did reach (hindsight experience replay); the reward of a relabelled
 transition is the same Eq. 4 with the relabelled poses (``compute_reward``). The observation is laid
 out by ``ObservationLayout``; the action is the 4-D pd_ee_delta_pos action in [-1, 1], unchanged;
-the reward is ``ResidualReward`` with F and A split at the perturbed handoff (Eq. 4).
+the reward is ``ResidualReward`` with F and A split at the perturbed handoff (Eq. 4), over the
+literals the episode's I(o) asks for (a snapshot names those it waives: ``inverse.episode_target``).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -22,6 +24,7 @@ from invman.inverse import InverseTarget, restored_placements
 from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_posture, snapshot
 from invman.residual.reward import ResidualReward
 from invman.sim.world import World
+from invman.structs import Literal
 
 
 class ObservationLayout:
@@ -209,6 +212,7 @@ class ResidualEnv(gym.Env):
         self.observation_space = self.layout.space()
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self.active_mask = np.zeros(len(self._signs), dtype=bool)
+        self.counted_mask = np.ones(len(self._signs), dtype=bool)  # False: the episode waives the literal
         self._start = np.zeros((len(self.objects), 3))
         self._frame = np.zeros((len(self.objects), 3))  # goals are relative to where their poses were at the start
         self._steps = 0
@@ -268,12 +272,14 @@ class ResidualEnv(gym.Env):
         desired = np.atleast_2d(np.asarray(desired_goal, dtype=np.float64)).reshape(-1, k, 3) * scale
         margins = np.stack([np.asarray(i["margins"], dtype=np.float64) for i in infos])
         active = np.stack([np.asarray(i["active"], dtype=bool) for i in infos])
+        every = np.ones(len(self._signs), dtype=bool)  # a checkpoint's older transitions waive nothing
+        counted = np.stack([np.asarray(i.get("counted", every), dtype=bool) for i in infos])
         start = np.stack([np.asarray(i["start"], dtype=np.float64).reshape(k, 3) for i in infos])
         goal = self._goal_terms
         margins[:, goal] = self._goal_margins(achieved, desired)
         at_start = self._signs[goal] * self._goal_margins(start, desired) / self._temperatures[goal]
-        active[:, goal] = sigmoid(at_start) < self.config.handoff.theta
-        rewards = ResidualReward(self.reward_name, self._signs, self._scales, active)(margins)
+        active[:, goal] = (sigmoid(at_start) < self.config.handoff.theta) & counted[:, goal]
+        rewards = ResidualReward(self.reward_name, self._signs, self._scales, active, counted)(margins)
         return np.asarray(rewards[0] if single else rewards, dtype=np.float32)
 
     # -- gym API -------------------------------------------------------------------------------
@@ -288,12 +294,16 @@ class ResidualEnv(gym.Env):
         offset = options.get("offset")
         k = len(self.objects)
         offset = offset if offset is not None else self._rng.uniform(-self.radius, self.radius, 2 * k)
-        restore(self.world, self.handoffs[self.handoff_index], self.config.control_mode)
+        snap = self.handoffs[self.handoff_index]
+        restore(self.world, snap, self.config.control_mode)
+        self.counted_mask = np.array([name not in snap.waived for name in self.literal_names], dtype=bool)
         self.offset = self._perturb(np.asarray(offset, dtype=np.float64).reshape(k, 2))
         # F and A are split at the perturbed handoff
         arrays = self._arrays()
         margins = self.margins(arrays)
-        self.active_mask = sigmoid(self._signs * margins / self._temperatures) < self.config.handoff.theta
+        self.active_mask = (sigmoid(self._signs * margins / self._temperatures) < self.config.handoff.theta) & (
+            self.counted_mask
+        )
         self._frame = np.stack([np.asarray(self.world.pose_positions[p], dtype=np.float64) for p in self.poses])
         self._start = self._positions(arrays, self.objects) - self._frame
         self._steps = 0
@@ -331,6 +341,12 @@ class ResidualEnv(gym.Env):
         reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         return obs, reward, False, truncated, info
 
+    def episode_target(self) -> InverseTarget:
+        """I(o) as this episode grounds it: the task's, with the snapshot's waived literals."""
+        names = zip(self.literal_names, self.counted_mask, strict=True)
+        waived = tuple(Literal.parse(name) for name, counted in names if not counted)
+        return replace(self.target, waived=waived)
+
     def status(self) -> dict[str, Any]:
         """Success, distance and fence violations of the current state (the ``info`` of a step)."""
         arrays = self._arrays()
@@ -338,14 +354,16 @@ class ResidualEnv(gym.Env):
 
     def _info(self, margins: np.ndarray, arrays: SceneArrays) -> dict[str, Any]:
         holds = self._signs * margins > 0
-        fence = ~self.active_mask
+        counted = self.counted_mask
+        fence = ~self.active_mask & counted
         offsets = self._positions(arrays, self.objects) - self._positions(arrays, self.poses)
         return {
-            "success": bool(holds.all()),
+            "success": bool(holds[counted].all()),
             # the farthest restored object from its pose, in xy (the one object of single-object tasks)
             "distance_mm": float(np.linalg.norm(offsets[:, :2], axis=1).max() * 1000.0),
             "fence_violations": int((fence & ~holds).sum()),
-            "literals_hold": holds.tolist(),
+            "literals_hold": holds.tolist(),  # every literal of I(o), waived or not
+            "counted": counted.copy(),
             # what compute_reward needs to recompute this transition's reward for another goal
             "margins": margins.astype(np.float32),
             "active": self.active_mask.copy(),
@@ -371,9 +389,12 @@ def observation_space_for(config: TaskConfig, target: InverseTarget) -> gym.spac
 def episode_from_here(
     config: TaskConfig, world: World, target: InverseTarget, offset: np.ndarray, settle: bool = True
 ) -> tuple[ResidualEnv, dict[str, np.ndarray], dict[str, Any]]:
-    """A residual episode from the world's current state: (settle the posture,) snapshot, perturb by ``offset``."""
+    """A residual episode from the world's current state: (settle the posture,) snapshot, perturb by ``offset``.
+
+    ``target`` is the episode's I(o) (``inverse.episode_target``): what it waives goes into the snapshot.
+    """
     if settle:
         settle_posture(world, config.residual.handoff_height, [obj for obj, _ in restored_placements(target)])
-    env = ResidualEnv(config, world, [snapshot(world)], target)
+    env = ResidualEnv(config, world, [snapshot(world, target)], target)
     obs, info = env.reset(options={"handoff": 0, "offset": offset})
     return env, obs, info

@@ -1,7 +1,8 @@
 """Valid handoff states, made once by running the real prefix, then restored in microseconds.
 
-A snapshot is ManiSkill's state dict of the whole scene plus the episode's reference poses, taken
-after the plan ran and the arm settled in the residual's starting posture.
+A snapshot is ManiSkill's state dict of the whole scene plus the episode's reference poses and the
+literals its I(o) waives, taken after the plan ran and the arm settled in the residual's starting
+posture.
 """
 
 from __future__ import annotations
@@ -17,22 +18,24 @@ from tqdm import tqdm
 from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
 from invman.errors import ConfigError
-from invman.inverse import restored_placements
+from invman.inverse import episode_target, restored_placements
 from invman.pipeline import forward_operator, run_prefix, target_for
 from invman.sim.forward import run_forward
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
+from invman.structs import InverseTarget
 
 TRAIN_SEED_BASE = 1_000_000  # training handoffs come from seeds >= this; evaluation seeds stay below
 
 
 @dataclass(frozen=True)
 class HandoffSnapshot:
-    """One valid handoff: the scene state, the reference poses, the seed it came from."""
+    """One valid handoff: the scene state, the reference poses, the seed it came from, what it waives."""
 
     seed: int
     state: dict[str, Any]
     pose_positions: dict[str, tuple[float, float, float]]
+    waived: tuple[str, ...] = ()  # the literals of I(o) its episode does not ask for (``episode_target``)
 
 
 def settle_posture(world: World, height: float, objects: list[str]) -> None:
@@ -54,9 +57,10 @@ def settle_posture(world: World, height: float, objects: list[str]) -> None:
     primitives.arm.release_control()
 
 
-def snapshot(world: World) -> HandoffSnapshot:
-    """Capture the current scene as a handoff snapshot."""
-    return HandoffSnapshot(int(world.seed or 0), world.state(), dict(world.pose_positions))
+def snapshot(world: World, target: InverseTarget | None = None) -> HandoffSnapshot:
+    """Capture the current scene as a handoff snapshot of an episode whose I(o) is ``target``."""
+    waived = tuple(str(lit) for lit in target.waived) if target is not None else ()
+    return HandoffSnapshot(int(world.seed or 0), world.state(), dict(world.pose_positions), waived)
 
 
 def restore(world: World, snap: HandoffSnapshot, base_mode: str) -> None:
@@ -82,7 +86,7 @@ def make_handoffs(
         if not prefix.handoff.valid:
             continue
         settle_posture(world, config.residual.handoff_height, [obj for obj, _ in restored_placements(target)])
-        snaps.append(snapshot(world))
+        snaps.append(snapshot(world, prefix.target))
     return snaps
 
 
@@ -100,6 +104,8 @@ def cache_key(config: TaskConfig, kind: str) -> dict[str, Any]:
         "predicates": {k: dict(v) for k, v in config.predicate_config.items()},
         "primitives": repr(config.primitives),
         "forward": {k: dict(v) for k, v in config.forward.items()},
+        # how a snapshot's I(o) is ground: a pool made before it waived anything is remade
+        "grounding": "per episode: not-a waived where a held at the start",
     }
 
 
@@ -151,13 +157,14 @@ def post_forward_states(
     """Training starts for the rl_only baseline: the scene right after the forward skill, no plan."""
 
     def make() -> list[HandoffSnapshot]:
+        target = target_for(config, forward_operator(config))
         snaps = []
         for seed in tqdm(_training_seeds(config), desc="post-forward", disable=not progress):
-            world.reset(seed)
+            start = world.reset(seed)
             primitives = Primitives(world)
             run_forward(primitives, config)
             primitives.upright()
-            snaps.append(snapshot(world))
+            snaps.append(snapshot(world, episode_target(target, start, config.predicates)))
         return snaps
 
     return _cached(cache, cache_key(config, "post_forward"), make)

@@ -41,7 +41,8 @@ class ResidualReward:
     variant: str
     signs: np.ndarray  # (n,) +1 / -1
     scales: np.ndarray  # (n,) c_p
-    active_mask: np.ndarray  # (n,) True where the literal is in A
+    active_mask: np.ndarray  # (..., n) True where the literal is in A
+    counted_mask: np.ndarray | None = None  # (..., n) False where the episode waives the literal; None: none waived
 
     def __post_init__(self) -> None:
         if self.variant not in REWARDS:
@@ -51,6 +52,8 @@ class ResidualReward:
         """Reward for raw margins m_p of shape (..., n)."""
         signed = self.signs * np.asarray(margins, dtype=np.float64) / self.scales
         zero = np.zeros_like(signed)
+        if self.counted_mask is not None:
+            signed = np.where(self.counted_mask, signed, zero)  # a waived literal is neither in A nor in F
         active = np.where(self.active_mask, signed, zero)
         fence = np.where(self.active_mask, zero, signed)
         # masked entries contribute tanh(0) = 0 and min(0, 0) = 0 in every variant

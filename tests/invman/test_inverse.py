@@ -45,3 +45,31 @@ def test_the_restored_placement_comes_from_the_at_pose_literal(pushcube):
     without = InverseTarget("x", tuple(t for t in target.literals if t.literal.atom.predicate != "at_pose"))
     with pytest.raises(OperatorError, match="no at_pose"):
         restored_placement(without)
+
+
+def test_an_add_atom_true_before_the_skill_is_waived_for_that_episode(pushcube):
+    from invman.inverse import episode_target
+
+    extraction = paper_push(pushcube)
+    target = inverse_target(extraction.operator, dict(extraction.binding), pushcube.predicates)
+    # the goal region already covers the cube at the start: the push did not add at_pose(cube, goal)
+    covered = make_scene(goal=(0.0, 0.0, 0.02))
+    episode = episode_target(target, covered, pushcube.predicates)
+    assert [str(lit) for lit in episode.waived] == ["not at_pose(cube,goal)"]
+    assert "not at_pose(cube,goal)" not in [str(t) for t in episode.required]
+    assert episode.strs() == target.strs()  # the literals stay (the observation keeps their terms)
+    # a start where the atom is false waives nothing, and a positive literal is never waived
+    assert episode_target(target, make_scene(), pushcube.predicates).waived == ()
+    # the waived literal is no fence and no active literal, and fails no check, wherever the cube ends
+    on_goal = make_scene(cube=(0.0, 0.0, 0.02), goal=(0.0, 0.0, 0.02))
+    split = split_handoff(episode, on_goal, pushcube.predicates, 0.5, ("not at_pose(cube,goal)",))
+    assert split.valid and "not at_pose(cube,goal)" not in [str(x) for x in (*split.fence, *split.active)]
+    unwaived = split_handoff(target, on_goal, pushcube.predicates, 0.5)
+    assert "not at_pose(cube,goal)" in [str(x) for x in unwaived.active]
+
+
+def test_waiving_a_literal_outside_the_target_is_an_error(pushcube):
+    extraction = paper_push(pushcube)
+    target = inverse_target(extraction.operator, dict(extraction.binding), pushcube.predicates)
+    with pytest.raises(OperatorError, match="waives"):
+        InverseTarget(target.operator, target.literals, waived=(Literal(Atom("on", ("cube", "cube"))),))

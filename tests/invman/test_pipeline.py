@@ -84,3 +84,25 @@ def test_the_stacking_tasks_are_undone_in_the_order_the_plan_gives(task, steps):
         assert summary["success"] and summary["active"] == []  # every literal of I(o), the base cube's fence too
     finally:
         world.close()
+
+
+@pytest.mark.sim
+def test_a_stackpyramid_start_with_the_cubes_already_beside_each_other_waives_not_next_to(tmp_path):
+    from invman.config import load_task
+    from invman.inverse import episode_target
+
+    config = load_task("stackpyramid")
+    world = World(config)
+    try:
+        extraction = forward_operator(config)
+        target = target_for(config, extraction)
+        # the first held-out start whose sources stand within next_to's reach (resets only: cheap)
+        seed = next(s for s in range(100) if episode_target(target, world.reset(s), config.predicates).waived)
+        prefix = run_prefix(config, world, seed, "bfs", extraction, target, workdir=tmp_path)
+        summary = prefix_summary(world, prefix, target)
+    finally:
+        world.close()
+    waived = ["not next_to(cubeA,cubeB)", "not next_to(cubeB,cubeA)"]
+    assert summary["waived"] == waived and not set(waived) & {*summary["fence"], *summary["active"]}
+    goal = (tmp_path / "problem.pddl").read_text().split("(:goal")[1]
+    assert "next_to" not in goal and "at_pose cubea srca" in goal

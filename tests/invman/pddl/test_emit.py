@@ -115,3 +115,33 @@ def test_stackpyramid_in_the_wrong_order_is_rejected_by_both_validators():
     right = [wrong[2], wrong[3], wrong[0], wrong[1]]
     assert ground(task).satisfied(simulate(ground(task), right))
     validate_with_up(task, right)
+
+
+def test_a_waived_literal_is_no_goal_of_the_episodes_problem(pushcube):
+    from dataclasses import replace
+
+    from invman.pddl.emit import inverse_task
+    from invman.pipeline import forward_operator, target_for
+    from invman.structs import Literal
+    from tests.conftest import make_scene
+
+    extraction = forward_operator(pushcube)
+    target = target_for(pushcube, extraction)
+    waived = replace(target, waived=(Literal.parse("not at_pose(cube,goal)"),))
+    goals = [
+        {
+            str(g)
+            for g in inverse_task(
+                "pushcube",
+                pushcube.primitives_pddl,
+                pushcube.predicates,
+                extraction.operator,
+                dict(extraction.binding),
+                make_scene(),
+                t,
+                0.5,
+            ).goal
+        }
+        for t in (target, waived)
+    ]
+    assert goals[0] - goals[1] == {"not at_pose(cube,goal)"}

@@ -57,3 +57,23 @@ def test_relabelled_rewards_are_eq4_with_the_relabelled_pose(pushcube, handoff_s
     # ... and held at the start too: a fence, which pays nothing while it holds
     last["start"] = goal[0] * GOAL_SCALE
     assert env.compute_reward(goal, goal, [last])[0] == pytest.approx(fences, abs=0.02)
+
+
+def test_a_snapshot_that_waives_a_literal_leaves_it_out_of_success_fences_and_reward(pushcube, handoff_setup):
+    from dataclasses import replace
+
+    world, handoffs, target = handoff_setup
+    waived = "not at_pose(cube,goal)"
+    env = ResidualEnv(pushcube, world, [replace(handoffs[0], waived=(waived,))], target)
+    _, info = env.reset(options={"handoff": 0, "offset": [0.0, 0.0]})
+    index = env.literal_names.index(waived)
+    assert not info["counted"][index] and info["counted"].sum() == len(env.literal_names) - 1
+    assert not env.active_mask[index] and [str(lit) for lit in env.episode_target().waived] == [waived]
+    # the episode now fails that literal (its margin made positive in the stored info): nothing changes
+    broken = dict(info, margins=np.where(np.arange(len(info["margins"])) == index, 0.05, info["margins"]))
+    kept = env.compute_reward(np.zeros(3), np.zeros(3), dict(info))
+    assert env.compute_reward(np.zeros(3), np.zeros(3), broken) == pytest.approx(kept)
+    plain = ResidualEnv(pushcube, world, handoffs[:1], target)
+    _, plain_info = plain.reset(options={"handoff": 0, "offset": [0.0, 0.0]})
+    assert plain_info["counted"].all()
+    assert plain.compute_reward(np.zeros(3), np.zeros(3), dict(plain_info, margins=broken["margins"])) < kept - 0.5

@@ -45,3 +45,12 @@ def test_vectorised_over_states():
 def test_unknown_variant():
     with pytest.raises(ConfigError, match="valid are"):
         ResidualReward("shaped", SIGNS, SCALES, ACTIVE)
+
+
+def test_a_waived_literal_is_neither_paid_nor_penalised():
+    counted = np.array([True, False, True])  # the episode waives not at_pose(cube,goal)
+    inside_goal = np.array([-0.01, 0.02, 0.02])  # the negation fails, as it did at the start
+    waived = ResidualReward("ours", SIGNS, SCALES, ACTIVE, counted)
+    assert waived(inside_goal) == pytest.approx(math.tanh(-0.5))
+    assert reward("ours")(inside_goal) == pytest.approx(math.tanh(-0.5) + math.tanh(-1.0))
+    np.testing.assert_allclose(waived(np.stack([inside_goal] * 2)), [math.tanh(-0.5)] * 2)
