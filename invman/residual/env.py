@@ -24,7 +24,6 @@ from invman.inverse import InverseTarget, restored_placements
 from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_posture, snapshot
 from invman.residual.reward import ResidualReward
 from invman.sim.world import World
-from invman.structs import Literal
 
 
 class ObservationLayout:
@@ -296,7 +295,7 @@ class ResidualEnv(gym.Env):
         offset = offset if offset is not None else self._rng.uniform(-self.radius, self.radius, 2 * k)
         snap = self.handoffs[self.handoff_index]
         restore(self.world, snap, self.config.control_mode)
-        self.counted_mask = np.array([name not in snap.waived for name in self.literal_names], dtype=bool)
+        self.counted_mask = np.array([t.literal not in snap.waived for t in self.target.literals], dtype=bool)
         self.offset = self._perturb(np.asarray(offset, dtype=np.float64).reshape(k, 2))
         # F and A are split at the perturbed handoff
         arrays = self._arrays()
@@ -343,9 +342,7 @@ class ResidualEnv(gym.Env):
 
     def episode_target(self) -> InverseTarget:
         """I(o) as this episode grounds it: the task's, with the snapshot's waived literals."""
-        names = zip(self.literal_names, self.counted_mask, strict=True)
-        waived = tuple(Literal.parse(name) for name, counted in names if not counted)
-        return replace(self.target, waived=waived)
+        return replace(self.target, waived=self.handoffs[self.handoff_index].waived)
 
     def status(self) -> dict[str, Any]:
         """Success, distance and fence violations of the current state (the ``info`` of a step)."""

@@ -23,7 +23,7 @@ from invman.pipeline import forward_operator, run_prefix, target_for
 from invman.sim.forward import run_forward
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
-from invman.structs import InverseTarget
+from invman.structs import InverseTarget, Literal
 
 TRAIN_SEED_BASE = 1_000_000  # training handoffs come from seeds >= this; evaluation seeds stay below
 
@@ -35,7 +35,7 @@ class HandoffSnapshot:
     seed: int
     state: dict[str, Any]
     pose_positions: dict[str, tuple[float, float, float]]
-    waived: tuple[str, ...] = ()  # the literals of I(o) its episode does not ask for (``episode_target``)
+    waived: tuple[Literal, ...] = ()  # the literals of I(o) its episode does not ask for (``episode_target``)
 
 
 def settle_posture(world: World, height: float, objects: list[str]) -> None:
@@ -59,7 +59,7 @@ def settle_posture(world: World, height: float, objects: list[str]) -> None:
 
 def snapshot(world: World, target: InverseTarget | None = None) -> HandoffSnapshot:
     """Capture the current scene as a handoff snapshot of an episode whose I(o) is ``target``."""
-    waived = tuple(str(lit) for lit in target.waived) if target is not None else ()
+    waived = target.waived if target is not None else ()
     return HandoffSnapshot(int(world.seed or 0), world.state(), dict(world.pose_positions), waived)
 
 

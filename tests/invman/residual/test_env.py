@@ -62,9 +62,11 @@ def test_relabelled_rewards_are_eq4_with_the_relabelled_pose(pushcube, handoff_s
 def test_a_snapshot_that_waives_a_literal_leaves_it_out_of_success_fences_and_reward(pushcube, handoff_setup):
     from dataclasses import replace
 
+    from invman.structs import Literal
+
     world, handoffs, target = handoff_setup
     waived = "not at_pose(cube,goal)"
-    env = ResidualEnv(pushcube, world, [replace(handoffs[0], waived=(waived,))], target)
+    env = ResidualEnv(pushcube, world, [replace(handoffs[0], waived=(Literal.parse(waived),))], target)
     _, info = env.reset(options={"handoff": 0, "offset": [0.0, 0.0]})
     index = env.literal_names.index(waived)
     assert not info["counted"][index] and info["counted"].sum() == len(env.literal_names) - 1
