@@ -331,7 +331,7 @@ class ResidualEnv(gym.Env):
         return np.stack(applied)
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
-        self.world.env.step(np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0))
+        self.world.step(np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0))
         self._steps += 1
         arrays = self._arrays()
         margins = self.margins(arrays)

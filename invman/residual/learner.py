@@ -103,6 +103,9 @@ class ResidualSAC(SAC):
             critic_loss.backward()
             self.critic.optimizer.step()
             if not warm_up:
+                # the actor's loss reaches the critic's own weights too; those gradients would be
+                # discarded (the critic's next step zeroes them first), so they are not computed
+                self._critic_gradients(False)
                 q_pi = th.min(th.cat(self.critic(data.observations, actions_pi), dim=1), dim=1, keepdim=True)[0]
                 actor_loss = (ent_coef * log_prob - q_pi).mean()
                 if self.residual_penalty > 0:
@@ -113,6 +116,7 @@ class ResidualSAC(SAC):
                 actor_losses.append(actor_loss.item())
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward()
+                self._critic_gradients(True)
                 self.actor.optimizer.step()
             if gradient_step % self.target_update_interval == 0:
                 polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
@@ -125,6 +129,12 @@ class ResidualSAC(SAC):
             self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
         if penalties:
             self.logger.record("train/residual_penalty", float(np.mean(penalties)))
+
+    def _critic_gradients(self, enabled: bool) -> None:
+        """Whether the critic's optimised weights (not a features extractor it shares with the actor) take gradients."""
+        for group in self.critic.optimizer.param_groups:
+            for parameter in group["params"]:
+                parameter.requires_grad_(enabled)
 
     def ent_coef_now(self) -> Any:
         """The entropy coefficient as it stands (tuned or fixed), without a gradient."""

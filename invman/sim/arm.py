@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from invman.config import PrimitiveSettings
+from invman.sim.world import control_step
 
 POSE_MODE = "pd_ee_delta_pose"
 OPEN, CLOSED = 1.0, -1.0
@@ -94,7 +95,7 @@ class Arm:
         action = np.concatenate([translation, rotation, [gripper]]).astype(np.float32)[None]
         if self.log is not None:
             self.log.append(action[0].copy())
-        self.env.step({"control_mode": POSE_MODE, "action": torch.from_numpy(action)})
+        control_step(self.env, {"control_mode": POSE_MODE, "action": torch.from_numpy(action)})
         self.steps += 1
         self.gripper = gripper
 

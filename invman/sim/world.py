@@ -51,6 +51,20 @@ def make_env(config: TaskConfig, *, render: bool = False, max_episode_steps: int
         raise ConfigError(f"cannot make env {config.env_id!r}: {exc}") from exc
 
 
+def control_step(env: Any, action: Any) -> None:
+    """Advance ``env`` by one control step under ``action``: its controller and the physics, nothing else.
+
+    ManiSkill's ``env.step`` also builds its observation, its info (the task's ``evaluate``) and its
+    dense reward, which invman never reads (it reads the scene itself) and which take about half of a
+    CPU-simulator step with several objects. ManiSkill's own ``_step_action`` (mani-skill 3.0.1, pinned)
+    is the rest of ``step``; the state it leaves is the same bit for bit (a ``sim`` test compares them).
+    The gym wrappers' time limit is not counted: nothing here reads a truncation of the world's env.
+    """
+    unwrapped = env.unwrapped
+    unwrapped._step_action(action)
+    unwrapped._elapsed_steps += 1
+
+
 class World:
     """One env of one task: reset by seed, read as a scene graph, snapshot and restore."""
 
@@ -111,6 +125,10 @@ class World:
 
         w, x, y, z = actor_pose(self.env, self._object(name).actor)[1]
         return float(Rotation.from_quat([x, y, z, w]).as_euler("zyx")[0])
+
+    def step(self, action: Any) -> None:
+        """One control step of the env under ``action`` (``control_step``)."""
+        control_step(self.env, action)
 
     def success(self) -> bool:
         """ManiSkill's own success flag for the current state."""
