@@ -206,7 +206,7 @@ def run_job(spec: Spec, job: Job) -> str:
         resume = has_checkpoint(out / "checkpoint")
         assert job.seed is not None
         steps = method.steps or spec.steps
-        summary = train(config, steps, job.seed, out, method.reward, resume, False, method.prefix, overlay)
+        summary = train(config, steps, job.seed, out, method.reward, resume, False, method.prefix, overlay, threads=1)
         learning_curve_png({job.label: summary["curve"]}, out / "learning_curve.png")
         final = summary["final_eval"] or {}
         return (

@@ -12,6 +12,7 @@ Run folder layout:
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from collections.abc import Mapping
@@ -200,6 +201,18 @@ class TrainingRun:
         save_checkpoint(model, self.checkpoint, self.state)
 
 
+def learner_threads() -> int:
+    """Tensor threads for a training alone: ``OMP_NUM_THREADS`` where set, else every core this process may use.
+
+    The simulator and the gradient steps take turns on one thread, so the gradient steps can have
+    every core; two trainings started by hand side by side want ``OMP_NUM_THREADS=1`` each.
+    """
+    configured = os.environ.get("OMP_NUM_THREADS", "")
+    if configured.isdigit() and int(configured) > 0:
+        return int(configured)
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
 def _check_arguments(config: TaskConfig, steps: int, reward: str) -> None:
     if reward not in REWARDS:
         raise ConfigError(f"unknown reward {reward!r}; valid are {sorted(REWARDS)}")
@@ -222,8 +235,12 @@ def train(
     progress: bool = True,
     prefix: bool = True,
     overlay: Mapping[str, Any] | None = None,
+    threads: int | None = None,
 ) -> dict[str, Any]:
     """Train for ``steps`` env steps; ``prefix=False`` starts from the post-forward state (rl_only).
+
+    ``threads``: the learner's tensor threads; None: ``learner_threads()``. A sweep running trainings
+    side by side gives 1 each.
 
     Returns train.json's summary, whose ``curve`` is the periodic evaluation. ``overlay`` is only
     recorded: it is already part of ``config``. A Ctrl-C (or SIGTERM, turned into one by the CLI)
@@ -236,7 +253,7 @@ def train(
     if resume_run and not has_checkpoint(out_dir / "checkpoint"):
         raise PolicyError(f"--resume: no checkpoint in {out_dir}; train without --resume first")
     out_dir.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(1)
+    torch.set_num_threads(threads or learner_threads())
     world, eval_world = World(config), World(config)
     try:
         cache = out_dir / ("handoffs.pt" if prefix else "post_forward.pt")

@@ -1,19 +1,20 @@
-"""Training on the real simulator: SAC is deterministic for a seed; the residual run checkpoints and resumes."""
+"""Training: SAC is deterministic for a seed and a run checkpoints and resumes (real simulator); a training
+alone gives its gradient steps every core it may use."""
 
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
 
 from invman.residual.env import ResidualEnv
-from invman.residual.train import replay_buffer
+from invman.residual.train import learner_threads, replay_buffer
 from invman.sim.world import World
 
-pytestmark = pytest.mark.sim
 
-
+@pytest.mark.sim
 def test_sac_is_deterministic_for_a_seed(pushcube, handoff_setup):
     import torch
     from stable_baselines3 import SAC
@@ -36,6 +37,7 @@ def test_sac_is_deterministic_for_a_seed(pushcube, handoff_setup):
     np.testing.assert_allclose(actions[0], actions[1], atol=1e-6)
 
 
+@pytest.mark.sim
 def test_training_checkpoints_and_resumes(pushcube, tmp_path):
     """A tiny real training over the base: the curve starts at the base alone, a checkpoint, then --resume."""
     import dataclasses
@@ -57,3 +59,12 @@ def test_training_checkpoints_and_resumes(pushcube, tmp_path):
     assert again["steps"] == 350
     assert [c["steps"] for c in json.loads((out / "curve.json").read_text())] == [0, 100, 200, 250, 300, 350]
     assert again["curve"] == json.loads((out / "curve.json").read_text())
+
+
+def test_a_training_alone_takes_the_cores_it_may_use_unless_told(monkeypatch):
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    assert learner_threads() == len(os.sched_getaffinity(0))
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")  # how a user running trainings side by side says so
+    assert learner_threads() == 1
+    monkeypatch.setenv("OMP_NUM_THREADS", "not a number")
+    assert learner_threads() == len(os.sched_getaffinity(0))
