@@ -135,7 +135,12 @@ def _episode_commands(sub: Any) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_run)
 
-    p = sub.add_parser("train", help="train the residual policy")
+    p = sub.add_parser(
+        "train",
+        help="train the residual policy",
+        description="Train the residual policy. Its gradient steps use every core this process may run on, "
+        "or OMP_NUM_THREADS where set (OMP_NUM_THREADS=1 for trainings run side by side).",
+    )
     _add_task_options(p)
     p.add_argument("--steps", type=_count("--steps", 10**8), required=True)
     p.add_argument("--seed", type=SEED, required=True)

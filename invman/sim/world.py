@@ -55,8 +55,8 @@ def control_step(env: Any, action: Any) -> None:
     """Advance ``env`` by one control step under ``action``: its controller and the physics, nothing else.
 
     ManiSkill's ``env.step`` also builds its observation, its info (the task's ``evaluate``) and its
-    dense reward, which invman never reads (it reads the scene itself) and which take about half of a
-    CPU-simulator step with several objects. ManiSkill's own ``_step_action`` (mani-skill 3.0.1, pinned)
+    dense reward, which invman never reads (it reads the scene itself) and which are a large share of a
+    CPU-simulator step (results/NOTES.md). ManiSkill's own ``_step_action`` (mani-skill 3.0.1, pinned)
     is the rest of ``step``; the state it leaves is the same bit for bit (a ``sim`` test compares them).
     The gym wrappers' time limit is not counted: nothing here reads a truncation of the world's env.
     """
