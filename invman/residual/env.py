@@ -277,7 +277,7 @@ class ResidualEnv(gym.Env):
         goal = self._goal_terms
         margins[:, goal] = self._goal_margins(achieved, desired)
         at_start = self._signs[goal] * self._goal_margins(start, desired) / self._temperatures[goal]
-        active[:, goal] = (sigmoid(at_start) < self.config.handoff.theta) & counted[:, goal]
+        active[:, goal] = sigmoid(at_start) < self.config.handoff.theta  # a waived one pays nothing either way
         rewards = ResidualReward(self.reward_name, self._signs, self._scales, active, counted)(margins)
         return np.asarray(rewards[0] if single else rewards, dtype=np.float32)
 

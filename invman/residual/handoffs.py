@@ -57,10 +57,9 @@ def settle_posture(world: World, height: float, objects: list[str]) -> None:
     primitives.arm.release_control()
 
 
-def snapshot(world: World, target: InverseTarget | None = None) -> HandoffSnapshot:
+def snapshot(world: World, target: InverseTarget) -> HandoffSnapshot:
     """Capture the current scene as a handoff snapshot of an episode whose I(o) is ``target``."""
-    waived = target.waived if target is not None else ()
-    return HandoffSnapshot(int(world.seed or 0), world.state(), dict(world.pose_positions), waived)
+    return HandoffSnapshot(int(world.seed or 0), world.state(), dict(world.pose_positions), target.waived)
 
 
 def restore(world: World, snap: HandoffSnapshot, base_mode: str) -> None:
