@@ -124,7 +124,10 @@ class SacSettings:
     def sb3_kwargs(self) -> dict[str, Any]:
         """The keyword arguments of ``stable_baselines3.SAC``."""
         values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "net_arch"}
-        return {**values, "policy_kwargs": {"net_arch": list(self.net_arch)}}
+        # Adam over a list of tensors at once: on the CPU torch otherwise loops over them one by one;
+        # the same numbers either way
+        optimizer = {"foreach": True}
+        return {**values, "policy_kwargs": {"net_arch": list(self.net_arch), "optimizer_kwargs": optimizer}}
 
 
 @dataclass(frozen=True)

@@ -269,11 +269,12 @@ class ResidualEnv(gym.Env):
         k, scale = len(self.objects), ObservationLayout.GOAL_SCALE
         achieved = np.atleast_2d(np.asarray(achieved_goal, dtype=np.float64)).reshape(-1, k, 3) * scale
         desired = np.atleast_2d(np.asarray(desired_goal, dtype=np.float64)).reshape(-1, k, 3) * scale
-        margins = np.stack([np.asarray(i["margins"], dtype=np.float64) for i in infos])
-        active = np.stack([np.asarray(i["active"], dtype=bool) for i in infos])
+        # one stack per field, converted once: a relabelled batch is hundreds of infos per gradient step
+        margins = np.stack([i["margins"] for i in infos]).astype(np.float64)
+        active = np.stack([i["active"] for i in infos]).astype(bool)
         every = np.ones(len(self._signs), dtype=bool)  # a checkpoint's older transitions waive nothing
-        counted = np.stack([np.asarray(i.get("counted", every), dtype=bool) for i in infos])
-        start = np.stack([np.asarray(i["start"], dtype=np.float64).reshape(k, 3) for i in infos])
+        counted = np.stack([i.get("counted", every) for i in infos]).astype(bool)
+        start = np.stack([i["start"] for i in infos]).astype(np.float64).reshape(-1, k, 3)
         goal = self._goal_terms
         margins[:, goal] = self._goal_margins(achieved, desired)
         at_start = self._signs[goal] * self._goal_margins(start, desired) / self._temperatures[goal]

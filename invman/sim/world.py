@@ -59,9 +59,14 @@ def control_step(env: Any, action: Any) -> None:
     CPU-simulator step (results/NOTES.md). ManiSkill's own ``_step_action`` (mani-skill 3.0.1, pinned)
     is the rest of ``step``; the state it leaves is the same bit for bit (a ``sim`` test compares them).
     The gym wrappers' time limit is not counted: nothing here reads a truncation of the world's env.
+    The controller's pose arithmetic is many small torch operations that need no gradient; without
+    autograd's bookkeeping they are the same numbers, sooner.
     """
+    import torch
+
     unwrapped = env.unwrapped
-    unwrapped._step_action(action)
+    with torch.no_grad():
+        unwrapped._step_action(action)
     unwrapped._elapsed_steps += 1
 
 
