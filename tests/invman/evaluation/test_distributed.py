@@ -23,6 +23,11 @@ def serial(pushcube):
     return _episodes(evaluate(pushcube, "prefix", range(3, 6), progress=False))
 
 
+# enough episodes that both workers are still busy seconds after they start: with only three, a
+# fast machine finishes them before the kill lands
+KILLED_RUN_SEEDS = range(3, 11)
+
+
 @pytest.mark.sim
 def test_two_local_workers_give_the_serial_results(pushcube, serial):
     import os
@@ -105,7 +110,7 @@ def test_a_sweep_runs_once_and_resumes_by_skipping(tmp_path, capsys):
 
 
 @pytest.mark.sim
-def test_a_worker_killed_mid_episode_is_replaced_and_its_episode_retried(pushcube, serial):
+def test_a_worker_killed_mid_episode_is_replaced_and_its_episode_retried(pushcube):
     import os
     import signal
     import subprocess
@@ -116,7 +121,7 @@ def test_a_worker_killed_mid_episode_is_replaced_and_its_episode_retried(pushcub
     def run():
         try:
             outcome["results"] = evaluate_distributed(
-                str(pushcube.directory), "prefix", range(3, 6), None, "bfs", 2, progress=False
+                str(pushcube.directory), "prefix", KILLED_RUN_SEEDS, None, "bfs", 2, progress=False
             )
         except Exception as exc:  # reported to the test below
             outcome["error"] = exc
@@ -140,4 +145,4 @@ def test_a_worker_killed_mid_episode_is_replaced_and_its_episode_retried(pushcub
         thread.join(timeout=240)
         ray.shutdown()
     assert "error" not in outcome, outcome.get("error")
-    assert _episodes(outcome["results"]) == serial
+    assert _episodes(outcome["results"]) == _episodes(evaluate(pushcube, "prefix", KILLED_RUN_SEEDS, progress=False))
