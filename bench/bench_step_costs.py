@@ -3,7 +3,8 @@
 1. ManiSkill's ``env.step`` against ``sim.world.control_step`` (the controller and the physics alone), the
    same random actions from the same reset, alternating blocks; it checks that both leave the same state.
 2. A training step (an env step of the residual over the base, then one SAC gradient step) on one
-   thread and on every core, alternating blocks after ``--fill`` stored transitions.
+   thread and on the threads a training alone takes (``residual.train.learner_threads``), alternating
+   blocks after ``--fill`` stored transitions.
 Each prints the median ms per step over ``--blocks`` blocks of each kind and the ratio.
 
     python bench/bench_step_costs.py --task stackcube
@@ -12,7 +13,6 @@ Each prints the median ms per step over ``--blocks`` blocks of each kind and the
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import tempfile
 import time
@@ -68,18 +68,18 @@ def simulator_step(task: str, blocks: int, steps: int) -> None:
     )
 
 
-def learner_threads(task: str, blocks: int, steps: int, fill: int) -> None:
+def thread_comparison(task: str, blocks: int, steps: int, fill: int) -> None:
     import torch
 
     from invman.config import load_task
     from invman.pipeline import forward_operator, target_for
     from invman.residual.env import ResidualEnv
     from invman.residual.handoffs import training_handoffs
-    from invman.residual.train import build_model
+    from invman.residual.train import build_model, learner_threads
     from invman.sim.world import World
 
     config = load_task(task)
-    cores = len(os.sched_getaffinity(0))
+    threads = learner_threads()
     world = World(config)
     with tempfile.TemporaryDirectory() as tmp:
         handoffs = training_handoffs(config, world, None, progress=False)
@@ -100,20 +100,21 @@ def learner_threads(task: str, blocks: int, steps: int, fill: int) -> None:
             env_step()
         model._n_updates = config.residual.critic_warmup  # past the warm-up: the actor's step too
 
-        def training_step(threads: int) -> Callable[[], None]:
+        def training_step(count: int) -> Callable[[], None]:
             def run() -> None:
-                torch.set_num_threads(threads)
+                torch.set_num_threads(count)
                 env_step()
                 model.train(1, config.residual.sac.batch_size)
 
             return run
 
-        medians = _alternating({"1 thread": training_step(1), f"{cores} threads": training_step(cores)}, blocks, steps)
+        shipped = f"{threads} threads"
+        medians = _alternating({"1 thread": training_step(1), shipped: training_step(threads)}, blocks, steps)
     world.close()
     print(f"{task}: env step + SAC gradient step, {fill} transitions stored, median of {blocks} blocks of {steps}")
     for name, ms in medians.items():
         print(f"  {name:14s} {ms:7.2f} ms")
-    print(f"  ratio          {medians[f'{cores} threads'] / medians['1 thread']:7.2f}")
+    print(f"  ratio          {medians[shipped] / medians['1 thread']:7.2f}")
 
 
 def main() -> None:
@@ -124,7 +125,7 @@ def main() -> None:
     parser.add_argument("--fill", type=int, default=3000, help="transitions stored before the threads are compared")
     args = parser.parse_args()
     simulator_step(args.task, args.blocks, args.steps)
-    learner_threads(args.task, args.blocks, args.steps, args.fill)
+    thread_comparison(args.task, args.blocks, args.steps, args.fill)
 
 
 if __name__ == "__main__":

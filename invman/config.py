@@ -126,8 +126,8 @@ class SacSettings:
         values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "net_arch"}
         # Adam over a list of tensors at once: on the CPU torch otherwise loops over them one by one;
         # the same numbers either way
-        optimizer = {"foreach": True}
-        return {**values, "policy_kwargs": {"net_arch": list(self.net_arch), "optimizer_kwargs": optimizer}}
+        policy = {"net_arch": list(self.net_arch), "optimizer_kwargs": {"foreach": True}}
+        return {**values, "policy_kwargs": policy}
 
 
 @dataclass(frozen=True)
