@@ -54,9 +54,9 @@ def main() -> None:
     parser.add_argument("--handoffs", type=Path, help="a training run's handoffs.pt (skips making the pool)")
     args = parser.parse_args()
     config = load_task(args.task)
+    pool = training_handoffs(config, args.handoffs)
     world = World(config)
     try:
-        pool = training_handoffs(config, world, args.handoffs)
         target = target_for(config, forward_operator(config))
         env = ResidualEnv(config, world, pool, target)
         radius = config.residual.perturbation

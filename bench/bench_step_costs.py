@@ -80,9 +80,9 @@ def thread_comparison(task: str, blocks: int, steps: int, fill: int) -> None:
 
     config = load_task(task)
     threads = learner_threads()
+    handoffs = training_handoffs(config, None, progress=False, workers=threads)
     world = World(config)
     with tempfile.TemporaryDirectory() as tmp:
-        handoffs = training_handoffs(config, world, None, progress=False)
         env = ResidualEnv(config, world, handoffs, target_for(config, forward_operator(config)))
         model = build_model(config.residual, env, 0, Path(tmp))
         model._setup_learn(fill + 2 * blocks * steps, None)

@@ -217,6 +217,20 @@ class TaskConfig:
             raise ConfigError(f"task {self.name} has no skill {name!r}; skills are {sorted(self.skills)}")
         return self.skills[name]
 
+    # A config crosses process boundaries (the handoff pool's workers): its read-only mappings pickle
+    # as plain dicts and are read-only again on arrival.
+    _READ_ONLY = ("skills", "predicate_config", "forward")
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        for name in self._READ_ONLY:
+            state[name] = dict(state[name])
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for name, value in state.items():
+            object.__setattr__(self, name, MappingProxyType(value) if name in self._READ_ONLY else value)
+
 
 SEQUENCE_JOIN = "_then_"  # a sequence's name: its skills joined, in order
 

@@ -2,11 +2,13 @@
 
 A snapshot is ManiSkill's state dict of the whole scene plus the episode's reference poses and the
 literals its I(o) waives, taken after the plan ran and the arm settled in the residual's starting
-posture.
+posture. A pool is made by one worker process per core it is given (``make_pool``), never in the
+world that then trains on it.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -72,21 +74,102 @@ def restore(world: World, snap: HandoffSnapshot, base_mode: str) -> None:
     agent.controller.reset()
 
 
-def make_handoffs(
-    config: TaskConfig, world: World, seeds: Iterable[int], planner: str = "bfs", progress: bool = True
-) -> list[HandoffSnapshot]:
-    """Run the prefix on each seed (retrying invalid handoffs) and snapshot the valid ones."""
+def valid_handoff(config: TaskConfig, world: World, seed: int, planner: str = "bfs") -> HandoffSnapshot | None:
+    """Run the prefix on ``seed`` (retrying invalid handoffs); the settled snapshot, or None if no try was valid."""
     extraction = forward_operator(config)
     target = target_for(config, extraction)
-    snaps = []
+    prefix = run_prefix(config, world, seed, planner, extraction, target)
+    if not prefix.handoff.valid:
+        return None
+    settle_posture(world, config.residual.handoff_height, [obj for obj, _ in restored_placements(target)])
+    return snapshot(world, prefix.target)
+
+
+def post_forward_state(config: TaskConfig, world: World, seed: int) -> HandoffSnapshot:
+    """The scene right after the forward skill on ``seed``, no plan: a start of the rl_only baseline."""
+    target = target_for(config, forward_operator(config))
+    start = world.reset(seed)
+    primitives = Primitives(world)
+    run_forward(primitives, config)
+    primitives.upright()
+    return snapshot(world, episode_target(target, start, config.predicates))
+
+
+# How a pool's snapshot is made from (config, world, seed); by name, so that a worker process can be told.
+MAKERS: dict[str, Callable[[TaskConfig, World, int], HandoffSnapshot | None]] = {
+    "handoff": valid_handoff,
+    "post_forward": post_forward_state,
+}
+
+_worker: dict[str, Any] = {}  # a pool worker process's config, world and maker, set once when it starts
+
+
+def _start_worker(config: TaskConfig, kind: str) -> None:
+    import multiprocessing
+    import threading
+
+    import torch
+
+    parent = multiprocessing.parent_process()
+    if parent is not None:  # a killed training leaves no idle worker behind (the pool's own shutdown needs it alive)
+        threading.Thread(target=_exit_with, args=(parent.sentinel,), daemon=True).start()
+    torch.set_num_threads(1)  # the workers share the machine's cores between them
+    _worker.update(config=config, world=World(config), make=MAKERS[kind])
+
+
+def _exit_with(sentinel: int) -> None:
+    from multiprocessing.connection import wait
+
+    wait([sentinel])
+    os._exit(1)
+
+
+def _worker_snapshot(seed: int) -> HandoffSnapshot | None:
+    return _worker["make"](_worker["config"], _worker["world"], seed)
+
+
+def make_pool(
+    config: TaskConfig, kind: str, seeds: Iterable[int], workers: int = 1, progress: bool = True
+) -> list[HandoffSnapshot]:
+    """The snapshots of ``kind`` for ``seeds``, in seed order, made in worlds of their own.
+
+    Never in the caller's world: restores depend on what a scene simulated before (results/NOTES.md),
+    so a world that trains or validates on the pool starts fresh whether the pool was made now or read
+    from a cache, and a cached pool gives the run a fresh one would. Each seed starts in a fresh scene
+    (``World.reset``), so the snapshots do not depend on how the seeds are spread over ``workers``
+    processes.
+    """
+    if kind not in MAKERS:
+        raise ConfigError(f"unknown kind of pool {kind!r}; kinds are {sorted(MAKERS)}")
     seeds = list(seeds)
-    for seed in tqdm(seeds, desc="handoffs", disable=not progress):
-        prefix = run_prefix(config, world, seed, planner, extraction, target)
-        if not prefix.handoff.valid:
-            continue
-        settle_posture(world, config.residual.handoff_height, [obj for obj, _ in restored_placements(target)])
-        snaps.append(snapshot(world, prefix.target))
-    return snaps
+    bar = tqdm(total=len(seeds), desc=f"{kind.replace('_', '-')} pool", disable=not progress)
+    try:
+        if workers <= 1 or len(seeds) <= 1:
+            world = World(config)
+            try:
+                snaps = []
+                for seed in seeds:
+                    snaps.append(MAKERS[kind](config, world, seed))
+                    bar.update()
+            finally:
+                world.close()
+        else:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            # spawn: a fork would copy this process's simulator and tensor threads into the workers
+            context = multiprocessing.get_context("spawn")
+            pool = ProcessPoolExecutor(min(workers, len(seeds)), context, _start_worker, (config, kind))
+            try:
+                futures = [pool.submit(_worker_snapshot, seed) for seed in seeds]
+                for future in futures:
+                    future.add_done_callback(lambda _: bar.update())
+                snaps = [future.result() for future in futures]
+            finally:
+                pool.shutdown(cancel_futures=True)  # on Ctrl-C or a worker's error, the seeds not started are dropped
+    finally:
+        bar.close()
+    return [snap for snap in snaps if snap is not None]
 
 
 def cache_key(config: TaskConfig, kind: str) -> dict[str, Any]:
@@ -143,30 +226,25 @@ def _training_seeds(config: TaskConfig) -> range:
 
 
 def training_handoffs(
-    config: TaskConfig, world: World, cache: Path | None, progress: bool = True
+    config: TaskConfig, cache: Path | None, progress: bool = True, workers: int = 1
 ) -> list[HandoffSnapshot]:
-    """The training pool (seeds from TRAIN_SEED_BASE), cached in ``cache`` when given."""
-    key = cache_key(config, "handoff")
-    return _cached(cache, key, lambda: make_handoffs(config, world, _training_seeds(config), progress=progress))
+    """The training pool (seeds from TRAIN_SEED_BASE), cached in ``cache`` when given (``make_pool``)."""
+    return _cached(
+        cache,
+        cache_key(config, "handoff"),
+        lambda: make_pool(config, "handoff", _training_seeds(config), workers, progress),
+    )
 
 
 def post_forward_states(
-    config: TaskConfig, world: World, cache: Path | None, progress: bool = True
+    config: TaskConfig, cache: Path | None, progress: bool = True, workers: int = 1
 ) -> list[HandoffSnapshot]:
     """Training starts for the rl_only baseline: the scene right after the forward skill, no plan."""
-
-    def make() -> list[HandoffSnapshot]:
-        target = target_for(config, forward_operator(config))
-        snaps = []
-        for seed in tqdm(_training_seeds(config), desc="post-forward", disable=not progress):
-            start = world.reset(seed)
-            primitives = Primitives(world)
-            run_forward(primitives, config)
-            primitives.upright()
-            snaps.append(snapshot(world, episode_target(target, start, config.predicates)))
-        return snaps
-
-    return _cached(cache, cache_key(config, "post_forward"), make)
+    return _cached(
+        cache,
+        cache_key(config, "post_forward"),
+        lambda: make_pool(config, "post_forward", _training_seeds(config), workers, progress),
+    )
 
 
 def perturb(world: World, obj_actor: str, offset_xy: np.ndarray) -> None:

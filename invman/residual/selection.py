@@ -45,9 +45,9 @@ def validate(
         raise ConfigError(f"--handoffs {str(handoffs)!r} is not a file; give a training run's handoffs.pt")
     target = target_for(config, forward_operator(config))
     models = [load_policy(path, observation_space_for(config, target)) for path in policies]
+    pool = training_handoffs(config, Path(handoffs) if handoffs else None)
     world = World(config)
     try:
-        pool = training_handoffs(config, world, Path(handoffs) if handoffs else None)
         env = ResidualEnv(config, world, pool, target)
         results = []
         for path, model in zip(policies, models, strict=True):

@@ -1,7 +1,8 @@
 """Train the residual policy: handoffs, then SAC on the residual over the base, with periodic evaluation.
 
 Run folder layout:
-  handoffs.pt          the training handoff snapshots (made once; post_forward.pt for rl_only)
+  handoffs.pt          the training handoff snapshots (made once; post_forward.pt for rl_only); a copy
+                       in a new run folder is used as is, and trains as the run that made it would
   checkpoint/          model.zip + replay_buffer.pkl + state.json (``checkpoint.py``)
   tb/                  TensorBoard logs
   curve.json           periodic evaluation: steps, success rate, mean distance
@@ -239,8 +240,9 @@ def train(
 ) -> dict[str, Any]:
     """Train for ``steps`` env steps; ``prefix=False`` starts from the post-forward state (rl_only).
 
-    ``threads``: the learner's tensor threads; None: ``learner_threads()``. A sweep running trainings
-    side by side gives 1 each.
+    ``threads``: the learner's tensor threads and the handoff pool's worker processes; None:
+    ``learner_threads()``. A sweep running trainings side by side gives 1 each. Workers are spawned,
+    so a script that calls ``train`` with more than one needs Python's ``if __name__ == "__main__":``.
 
     Returns train.json's summary, whose ``curve`` is the periodic evaluation. ``overlay`` is only
     recorded: it is already part of ``config``. A Ctrl-C (or SIGTERM, turned into one by the CLI)
@@ -253,14 +255,15 @@ def train(
     if resume_run and not has_checkpoint(out_dir / "checkpoint"):
         raise PolicyError(f"--resume: no checkpoint in {out_dir}; train without --resume first")
     out_dir.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(threads or learner_threads())
+    threads = threads or learner_threads()
+    torch.set_num_threads(threads)
+    cache = out_dir / ("handoffs.pt" if prefix else "post_forward.pt")
+    pool_of = training_handoffs if prefix else post_forward_states
+    started = time.monotonic()
+    handoffs = pool_of(config, cache, progress=progress, workers=threads)  # a process per core the learner gets
+    handoffs_s = time.monotonic() - started
     world, eval_world = World(config), World(config)
     try:
-        cache = out_dir / ("handoffs.pt" if prefix else "post_forward.pt")
-        make_pool = training_handoffs if prefix else post_forward_states
-        started = time.monotonic()
-        handoffs = make_pool(config, world, cache, progress=progress)
-        handoffs_s = time.monotonic() - started
         target = target_for(config, forward_operator(config))
         env = ResidualEnv(config, world, handoffs, target, reward=reward)
         eval_env = ResidualEnv(config, eval_world, handoffs, target, reward=reward)

@@ -61,6 +61,59 @@ def test_training_checkpoints_and_resumes(pushcube, tmp_path):
     assert again["curve"] == json.loads((out / "curve.json").read_text())
 
 
+def _small(pushcube, **residual):
+    import dataclasses
+
+    # four handoffs: with the pool made in the training's world (8a255d0), the read run differs from the
+    # made one at these sizes (with two it happened not to)
+    small = dataclasses.replace(pushcube.residual, handoff_pool=4, critic_warmup=50, eval_episodes=1, **residual)
+    return dataclasses.replace(pushcube, residual=small)
+
+
+def _same_weights(one, other) -> bool:
+    import io
+    import zipfile
+
+    import torch
+
+    def weights(policy):
+        with zipfile.ZipFile(policy) as z:
+            return torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu")
+
+    a, b = weights(one), weights(other)
+    return a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+@pytest.mark.sim
+def test_a_training_that_reads_its_pool_from_the_cache_is_the_one_that_made_it(pushcube, tmp_path):
+    """The pool is made in worlds of its own, so the training's world starts fresh either way."""
+    import shutil
+
+    from invman.residual.train import train
+
+    config = _small(pushcube, eval_every=150)
+    train(config, 150, 0, tmp_path / "made", progress=False, threads=1)
+    (tmp_path / "read").mkdir()
+    shutil.copy(tmp_path / "made" / "handoffs.pt", tmp_path / "read" / "handoffs.pt")
+    train(config, 150, 0, tmp_path / "read", progress=False, threads=1)
+    assert _same_weights(tmp_path / "made" / "policy.zip", tmp_path / "read" / "policy.zip")
+
+
+@pytest.mark.sim
+def test_the_periodic_evaluation_does_not_change_what_is_learned(pushcube, tmp_path):
+    """It acts in a world of its own and draws nothing from the learner: its schedule is only its cost."""
+    import shutil
+
+    from invman.residual.train import train
+
+    train(_small(pushcube, eval_every=150), 150, 0, tmp_path / "rare", progress=False, threads=1)
+    (tmp_path / "often").mkdir()
+    shutil.copy(tmp_path / "rare" / "handoffs.pt", tmp_path / "often" / "handoffs.pt")
+    often = train(_small(pushcube, eval_every=50), 150, 0, tmp_path / "often", progress=False, threads=1)
+    assert [c["steps"] for c in often["curve"]] == [0, 50, 100, 150]
+    assert _same_weights(tmp_path / "rare" / "policy.zip", tmp_path / "often" / "policy.zip")
+
+
 def test_a_training_alone_takes_the_cores_it_may_use_unless_told(monkeypatch):
     monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
     assert learner_threads() == len(os.sched_getaffinity(0))
