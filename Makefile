@@ -57,9 +57,15 @@ reproduce: setup
 
 # the shipped policies: this command made domains/<task>/policy.zip from the best of seeds 0-2 on
 # validation episodes from the training handoffs (invman select; see results/NOTES.md)
+# seeds 1 and 2 and the selection read seed 0's handoff pool: a copied pool trains as a made one
 train: setup
-	for seed in 0 1 2; do $(VENV)/bin/invman train --task $(TASK) --steps 20000 --seed $$seed --out runs/$(TASK)/ours-seed$$seed; done
-	$(VENV)/bin/invman select --task $(TASK) --policies runs/$(TASK)/ours-seed*/policy.zip --copy-to domains/$(TASK)/policy.zip
+	for seed in 0 1 2; do \
+	  out=runs/$(TASK)/ours-seed$$seed; \
+	  if [ $$seed -gt 0 ] && [ ! -f $$out/handoffs.pt ]; then mkdir -p $$out && cp runs/$(TASK)/ours-seed0/handoffs.pt $$out/; fi; \
+	  $(VENV)/bin/invman train --task $(TASK) --steps 20000 --seed $$seed --out $$out || exit 1; \
+	done
+	$(VENV)/bin/invman select --task $(TASK) --policies runs/$(TASK)/ours-seed*/policy.zip \
+	  --handoffs runs/$(TASK)/ours-seed0/handoffs.pt --copy-to domains/$(TASK)/policy.zip
 
 report: setup
 	$(VENV)/bin/invman report results

@@ -76,3 +76,13 @@ def test_bad_residual_settings(tmp_path, pushcube, setting, message):
     path.write_text("\n".join(lines) + "\n")
     with pytest.raises(ConfigError, match=message):
         load_task(path)
+
+
+def test_a_task_config_pickles_for_the_pool_workers_and_stays_read_only():
+    import pickle
+
+    config = load_task("stackpyramid", overlay={"residual": {"sac": {"train_freq": 3}}})
+    copy = pickle.loads(pickle.dumps(config))
+    assert copy == config and copy.residual.sac.train_freq == 3
+    with pytest.raises(TypeError):
+        copy.skills["another"] = ()  # type: ignore[index]
