@@ -64,8 +64,8 @@ def test_training_checkpoints_and_resumes(pushcube, tmp_path):
 def _small(pushcube, **residual):
     import dataclasses
 
-    # four handoffs: with the pool made in the training's world (8a255d0), the read run differs from the
-    # made one at these sizes (with two it happened not to)
+    # four handoffs: a training whose own world had made the pool differs from one that read it at these
+    # sizes (with two it can happen not to), so the made = read test can tell the two apart
     small = dataclasses.replace(pushcube.residual, handoff_pool=4, critic_warmup=50, eval_episodes=1, **residual)
     return dataclasses.replace(pushcube, residual=small)
 
