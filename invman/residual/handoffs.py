@@ -142,34 +142,43 @@ def make_pool(
     if kind not in MAKERS:
         raise ConfigError(f"unknown kind of pool {kind!r}; kinds are {sorted(MAKERS)}")
     seeds = list(seeds)
-    bar = tqdm(total=len(seeds), desc=f"{kind.replace('_', '-')} pool", disable=not progress)
-    try:
+    with tqdm(total=len(seeds), desc=f"{kind.replace('_', '-')} pool", disable=not progress) as bar:
         if workers <= 1 or len(seeds) <= 1:
-            world = World(config)
-            try:
-                snaps = []
-                for seed in seeds:
-                    snaps.append(MAKERS[kind](config, world, seed))
-                    bar.update()
-            finally:
-                world.close()
+            snaps = _made_here(config, kind, seeds, bar.update)
         else:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
-
-            # spawn: a fork would copy this process's simulator and tensor threads into the workers
-            context = multiprocessing.get_context("spawn")
-            pool = ProcessPoolExecutor(min(workers, len(seeds)), context, _start_worker, (config, kind))
-            try:
-                futures = [pool.submit(_worker_snapshot, seed) for seed in seeds]
-                for future in futures:
-                    future.add_done_callback(lambda _: bar.update())
-                snaps = [future.result() for future in futures]
-            finally:
-                pool.shutdown(cancel_futures=True)  # on Ctrl-C or a worker's error, the seeds not started are dropped
-    finally:
-        bar.close()
+            snaps = _made_by_workers(config, kind, seeds, min(workers, len(seeds)), bar.update)
     return [snap for snap in snaps if snap is not None]
+
+
+def _made_here(
+    config: TaskConfig, kind: str, seeds: list[int], done: Callable[[], Any]
+) -> list[HandoffSnapshot | None]:
+    world = World(config)
+    try:
+        snaps = []
+        for seed in seeds:
+            snaps.append(MAKERS[kind](config, world, seed))
+            done()
+        return snaps
+    finally:
+        world.close()
+
+
+def _made_by_workers(
+    config: TaskConfig, kind: str, seeds: list[int], workers: int, done: Callable[[], Any]
+) -> list[HandoffSnapshot | None]:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    # spawn: a fork would copy this process's simulator and tensor threads into the workers
+    pool = ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"), _start_worker, (config, kind))
+    try:
+        futures = [pool.submit(_worker_snapshot, seed) for seed in seeds]
+        for future in futures:
+            future.add_done_callback(lambda _: done())
+        return [future.result() for future in futures]
+    finally:
+        pool.shutdown(cancel_futures=True)  # on Ctrl-C or a worker's error, the seeds not started are dropped
 
 
 def cache_key(config: TaskConfig, kind: str) -> dict[str, Any]:
