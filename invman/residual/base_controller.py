@@ -40,8 +40,8 @@ LET_GO = 0.2
 
 # With several objects the hand travels between them, past neighbours its fingers can knock
 # (results/NOTES.md, "the base with several objects"):
-# each object within this of its goal is placed: the budget goes to every object first, the last
-# millimetres are the residual's
+# each object within this of its goal is placed on a first pass: the budget goes to every object first;
+# then, every object that close, the hand goes back for those beyond PLACED (as the one-object rules do)
 PLACED_SEVERAL = 0.003
 HELD = 0.015  # closed fingers within this of an object's centre (xy and z) hold it: a turned cube sits off the TCP
 EMPTY = 0.3  # fingers closed below this width hold nothing: open again
@@ -50,6 +50,9 @@ OPEN = 0.9  # fingers around a placed object open to this width before the hand 
 # once over it, so overshooting does not sweep the fingers through a neighbour
 CONE = 3.0
 TRAVEL = 0.3  # the largest xy action going to an object: a saturated step overshoots by 1-2 cm
+# ... and no more than the xy distance left (10 per metre: a target step as long as that distance): the
+# hand slows as it arrives instead of overshooting and coming down on the object's edge
+ARRIVE = 10.0
 SETTLE = 0.2  # the largest downward action in the last 3 cm over an object: the grasp closes at its centre, not below
 
 
@@ -93,7 +96,8 @@ def _restore_one(obs: dict[str, np.ndarray]) -> np.ndarray:
 
 
 def _restore_several(obs: dict[str, np.ndarray]) -> np.ndarray:
-    """Restore each object in turn, the nearest one not yet placed first, never disturbing the others.
+    """Restore each object in turn, the nearest one not yet placed first, never disturbing the others;
+    then go back, nearest first, for those left between PLACED and PLACED_SEVERAL.
 
     Every position is taken relative to the hand (``tool_relative``): each object's goal is in its own
     episode frame, so only the hand-to-object and object-to-goal vectors compare across objects.
@@ -107,6 +111,8 @@ def _restore_several(obs: dict[str, np.ndarray]) -> np.ndarray:
     xy = np.linalg.norm(relative[:, :2], axis=1)
     z = relative[:, 2]
     to_restore = off >= PLACED_SEVERAL
+    if not to_restore.any():  # the second pass
+        to_restore = off >= PLACED
     around = (xy < HELD) & (np.abs(z) < HELD)
     move, gripper = np.zeros(3), 1.0
     if (around & (width < HOLD_WIDTH) & (width > EMPTY)).any():  # holding one
@@ -134,13 +140,15 @@ def _restore_several(obs: dict[str, np.ndarray]) -> np.ndarray:
 
 def _approach(relative: np.ndarray) -> np.ndarray:
     """The open hand's xyz action toward an object it is ``relative`` (TCP minus object) to: over it
-    along a cone (CONE), no faster than TRAVEL sideways, slowly (SETTLE) in the last centimetres."""
+    along a cone (CONE), no faster than TRAVEL sideways and slowing as it arrives (ARRIVE), slowly
+    (SETTLE) down the last centimetres."""
     xy, z = float(np.linalg.norm(relative[:2])), float(relative[2])
     height = min(LIFT, CONE * max(0.0, xy - NEAR / 2))
     action = np.clip(np.array([-relative[0], -relative[1], height - z]) * GAIN, -1.0, 1.0)
     if xy < 2 * NEAR and z < 0.03:
         action[2] = max(action[2], -SETTLE)
-    action[:2] *= min(1.0, TRAVEL / max(float(np.linalg.norm(action[:2])), 1e-9))
+    limit = min(TRAVEL, ARRIVE * xy)
+    action[:2] *= min(1.0, limit / max(float(np.linalg.norm(action[:2])), 1e-9))
     return action
 
 
