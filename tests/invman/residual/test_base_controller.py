@@ -7,6 +7,7 @@ import pytest
 
 from invman.errors import ConfigError
 from invman.residual.base_controller import (
+    ARRIVE,
     AT_GOAL,
     LET_GO,
     PLACED,
@@ -169,6 +170,24 @@ def test_with_two_objects_it_carries_each_to_its_own_goal_and_rises_off_it_for_t
     for width in (0.8, 0.1):
         action = restoring_action(_two((0.0, 0.0, 0.02), width, placed, GOALS))
         assert np.allclose(action[:3], 0.0) and action[3] == 1.0
+
+
+def test_with_two_objects_it_goes_back_for_one_the_first_pass_left_beyond_placed():
+    # both within PLACED_SEVERAL, the second beyond PLACED: the open hand over the first goes for it
+    rough = [(PLACED / 2, 0.0, 0.02), (0.1 + (PLACED + PLACED_SEVERAL) / 2, 0.0, 0.02)]
+    action = restoring_action(_two((0.0, 0.0, 0.07), 1.0, rough, GOALS))
+    assert action[0] > 0 and action[3] == 1.0
+    # both within PLACED: nothing left to do but rise off the nearer one
+    placed = [(PLACED / 2, 0.0, 0.02), (0.1 + PLACED / 2, 0.0, 0.02)]
+    action = restoring_action(_two((0.0, 0.0, 0.04), 1.0, placed, GOALS))
+    assert action[2] > 0 and np.allclose(action[:2], 0.0)
+
+
+def test_with_two_objects_the_hand_slows_as_it_arrives_over_one():
+    # 1 cm from the second in xy, high over it: a target step no longer than that centimetre
+    objects = [(0.02, 0.05, 0.02), (0.12, 0.0, 0.02)]
+    action = restoring_action(_two((0.11, 0.0, 0.07), 1.0, objects, GOALS))
+    assert float(np.linalg.norm(action[:2])) == pytest.approx(ARRIVE * 0.01) and action[0] > 0
 
 
 def test_what_the_base_does_not_restore_is_named_with_its_handoff_count():
