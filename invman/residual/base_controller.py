@@ -3,7 +3,10 @@
 Residual policy learning (Silver et al. 2018, Johannink et al. 2019): the action sent to the arm is
 ``clip(base(obs) + residual_scale * pi(obs))``; SAC learns ``pi`` on the derived reward and nothing
 clones a script. SAC from scratch does not find the restoration within the budget: exploring near the
-object knocks it away (results/NOTES.md), hence a base.
+object knocks it away (results/NOTES.md), hence a base. The residual acts where the base closes the
+hand (grasping, carrying); where it opens it (approaching, letting go, backing off) the base acts
+alone: a few millimetres of residual there change where the fingers meet or leave the object, which
+is what the worst learned episodes traced to (results/NOTES.md, "the residual where the hand is closed").
 
 The base ``restore`` serves any task whose I(o) restores an ``at_pose(object, pose)`` literal: a
 function of the observation alone, it grasps the object where it is (``achieved_goal``), carries it to
@@ -187,7 +190,8 @@ def left_to_the_residual(base: str, env: ResidualEnv) -> dict[str, int]:
 
 
 def composed(base: str, scale: float, residual: Act) -> Act:
-    """The arm's action: ``clip(base(obs) + scale * residual(obs), -1, 1)``."""
+    """The arm's action: ``clip(base(obs) + scale * residual(obs), -1, 1)``, the base's alone where it
+    opens the hand (``composed_action_for``)."""
     controller = base_controller(base)
 
     def act(obs: dict[str, np.ndarray]) -> np.ndarray:
@@ -229,8 +233,10 @@ class ResidualActions(gym.Wrapper):
 
 
 def composed_action_for(controller: Act | None, scale: float, obs: dict[str, np.ndarray], residual: Any) -> np.ndarray:
-    """One composed action: the base's for ``obs`` plus ``scale`` x ``residual``, clipped to the box."""
+    """One composed action: the base's for ``obs`` plus ``scale`` x ``residual``, clipped to the box;
+    where the base opens its hand (approaching, letting go, backing off) the base acts alone."""
     action = scale * np.asarray(residual, dtype=np.float64).reshape(-1)
     if controller is not None:
-        action = action + controller(obs)
+        base = controller(obs)
+        action = base if base[3] > 0 else action + base
     return np.clip(action, -1.0, 1.0).astype(np.float32)

@@ -93,12 +93,20 @@ def test_actions_stay_in_the_action_box():
         assert np.all(np.abs(action) <= 1.0)
 
 
-def test_the_residual_is_added_to_the_base_and_clipped():
-    obs = _obs((0.0, 0.0, 0.05), 1.0, (0.02, 0.0, 0.02))  # above the cube: the base descends, fingers open
-    base = restoring_action(obs)
+def test_the_residual_is_added_to_the_base_and_clipped_where_the_base_closes_the_hand():
     act = composed("restore", 0.1, lambda _: np.array([1.0, -1.0, 0.5, 1.0]))
-    np.testing.assert_allclose(act(obs), np.clip(base + [0.1, -0.1, 0.05, 0.1], -1, 1), atol=1e-6)
-    assert composed("none", 1.0, lambda _: np.array([2.0, 0.0, 0.0, -3.0]))(obs).tolist() == [1.0, 0.0, 0.0, -1.0]
+    carrying = _obs((0.0, 0.0, 0.0), 0.5, (0.02, 0.0, 0.02))  # fingers closed round the cube, 2 cm from its goal
+    base = restoring_action(carrying)
+    assert base[3] == -1.0
+    np.testing.assert_allclose(act(carrying), np.clip(base + [0.1, -0.1, 0.05, 0.1], -1, 1), atol=1e-6)
+    # above the cube with the fingers open, letting go, backing off: the base acts alone
+    above = _obs((0.0, 0.0, 0.05), 1.0, (0.02, 0.0, 0.02))
+    letting_go = _obs((0.0, 0.0, 0.0), 0.5, (AT_GOAL / 2, 0.0, 0.02))
+    backing_off = _obs((0.0, 0.0, 0.0), 1.0, (AT_GOAL / 2, 0.0, 0.02))
+    for obs in (above, letting_go, backing_off):
+        assert restoring_action(obs)[3] == 1.0
+        np.testing.assert_array_equal(act(obs), restoring_action(obs))
+    assert composed("none", 1.0, lambda _: np.array([2.0, 0.0, 0.0, -3.0]))(above).tolist() == [1.0, 0.0, 0.0, -1.0]
     with pytest.raises(ConfigError, match=r"unknown base controller 'scripted'; valid are \['none', 'restore'\]"):
         base_controller("scripted")
 
