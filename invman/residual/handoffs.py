@@ -20,6 +20,7 @@ from tqdm import tqdm
 from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
 from invman.errors import ConfigError
+from invman.extraction import Extraction
 from invman.inverse import episode_target, restored_placements
 from invman.pipeline import forward_operator, run_prefix, target_for
 from invman.sim.forward import run_forward
@@ -74,9 +75,14 @@ def restore(world: World, snap: HandoffSnapshot, base_mode: str) -> None:
     agent.controller.reset()
 
 
-def valid_handoff(config: TaskConfig, world: World, seed: int, planner: str = "bfs") -> HandoffSnapshot | None:
-    """Run the prefix on ``seed`` (retrying invalid handoffs); the settled snapshot, or None if no try was valid."""
-    extraction = forward_operator(config)
+def valid_handoff(
+    config: TaskConfig, world: World, seed: int, extraction: Extraction | None = None, planner: str = "bfs"
+) -> HandoffSnapshot | None:
+    """Run the prefix on ``seed`` (retrying invalid handoffs); the settled snapshot, or None if no try was valid.
+
+    ``extraction``: the task's forward operator, read from its demos when not given (a pool reads it once).
+    """
+    extraction = extraction or forward_operator(config)
     target = target_for(config, extraction)
     prefix = run_prefix(config, world, seed, planner, extraction, target)
     if not prefix.handoff.valid:
@@ -85,9 +91,11 @@ def valid_handoff(config: TaskConfig, world: World, seed: int, planner: str = "b
     return snapshot(world, prefix.target)
 
 
-def post_forward_state(config: TaskConfig, world: World, seed: int) -> HandoffSnapshot:
+def post_forward_state(
+    config: TaskConfig, world: World, seed: int, extraction: Extraction | None = None
+) -> HandoffSnapshot:
     """The scene right after the forward skill on ``seed``, no plan: a start of the rl_only baseline."""
-    target = target_for(config, forward_operator(config))
+    target = target_for(config, extraction or forward_operator(config))
     start = world.reset(seed)
     primitives = Primitives(world)
     run_forward(primitives, config)
@@ -95,13 +103,14 @@ def post_forward_state(config: TaskConfig, world: World, seed: int) -> HandoffSn
     return snapshot(world, episode_target(target, start, config.predicates))
 
 
-# How a pool's snapshot is made from (config, world, seed); by name, so that a worker process can be told.
-MAKERS: dict[str, Callable[[TaskConfig, World, int], HandoffSnapshot | None]] = {
+# How a pool's snapshot is made from (config, world, seed, extraction); by name, so that a worker process
+# can be told.
+MAKERS: dict[str, Callable[[TaskConfig, World, int, Extraction], HandoffSnapshot | None]] = {
     "handoff": valid_handoff,
     "post_forward": post_forward_state,
 }
 
-_worker: dict[str, Any] = {}  # a pool worker process's config, world and maker, set once when it starts
+_worker: dict[str, Any] = {}  # a pool worker process's config, world, operator and maker, set once when it starts
 
 
 def _start_worker(config: TaskConfig, kind: str) -> None:
@@ -114,7 +123,7 @@ def _start_worker(config: TaskConfig, kind: str) -> None:
     if parent is not None:  # a killed training leaves no idle worker behind (the pool's own shutdown needs it alive)
         threading.Thread(target=_exit_with, args=(parent.sentinel,), daemon=True).start()
     torch.set_num_threads(1)  # the workers share the machine's cores between them
-    _worker.update(config=config, world=World(config), make=MAKERS[kind])
+    _worker.update(config=config, world=World(config), extraction=forward_operator(config), make=MAKERS[kind])
 
 
 def _exit_with(sentinel: int) -> None:
@@ -125,7 +134,7 @@ def _exit_with(sentinel: int) -> None:
 
 
 def _worker_snapshot(seed: int) -> HandoffSnapshot | None:
-    return _worker["make"](_worker["config"], _worker["world"], seed)
+    return _worker["make"](_worker["config"], _worker["world"], seed, _worker["extraction"])
 
 
 def make_pool(
@@ -153,11 +162,12 @@ def make_pool(
 def _made_here(
     config: TaskConfig, kind: str, seeds: list[int], done: Callable[[], Any]
 ) -> list[HandoffSnapshot | None]:
+    make, extraction = MAKERS[kind], forward_operator(config)
     world = World(config)
     try:
         snaps = []
         for seed in seeds:
-            snaps.append(MAKERS[kind](config, world, seed))
+            snaps.append(make(config, world, seed, extraction))
             done()
         return snaps
     finally:
@@ -234,26 +244,21 @@ def _training_seeds(config: TaskConfig) -> range:
     return range(TRAIN_SEED_BASE, TRAIN_SEED_BASE + config.residual.handoff_pool)
 
 
+def training_pool(
+    config: TaskConfig, kind: str, cache: Path | None, progress: bool = True, workers: int = 1
+) -> list[HandoffSnapshot]:
+    """The training starts of ``kind`` (seeds from TRAIN_SEED_BASE), cached in ``cache`` when given
+    (``make_pool``): ``handoff`` the valid handoffs, ``post_forward`` the rl_only baseline's starts."""
+    return _cached(
+        cache, cache_key(config, kind), lambda: make_pool(config, kind, _training_seeds(config), workers, progress)
+    )
+
+
 def training_handoffs(
     config: TaskConfig, cache: Path | None, progress: bool = True, workers: int = 1
 ) -> list[HandoffSnapshot]:
-    """The training pool (seeds from TRAIN_SEED_BASE), cached in ``cache`` when given (``make_pool``)."""
-    return _cached(
-        cache,
-        cache_key(config, "handoff"),
-        lambda: make_pool(config, "handoff", _training_seeds(config), workers, progress),
-    )
-
-
-def post_forward_states(
-    config: TaskConfig, cache: Path | None, progress: bool = True, workers: int = 1
-) -> list[HandoffSnapshot]:
-    """Training starts for the rl_only baseline: the scene right after the forward skill, no plan."""
-    return _cached(
-        cache,
-        cache_key(config, "post_forward"),
-        lambda: make_pool(config, "post_forward", _training_seeds(config), workers, progress),
-    )
+    """The training pool of valid handoffs (``training_pool``)."""
+    return training_pool(config, "handoff", cache, progress, workers)
 
 
 def perturb(world: World, obj_actor: str, offset_xy: np.ndarray) -> None:

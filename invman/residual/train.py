@@ -31,7 +31,7 @@ from invman.pipeline import forward_operator, target_for
 from invman.residual.base_controller import ResidualActions, base_controller, left_to_the_residual
 from invman.residual.checkpoint import has_checkpoint, resume, save_checkpoint
 from invman.residual.env import ResidualEnv
-from invman.residual.handoffs import post_forward_states, training_handoffs
+from invman.residual.handoffs import training_pool
 from invman.residual.policy import evaluate_policy_on
 from invman.residual.reward import REWARDS
 from invman.sim.world import World
@@ -258,9 +258,9 @@ def train(
     threads = threads or learner_threads()
     torch.set_num_threads(threads)
     cache = out_dir / ("handoffs.pt" if prefix else "post_forward.pt")
-    pool_of = training_handoffs if prefix else post_forward_states
     started = time.monotonic()
-    handoffs = pool_of(config, cache, progress=progress, workers=threads)  # a process per core the learner gets
+    kind = "handoff" if prefix else "post_forward"
+    handoffs = training_pool(config, kind, cache, progress, workers=threads)  # a process per core the learner gets
     handoffs_s = time.monotonic() - started
     world, eval_world = World(config), World(config)
     try:
