@@ -5,8 +5,8 @@ Residual policy learning (Silver et al. 2018, Johannink et al. 2019): the action
 clones a script. SAC from scratch does not find the restoration within the budget: exploring near the
 object knocks it away (results/NOTES.md), hence a base. The residual acts where the base closes the
 hand (grasping, carrying); where it opens it (approaching, letting go, backing off) the base acts
-alone: a few millimetres of residual there change where the fingers meet or leave the object, which
-is what the worst learned episodes traced to (results/NOTES.md, "the residual where the hand is closed").
+alone: a few millimetres of residual there change where the fingers meet or leave the object
+(results/NOTES.md, "the residual where the hand is closed").
 
 The base ``restore`` serves any task whose I(o) restores an ``at_pose(object, pose)`` literal: a
 function of the observation alone, it grasps the object where it is (``achieved_goal``), carries it to
