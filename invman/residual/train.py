@@ -222,6 +222,19 @@ def _check_arguments(config: TaskConfig, steps: int, reward: str) -> None:
     base_controller(config.residual.base)  # an unknown name fails before any simulation
 
 
+def settings_notices(settings: ResidualSettings) -> list[str]:
+    """What ``invman train`` says at its start about settings that train something other than they seem."""
+    notices = []
+    if base_controller(settings.base) is None and settings.residual_penalty > 0:
+        # with no base the residual is the whole action, and its 0 is no base's action but the arm held
+        # still with the gripper half closed (pd_ee_delta_pos maps 0 to the middle of the fingers' range)
+        notices.append(
+            f"residual_penalty {settings.residual_penalty} pulls the whole action toward 0 (arm still, gripper "
+            f"half closed) under base {settings.base!r}; --set residual_penalty=0 trains SAC from the reward alone"
+        )
+    return notices
+
+
 def _first_reaching(curve: list[dict[str, Any]], level: float) -> int | None:
     return next((c["steps"] for c in curve if c["success"] >= level), None)
 
@@ -251,6 +264,8 @@ def train(
     import torch
 
     _check_arguments(config, steps, reward)
+    for notice in settings_notices(config.residual):
+        print(f"invman train: {notice}", file=sys.stderr)
     out_dir = check_folder(out)
     if resume_run and not has_checkpoint(out_dir / "checkpoint"):
         raise PolicyError(f"--resume: no checkpoint in {out_dir}; train without --resume first")

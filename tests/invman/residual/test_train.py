@@ -9,8 +9,9 @@ import os
 import numpy as np
 import pytest
 
+from invman.config import ResidualSettings
 from invman.residual.env import ResidualEnv
-from invman.residual.train import learner_threads, replay_buffer
+from invman.residual.train import learner_threads, replay_buffer, settings_notices
 from invman.sim.world import World
 
 
@@ -121,3 +122,11 @@ def test_a_training_alone_takes_the_cores_it_may_use_unless_told(monkeypatch):
     assert learner_threads() == 1
     monkeypatch.setenv("OMP_NUM_THREADS", "not a number")
     assert learner_threads() == len(os.sched_getaffinity(0))
+
+
+def test_a_penalty_on_the_whole_action_is_named_at_the_start():
+    # with no base the penalty pulls toward a half-closed gripper, which fails gripper_open() in every episode
+    (notice,) = settings_notices(ResidualSettings(base="none", residual_scale=1.0))
+    assert "residual_penalty 10.0" in notice and "--set residual_penalty=0" in notice
+    assert settings_notices(ResidualSettings(base="none", residual_scale=1.0, residual_penalty=0.0)) == []
+    assert settings_notices(ResidualSettings()) == []  # over a base it keeps the residual near the base
