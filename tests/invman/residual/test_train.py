@@ -1,5 +1,6 @@
 """Training: SAC is deterministic for a seed and a run checkpoints and resumes (real simulator); a training
-alone gives its gradient steps every core it may use."""
+alone gives its gradient steps every core it may use; a penalty that would pull the whole action toward
+0 is named at the start."""
 
 from __future__ import annotations
 
