@@ -126,7 +126,7 @@ def test_a_training_alone_takes_the_cores_it_may_use_unless_told(monkeypatch):
 
 
 def test_a_penalty_on_the_whole_action_is_named_at_the_start():
-    # with no base the penalty pulls toward a half-closed gripper, which fails gripper_open() in every episode
+    # with no base the penalty pulls toward a half-closed gripper, which fails gripper_open()
     (notice,) = settings_notices(ResidualSettings(base="none", residual_scale=1.0))
     assert "residual_penalty 10.0" in notice and "--set residual_penalty=0" in notice
     assert settings_notices(ResidualSettings(base="none", residual_scale=1.0, residual_penalty=0.0)) == []
