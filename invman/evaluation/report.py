@@ -161,21 +161,49 @@ def _paired(figures: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
     lines.append(
         f"| base controller alone (scripted) | {x.mean():.2f} | {np.percentile(x, 95):.2f} | {100 * np.mean(x < 2):.0f} % | — | — | — |"
     )
-    learned = {}
-    for label, seed, d in rows:
-        seeds = sorted(d)
-        y, b = np.array([d[s] for s in seeds]), np.array([base[s] for s in seeds])
-        run_name = f"{label}-seed{seed}" if len(evals[label]) > 1 else label
-        lines.append(
-            f"| {run_name} | {y.mean():.2f} | {np.percentile(y, 95):.2f} | {100 * np.mean(y < 2):.0f} % | "
-            f"{int(np.sum(y < b))} / {int(np.sum(y > b))} | {np.mean(y - b):+.3f} | {_signed_rank_p(y - b)} |"
-        )
-        if seeds == every:
-            learned[run_name] = y
+    learned, methods = {}, []
+    for label in PAIRED_ROWS:
+        runs = [(seed, d) for lab, seed, d in rows if lab == label]
+        for seed, d in runs:
+            seeds = sorted(d)
+            y, b = np.array([d[s] for s in seeds]), np.array([base[s] for s in seeds])
+            run_name = f"{label}-seed{seed}" if len(evals[label]) > 1 else label
+            lines.append(
+                f"| {run_name} | {y.mean():.2f} | {np.percentile(y, 95):.2f} | {100 * np.mean(y < 2):.0f} % | "
+                f"{int(np.sum(y < b))} / {int(np.sum(y > b))} | {np.mean(y - b):+.3f} | {_signed_rank_p(y - b)} |"
+            )
+            if seeds == every:
+                learned[run_name] = y
+        method = _over_seeds(label, [d for _, d in runs], base)
+        methods += [method] if method else []
+        lines += [method] if method else []
+    if methods:
+        lines += [
+            "",
+            "A method's row over its training seeds (*over N seeds*) pairs each episode's distance averaged "
+            "over the seeds with the base's: its test asks whether the method, not one training run, ends "
+            "closer than its base. Its p95 is the median of the seeds' p95s, its share within 2 mm that of "
+            "all their episodes (the p95 of averaged distances would be narrower than any one policy's).",
+        ]
     if learned:
         paired_scatter_png(x, learned, figures / "learned_vs_base.png")
         lines += ["", "![learned vs base, per episode](figures/learned_vs_base.png)"]
     return lines
+
+
+def _over_seeds(label: str, runs: list[dict[int, float]], base: dict[int, float]) -> str:
+    """The row of a method trained on several seeds, every seed evaluated on the same episodes; "" otherwise."""
+    if len(runs) < 2 or any(set(r) != set(runs[0]) for r in runs):
+        return ""
+    seeds = sorted(runs[0])
+    y = np.array([[r[s] for s in seeds] for r in runs])  # (training seeds, episodes)
+    b = np.array([base[s] for s in seeds])
+    averaged = y.mean(axis=0) - b
+    return (
+        f"| **{label}, over {len(runs)} seeds** | {y.mean():.2f} | {np.median(np.percentile(y, 95, axis=1)):.2f} | "
+        f"{100 * np.mean(y < 2):.0f} % | {int(np.sum(averaged < 0))} / {int(np.sum(averaged > 0))} | "
+        f"{averaged.mean():+.3f} | {_signed_rank_p(averaged)} |"
+    )
 
 
 def _signed_rank_p(differences: np.ndarray) -> str:

@@ -120,6 +120,9 @@ def test_learned_vs_base_pairs_episodes_by_seed(tmp_path):
     assert "| ours-seed0 | 2.00 | 3.77 | 50 % | 2 / 1 | -0.500 |" in paired
     # the signed-rank test drops the tie: three differences, all negative, two-sided p = 2 / 2**3
     assert "| ours-seed1 | 1.00 | 1.00 | 100 % | 3 / 0 | -1.500 | 0.25 |" in paired
+    # over both seeds: averaged (0.75, 1.75, 1.0, 2.5) against (1, 2, 3, 4), all four closer; the p95
+    # is the median of the seeds' (3.77 and 1.00), within 2 mm 6 of the 8 episodes
+    assert "| **ours, over 2 seeds** | 1.50 | 2.39 | 75 % | 4 / 0 | -1.000 | 0.12 |" in paired
     assert (tmp_path / "figures" / "learned_vs_base.png").stat().st_size > 1000
 
 
