@@ -5,7 +5,8 @@ refuses some valid files (``either`` types, an object named like its type). This
 STRIPS with negative preconditions, equality, constants, ``either`` types and empty preconditions;
 for anything else (conditional or universal effects, quantified or disjunctive conditions, costs,
 numbers, durative actions, derived predicates) it names the features, so the planner layer can hand
-the files unchanged to a planner that supports them, or say which ones do. Names are case-insensitive.
+the files unchanged to a planner that supports them, or say which ones do. Names are case-insensitive;
+every name the files use must be declared (``invman.pddl.names``).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from invman.errors import PddlError
+from invman.pddl.names import check_domain, check_problem, check_requirements
 from invman.pddl.task import EQUALITY, PlanningTask, either_type
 from invman.structs import Atom, Literal, Operator
 
@@ -55,7 +57,8 @@ class _Features:
 
 
 def _tokens(text: str, where: str) -> list[str]:
-    text = re.sub(r";[^\n]*", " ", text.lower())
+    # a '?' starts a variable even without a space before it, as Fast Downward reads (aircraft?a)
+    text = re.sub(r";[^\n]*", " ", text.lower()).replace("?", " ?")
     return re.findall(r"\(|\)|[^\s()]+", text)
 
 
@@ -277,6 +280,8 @@ def parse_domain(text: str, where: str = "domain") -> Domain:
     operators = tuple(
         _action(item, where, features) for item in form[2:] if isinstance(item, list) and item[0] == ":action"
     )
+    _requirements(form, where)
+    check_domain(tuple(types), constants, tuple(predicates), operators, where)
     return Domain(name, tuple(types), constants, tuple(predicates), operators, frozenset(features.found))
 
 
@@ -304,6 +309,8 @@ def parse_problem(text: str, domain: Domain, where: str = "problem") -> tuple[Pl
     goal = _condition(goal_section[1], f"{where} goal", features)
     if _section(form, ":metric") is not None:
         features.found.add("action-costs")
+    _requirements(form, where)
+    check_problem(domain.types, domain.predicates, objects, init, [lit.atom for lit in goal], f"{where}")
     task = PlanningTask(
         domain_name=domain.name,
         problem_name=name,
@@ -316,6 +323,15 @@ def parse_problem(text: str, domain: Domain, where: str = "problem") -> tuple[Pl
         constants=domain.constants,
     )
     return task, frozenset(features.found)
+
+
+def _requirements(form: list[SExpr], where: str) -> None:
+    section = _section(form, ":requirements")
+    if section is not None:
+        bad = [flag for flag in section[1:] if not isinstance(flag, str)]
+        if bad:
+            raise PddlError(f"cannot parse {where}: (:requirements ...) holds flags like :strips, got {bad[0]}")
+        check_requirements(section[1:], where)
 
 
 def _read(path: str | Path, what: str) -> str:
