@@ -154,10 +154,15 @@ def cmd_planners(args: argparse.Namespace) -> int:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
+    from invman.atomic import check_writable, write_text
     from invman.planners.registry import get_planner
 
+    if args.plan_file:
+        check_writable(args.plan_file)  # before the search, not after it
     result = get_planner(args.planner).solve(args.domain, args.problem, timeout_s=args.timeout)
     data = result.to_dict()
+    if args.plan_file and result.status.value == "solved":
+        write_text(args.plan_file, ipc_plan(data["plan"], data["unreachable"]))
     table = "\n".join(
         [f"planner {data['planner']}: {data['status']} in {data['time_s']:.3f} s"]
         + [f"  {i + 1}. {s}" for i, s in enumerate(data["plan"])]
@@ -172,6 +177,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
         print(f"invman plan: unsolvable: {args.planner} found no plan for {args.problem}", file=sys.stderr)
         return 1
     return 0
+
+
+def ipc_plan(steps: list[str], unreachable: list[str]) -> str:
+    """A plan as the IPC writes it: one ``(action args)`` a line, then its unit cost as a comment; goals
+    split off as unreachable are named too, since the plan does not reach them."""
+    lines = [*steps, f"; cost = {len(steps)} (unit cost)"]
+    if unreachable:
+        lines.append(f"; not planned for (unreachable): {', '.join(unreachable)}")
+    return "\n".join(lines) + "\n"
 
 
 def _refine(config: Any, world: Any, target: Any, model: Any, seed: int, radius: float) -> dict[str, Any]:

@@ -116,6 +116,12 @@ def _planning_commands(sub: Any) -> None:
     p.add_argument("--planner", default="bfs", help=f"one of {', '.join(NAME_FORMS)}")
     p.add_argument("--timeout", type=TIMEOUT, default=60.0, help="seconds, > 0")
     p.add_argument("--json", action="store_true")
+    p.add_argument(
+        "--plan-file",
+        metavar="PATH",
+        help="also write the plan there as the IPC's plan format (one action a line, '; cost = N (unit cost)'; "
+        "what VAL and Fast Downward's sas_plan use); nothing is written when there is no plan",
+    )
     p.set_defaults(func=commands.cmd_plan)
 
 

@@ -105,3 +105,19 @@ def test_a_closed_stdout_ends_quietly(pushcube, monkeypatch, capsys):
     monkeypatch.setattr(sys, "stdout", ClosedPipe())
     assert main(["extract", demos, "--json"]) == 0
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_plan_file_is_the_ipc_plan_format(capsys, tmp_path):
+    plan_file = tmp_path / "plans" / "sas_plan"
+    assert (
+        main(["plan", str(PDDL / "hanoi-domain.pddl"), str(PDDL / "hanoi-3.pddl"), "--plan-file", str(plan_file)]) == 0
+    )
+    printed = [line.split(". ", 1)[1] for line in capsys.readouterr().out.splitlines() if ". (" in line]
+    lines = plan_file.read_text().splitlines()
+    assert lines[:-1] == printed and len(printed) == 7  # three discs: 2**3 - 1 moves
+    assert lines[-1] == "; cost = 7 (unit cost)"
+    # a folder where the plan file would go is refused before the search
+    assert (
+        main(["plan", str(PDDL / "hanoi-domain.pddl"), str(PDDL / "hanoi-3.pddl"), "--plan-file", str(tmp_path)]) == 2
+    )
+    assert "is a folder" in capsys.readouterr().err
