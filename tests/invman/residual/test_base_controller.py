@@ -218,3 +218,15 @@ def test_what_the_base_does_not_restore_is_named_with_its_handoff_count():
         "gripper_open()": 1,
         "not next_to(cubeA,cubeB)": 2,
     }
+
+
+def test_with_two_objects_a_placed_neighbour_nearer_than_clear_does_not_keep_the_hand_off_the_other():
+    # the first placed; the second 4.5 cm from it, its goal 2 cm on. The hand, 1.1 cm from the second
+    # and 3.4 cm above both, is nearer to the second: it goes on to it rather than rising off the first
+    # (rising there, at every descent, livelocked the hand until the budget ran out)
+    objects, goals = [(0.0, 0.0, 0.02), (0.045, 0.0, 0.02)], [(0.0, 0.0, 0.02), (0.065, 0.0, 0.02)]
+    action = restoring_action(_two((0.034, 0.0, 0.054), 1.0, objects, goals))
+    assert action[0] > 0 and action[3] == 1.0
+    # nearer to the placed one, as low: rise off it first, as before
+    action = restoring_action(_two((0.01, 0.0, 0.054), 1.0, objects, goals))
+    assert action[2] > 0 and np.allclose(action[:2], 0.0)
