@@ -310,7 +310,7 @@ def parse_problem(text: str, domain: Domain, where: str = "problem") -> tuple[Pl
     if _section(form, ":metric") is not None:
         features.found.add("action-costs")
     _requirements(form, where)
-    check_problem(domain.types, domain.predicates, objects, init, [lit.atom for lit in goal], f"{where}")
+    check_problem(domain.types, domain.predicates, objects, init, [lit.atom for lit in goal], where)
     task = PlanningTask(
         domain_name=domain.name,
         problem_name=name,
