@@ -73,3 +73,11 @@ def test_emit_writes_its_three_files_as_one_set(tmp_path, pushcube, monkeypatch)
     monkeypatch.setattr(invman.atomic, "_staged", fail_third)
     assert main(["emit", "--task", "pushcube", "--out", str(out), "--negations", "keep"]) == 2
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_a_task_search_folder_that_is_not_a_folder(refused, tmp_path, monkeypatch):
+    # skipped in silence, a mistyped --domains would hand over the shipped task of the same name
+    refused(["--domains", tmp_path / "nosuch", "tasks"], "--domains")
+    refused(["--domains", PDDL / "hanoi-3.pddl", "tasks"], "is a file")
+    monkeypatch.setenv("INVMAN_DOMAINS", str(tmp_path / "gone"))
+    refused(["tasks"], "$INVMAN_DOMAINS entry")
