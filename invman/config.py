@@ -250,14 +250,15 @@ TABLES = (
 
 def search_path(extra: Sequence[str | Path] = ()) -> list[Path]:
     """Where tasks are looked up, first match wins: ``extra``, then $INVMAN_DOMAINS, then the shipped tasks."""
+    given = [Path(p) for p in extra]
     from_env = [Path(p) for p in os.environ.get(DOMAINS_ENV, "").split(os.pathsep) if p]
     # a mistyped folder would otherwise be skipped in silence, and the shipped task of that name used
-    for where, folders in (("--domains", [Path(p) for p in extra]), (f"${DOMAINS_ENV} entry", from_env)):
+    for where, folders in (("--domains", given), (f"${DOMAINS_ENV} entry", from_env)):
         for folder in folders:
             if not folder.is_dir():
                 state = "is a file" if folder.exists() else "does not exist"
                 raise ConfigError(f"{where} {str(folder)!r} {state}; give a folder that holds task folders")
-    return [*(Path(p) for p in extra), *from_env, SHIPPED_DOMAINS]
+    return [*given, *from_env, SHIPPED_DOMAINS]
 
 
 def task_folders(domains: Sequence[str | Path] = ()) -> dict[str, Path]:

@@ -161,7 +161,7 @@ def _paired(figures: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
     lines.append(
         f"| base controller alone (scripted) | {x.mean():.2f} | {np.percentile(x, 95):.2f} | {100 * np.mean(x < 2):.0f} % | — | — | — |"
     )
-    learned, methods = {}, []
+    learned, over_seeds = {}, False
     for label in PAIRED_ROWS:
         runs = [(seed, d) for lab, seed, d in rows if lab == label]
         for seed, d in runs:
@@ -175,9 +175,10 @@ def _paired(figures: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
             if seeds == every:
                 learned[run_name] = y
         method = _over_seeds(label, [d for _, d in runs], base)
-        methods += [method] if method else []
-        lines += [method] if method else []
-    if methods:
+        if method:
+            lines.append(method)
+            over_seeds = True
+    if over_seeds:
         lines += [
             "",
             "A method's row over its training seeds (*over N seeds*) pairs each episode's distance averaged "

@@ -115,9 +115,8 @@ def check_domain(
     _unique([op.name for op in operators], "action", where)
     for name, kind in constants:
         check_type(kind, known, f"constant {name!r}", where)
-    arities = {}
+    arities = {name: len(arg_types) for name, arg_types in predicates}
     for name, arg_types in predicates:
-        arities[name] = len(arg_types)
         for index, kind in enumerate(arg_types):
             check_type(kind, known, f"argument {index + 1} of predicate {name!r}", where)
     constant_names = {name for name, _ in constants}
@@ -127,13 +126,9 @@ def check_domain(
         for parameter, kind in op.parameters:
             check_type(kind, known, f"parameter {parameter}", here)
         terms = {p for p, _ in op.parameters} | constant_names
-        kind_of_term = "a parameter of the action or a constant"
-        for part, atoms in (
-            ("precondition", op.pre | op.pre_negative),
-            ("effect", op.add | op.delete),
-        ):
+        for part, atoms in (("precondition", op.pre | op.pre_negative), ("effect", op.add | op.delete)):
             for atom in sorted(atoms, key=str):
-                check_atom(atom, arities, terms, part, here, kind_of_term)
+                check_atom(atom, arities, terms, part, here, "a parameter of the action or a constant")
 
 
 def check_problem(

@@ -133,7 +133,7 @@ def _restore_several(obs: dict[str, np.ndarray]) -> np.ndarray:
         i = int(pending[np.argmin(xy[pending])])
         # low over another object, and nearer to it than to the one it goes to: rise off it first (a
         # neighbour nearer the goal than CLEAR would otherwise send the hand up at every descent)
-        over_other = (xy < CLEAR) & (xy < xy[i]) & (z < LIFT * 0.8) & (np.arange(len(xy)) != i)
+        over_other = (xy < CLEAR) & (xy < xy[i]) & (z < LIFT * 0.8)  # xy < xy[i] leaves out i itself
         if over_other.any():
             move = np.array([0.0, 0.0, LIFT - z[int(np.argmax(over_other))]])
         elif xy[i] < NEAR and z[i] < 0.004:
