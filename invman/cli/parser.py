@@ -21,6 +21,43 @@ class _Parser(argparse.ArgumentParser):
         message = re.sub(r"^argument (\S+): \1 ", r"\1 ", message)
         self.exit(2, f"{self.prog}: error: {message}\n")
 
+    def parse_known_args(self, args: Any = None, namespace: Any = None) -> Any:
+        if args is not None:
+            args = _attach_dash_values(self, list(args))
+        return super().parse_known_args(args, namespace)
+
+
+def _attach_dash_values(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:
+    """``--seeds -1:5`` as ``--seeds=-1:5``: argparse takes a value that starts with ``-`` and is no
+    plain negative number for an option, and would answer "expected one argument" instead of the
+    option's own check."""
+    valued: set[str] = set()
+    options: set[str] = set()
+    parsers = [parser]
+    while parsers:
+        current = parsers.pop()
+        for action in current._actions:
+            options.update(action.option_strings)
+            if action.option_strings and action.nargs is None and not isinstance(action, _FLAG_ACTIONS):
+                valued.update(action.option_strings)
+            if isinstance(action, argparse._SubParsersAction):
+                parsers.extend(action.choices.values())
+    joined: list[str] = []
+    index = 0
+    while index < len(argv):
+        token = argv[index]
+        following = argv[index + 1] if index + 1 < len(argv) else None
+        if token in valued and following is not None and following.startswith("-") and following not in options:
+            joined.append(f"{token}={following}")
+            index += 2
+            continue
+        joined.append(token)
+        index += 1
+    return joined
+
+
+_FLAG_ACTIONS = (argparse._StoreConstAction, argparse._CountAction, argparse._HelpAction, argparse._VersionAction)
+
 
 def _checked(parse: Any, *bounds: Any) -> Any:
     """An argparse ``type`` from an ``invman.options`` parser (its ConfigError becomes argparse's error)."""

@@ -37,6 +37,13 @@ def test_bad_numbers_on_the_command_line(refused, argv):
     refused(argv)
 
 
+@pytest.mark.parametrize("value", ["-1:5", "-3", "-x", "-0.5:2"])
+def test_a_value_that_starts_with_a_dash_gets_the_options_own_check(refused, value):
+    """argparse would read ``-1:5`` as an option and answer "expected one argument"."""
+    err = refused([*EVAL, "--seeds", value])
+    assert "expected one argument" not in err and "--seeds" in err, err
+
+
 @pytest.mark.parametrize(
     "setting",
     [
