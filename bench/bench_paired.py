@@ -18,7 +18,7 @@ import numpy as np
 from invman.config import load_task
 from invman.pipeline import forward_operator, target_for
 from invman.residual.base_controller import restoring_action
-from invman.residual.env import ResidualEnv, observation_space_for
+from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import training_handoffs
 from invman.residual.policy import Act, acting, final_infos, load_policy
 from invman.residual.selection import VALIDATION_SEED
@@ -67,9 +67,8 @@ def main() -> None:
         print("|---|---|---|---|---|---|---|---|")
         base = final_distances(env, restoring_action, args.episodes)
         print(line("base controller alone", base, None), flush=True)
-        space = observation_space_for(config, target)
         for path in args.policies:
-            result = final_distances(env, acting(load_policy(path, space)), args.episodes)
+            result = final_distances(env, acting(load_policy(path, config, target)), args.episodes)
             print(line(str(path), result, base["distance"]), flush=True)
     finally:
         world.close()

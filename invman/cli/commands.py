@@ -248,7 +248,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     from invman.atomic import check_folder
     from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
     from invman.planners.registry import get_planner
-    from invman.residual.env import observation_space_for
     from invman.residual.policy import load_policy
     from invman.sim.world import World
 
@@ -259,7 +258,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     extraction = forward_operator(config)
     target = target_for(config, extraction)
     # the policy is checked before any simulation
-    model = load_policy(args.policy, observation_space_for(config, target)) if args.policy else None
+    model = load_policy(args.policy, config, target) if args.policy else None
     world = World(config)
     try:
         prefix = run_prefix(config, world, args.seed, args.planner, extraction, target, workdir=args.out)

@@ -99,7 +99,6 @@ def _worker_class(ray: Any) -> Any:
             from invman.config import load_task
             from invman.evaluation.methods import Evaluation, get_method
             from invman.pipeline import forward_operator, target_for
-            from invman.residual.env import observation_space_for
             from invman.residual.policy import acting, load_policy
             from invman.sim.world import World
 
@@ -107,7 +106,7 @@ def _worker_class(ray: Any) -> Any:
             config = load_task(task, domains=domains, overlay=overlay)
             extraction = forward_operator(config)
             target = target_for(config, extraction)
-            act = acting(load_policy(policy, observation_space_for(config, target))) if policy else None
+            act = acting(load_policy(policy, config, target)) if policy else None
             self.method = get_method(method)
             self.run_state = Evaluation(config, World(config), extraction, target, planner, act)
 

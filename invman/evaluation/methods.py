@@ -27,7 +27,7 @@ from invman.pipeline import forward_operator, replan, run_prefix, target_for
 from invman.planners.base import PlanStatus
 from invman.planners.registry import get_planner
 from invman.residual.base_controller import restoring_action
-from invman.residual.env import ResidualEnv, episode_from_here, observation_space_for
+from invman.residual.env import ResidualEnv, episode_from_here
 from invman.residual.handoffs import TRAIN_SEED_BASE
 from invman.residual.policy import Act, acting, load_policy, rollout
 from invman.sim.forward import run_forward
@@ -224,7 +224,7 @@ def check_evaluation(
     if not (spec.needs_policy and policy):
         return None
     target = target or target_for(config, forward_operator(config))
-    return acting(load_policy(policy, observation_space_for(config, target)))
+    return acting(load_policy(policy, config, target))
 
 
 def evaluate(

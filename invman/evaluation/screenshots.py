@@ -11,7 +11,7 @@ from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
 from invman.evaluation.methods import episode_offset
 from invman.pipeline import forward_operator, run_prefix, target_for
-from invman.residual.env import episode_from_here, observation_space_for
+from invman.residual.env import episode_from_here
 from invman.residual.policy import acting, load_policy, rollout
 from invman.sim.world import World
 
@@ -35,7 +35,7 @@ def screenshots(config: TaskConfig, seed: int, out: str | Path, policy: str | Pa
     frames: dict[str, np.ndarray] = {}
     extraction = forward_operator(config)
     target = target_for(config, extraction)
-    model: Any = load_policy(policy, observation_space_for(config, target)) if policy is not None else None
+    model: Any = load_policy(policy, config, target) if policy is not None else None
     world = World(config, render=True)
     try:
         prefix = run_prefix(

@@ -238,7 +238,12 @@ def composed_action_for(controller: Act | None, scale: float, obs: dict[str, np.
     """One composed action: the base's for ``obs`` plus ``scale`` x ``residual``, clipped to the box;
     where the base opens its hand (approaching, letting go, backing off) the base acts alone."""
     action = scale * np.asarray(residual, dtype=np.float64).reshape(-1)
-    if controller is not None:
+    if controller is None:
+        if action.shape == (4,):
+            # no base: ``scale`` is the reach of one step of the TCP; the gripper's entry is an absolute
+            # finger target, and scaling it would only narrow the fingers around half closed
+            action[3] = float(np.asarray(residual, dtype=np.float64).reshape(-1)[3])
+    else:
         base = controller(obs)
         action = base if base[3] > 0 else action + base
     return np.clip(action, -1.0, 1.0).astype(np.float32)

@@ -19,7 +19,7 @@ from tqdm import tqdm
 
 from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
-from invman.errors import ConfigError
+from invman.errors import ConfigError, InvmanError
 from invman.extraction import Extraction
 from invman.inverse import episode_target, restored_placements
 from invman.pipeline import forward_operator, run_prefix, target_for
@@ -221,13 +221,16 @@ def _cached(
 
     if cache is not None and cache.is_file():
         try:
-            stored = torch.load(cache, weights_only=False)
-        except Exception as exc:  # torch raises pickle, zip and EOF errors on a damaged file
+            # weights_only: tensors, numbers, strings and containers only; a pickled object is refused,
+            # never run (a pool handed to ``invman select --handoffs`` may come from anyone)
+            stored = torch.load(cache, weights_only=True)
+        except Exception as exc:  # torch raises unpickling, zip and EOF errors on a damaged or foreign file
             raise ConfigError(
-                f"handoff cache {cache} is damaged ({type(exc).__name__}); delete it to remake it"
+                f"handoff cache {cache} is damaged or holds objects other than tensors, numbers and strings "
+                f"({type(exc).__name__}); delete it to remake it"
             ) from exc
         if isinstance(stored, dict) and stored.get("key") == key and stored.get("snapshots"):
-            return list(stored["snapshots"])
+            return [_from_stored(cache, item) for item in stored["snapshots"]]
         print(f"invman: {cache} was made with other settings or seeds; making the pool again")
     snaps = make()
     if not snaps:
@@ -236,8 +239,33 @@ def _cached(
             "the symbolic prefix never met the [handoff] checks; see invman run --task ... --seed 1000000"
         )
     if cache is not None:
-        write_bytes_via(cache, lambda tmp: torch.save({"key": key, "snapshots": snaps}, tmp))
+        stored = {"key": key, "snapshots": [_to_stored(snap) for snap in snaps]}
+        write_bytes_via(cache, lambda tmp: torch.save(stored, tmp))
     return snaps
+
+
+def _to_stored(snap: HandoffSnapshot) -> dict[str, Any]:
+    """A snapshot as what ``torch.load(weights_only=True)`` reads: tensors, numbers, strings, containers."""
+    return {
+        "seed": snap.seed,
+        "state": snap.state,
+        "pose_positions": {name: [float(v) for v in xyz] for name, xyz in snap.pose_positions.items()},
+        "waived": [str(literal) for literal in snap.waived],
+    }
+
+
+def _from_stored(cache: Path, item: Any) -> HandoffSnapshot:
+    try:
+        return HandoffSnapshot(
+            int(item["seed"]),
+            dict(item["state"]),
+            {str(name): (float(x), float(y), float(z)) for name, (x, y, z) in item["pose_positions"].items()},
+            tuple(Literal.parse(text) for text in item["waived"]),
+        )
+    except (KeyError, TypeError, ValueError, AttributeError, InvmanError) as exc:
+        raise ConfigError(
+            f"handoff cache {cache} holds a snapshot of another shape ({exc}); delete it to remake it"
+        ) from exc
 
 
 def _training_seeds(config: TaskConfig) -> range:

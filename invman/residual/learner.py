@@ -25,6 +25,9 @@ from typing import Any
 import numpy as np
 from stable_baselines3 import SAC
 
+# the no-base policy's first mean gripper action: nearly open (the squashing never reaches 1)
+OPEN_FINGERS = 0.9
+
 
 class ResidualSAC(SAC):
     """SAC whose actor starts at a zero residual and waits ``critic_warmup`` gradient steps for the critic."""
@@ -37,17 +40,28 @@ class ResidualSAC(SAC):
         initial_std: float = 0.3,
         critic_warmup: int = 0,
         residual_penalty: float = 0.0,
+        task: str | None = None,
+        reward: str | None = None,
         **kwargs: Any,
     ) -> None:
         super().__init__(*args, **kwargs)
+        # the policy file's record of itself (``policy.RECORD``), saved as plain JSON in its data
+        self.task = task
+        self.reward = reward
+        spaces = getattr(self.observation_space, "spaces", {"observation": self.observation_space})
+        self.observation_shapes = {key: list(box.shape) for key, box in spaces.items()}
         self.base = base
         self.residual_scale = residual_scale
         self.critic_warmup = critic_warmup
         self.residual_penalty = residual_penalty
         if kwargs.get("_init_setup_model", True):  # SB3's load builds the model later, then loads its weights
-            self._start_at_zero(initial_std)
+            # the gripper is the 4th entry of the pd_ee_delta_pos action
+            self._start_at_hold(initial_std, open_fingers=base == "none" and self.action_space.shape == (4,))
 
-    def _start_at_zero(self, std: float) -> None:
+    def _start_at_hold(self, std: float, open_fingers: bool) -> None:
+        """Start the actor's mean at the action that holds the handoff: a zero residual over a base; with
+        no base the arm still and the fingers open (the handoff's gripper_open fence), since the action
+        0 would close them halfway."""
         import torch as th
 
         mu, log_std = self.actor.mu, self.actor.log_std
@@ -55,6 +69,8 @@ class ResidualSAC(SAC):
         with th.no_grad():
             mu.weight.zero_()
             mu.bias.zero_()
+            if open_fingers:
+                mu.bias[3] = float(np.arctanh(OPEN_FINGERS))
             log_std.weight.zero_()
             log_std.bias.fill_(float(np.log(std)))
 

@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
+import json
+import zipfile
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from invman.config import TaskConfig
 from invman.errors import PolicyError
 from invman.residual.base_controller import BASE_CONTROLLERS, Act, Observation, composed
-from invman.residual.env import ResidualEnv
+from invman.residual.env import ResidualEnv, observation_space_for
+from invman.structs import InverseTarget
+
+# what a policy file says of itself (ResidualSAC's attributes, saved in its data as plain JSON)
+RECORD = ("task", "reward", "base", "residual_scale", "observation_shapes")
 
 
 def _space_shapes(space: Any) -> Any:
@@ -21,30 +28,84 @@ def _space_shapes(space: Any) -> Any:
     return tuple(space.shape)
 
 
-def load_policy(path: str | Path, observation_space: gym.Space, action_shape: tuple[int, ...] = (4,)) -> Any:
-    """Load a SAC policy and check it fits the residual env's observation and action spaces."""
+def _stored_data(path: Path) -> dict[str, Any]:
+    """The ``data`` entry of an SB3 zip, read as JSON (nothing in it is unpickled here)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data").decode("utf-8"))
+    except (zipfile.BadZipFile, KeyError, UnicodeDecodeError, json.JSONDecodeError, OSError) as exc:
+        raise PolicyError(
+            f"cannot load policy {str(path)!r}: not a policy.zip that invman train wrote ({exc})"
+        ) from exc
+    if not isinstance(data, dict):
+        raise PolicyError(f"cannot load policy {str(path)!r}: its data is {type(data).__name__}, not a table")
+    return data
+
+
+def _replacements(data: dict[str, Any], observation_space: gym.Space, action_shape: tuple[int, ...]) -> dict[str, Any]:
+    """An object of invman's own for every pickled entry of ``data``, so that loading unpickles nothing.
+
+    SB3 cloudpickles what JSON cannot hold (the spaces, the policy class, schedules, the last
+    observation) and unpickles it on load unless ``custom_objects`` names it; a pickle can run any
+    code. A policy needs only its weights, read with ``weights_only``, and the spaces, which are the
+    env's: every pickled entry is replaced, the few that matter by what invman knows, the rest by None.
+    """
+    from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
+    from stable_baselines3.sac.policies import MultiInputPolicy
+
+    known: dict[str, Any] = {
+        "policy_class": MultiInputPolicy,
+        "observation_space": observation_space,
+        "action_space": gym.spaces.Box(-1.0, 1.0, shape=action_shape, dtype=np.float32),
+        "lr_schedule": lambda _: 0.0,  # a loaded policy acts; it is not trained further
+        "train_freq": TrainFreq(1, TrainFrequencyUnit.STEP),
+        # a policy acts without its replay buffer; a HER buffer would insist on an env to load
+        "replay_buffer_class": None,
+        "replay_buffer_kwargs": {},
+        "buffer_size": 1,
+    }
+    pickled = {key for key, value in data.items() if isinstance(value, dict) and ":serialized:" in value}
+    if isinstance(data.get("policy_kwargs"), dict) and ":serialized:" in data["policy_kwargs"]:
+        raise PolicyError("its policy_kwargs are pickled (a class or function in them); invman writes them as JSON")
+    return {**{key: None for key in pickled}, **known}
+
+
+def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> Any:
+    """Load a SAC policy for ``config``'s residual env of ``target``, unpickling nothing, and check it fits.
+
+    The file's own record (``RECORD``: task, reward, base, scale, observation shapes) must agree with
+    the task it is used for; the weights are read with ``torch.load(weights_only=True)``.
+    """
     from stable_baselines3 import SAC
 
     path = Path(path)
     if not path.is_file():
         what = "is a folder" if path.is_dir() else "does not exist"
         raise PolicyError(f"policy file {str(path)!r} {what}; give a policy.zip that invman train wrote")
+    observation_space = observation_space_for(config, target)
+    data = _stored_data(path)
     try:
-        # a policy acts without its replay buffer; a HER buffer would insist on an env to load
-        no_buffer: dict[str, Any] = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}
-        model = SAC.load(path, device="cpu", custom_objects=no_buffer)
-    except Exception as exc:  # SB3 raises zipfile, pickle and value errors
-        raise PolicyError(f"cannot load policy {str(path)!r}: {exc}") from exc
-    if _space_shapes(model.observation_space) != _space_shapes(observation_space):
+        replacements = _replacements(data, observation_space, (4,))
+    except PolicyError as exc:
+        raise PolicyError(f"cannot load policy {str(path)!r}: {exc}") from None
+    recorded = {key: data.get(key) for key in RECORD if key in data}
+    shapes = {key: list(shape) for key, shape in _space_shapes(observation_space).items()}
+    if recorded.get("task") not in (None, config.name):
+        raise PolicyError(f"policy {path} was trained for task {recorded['task']!r}, not for {config.name!r}")
+    if recorded.get("observation_shapes") not in (None, shapes):
         raise PolicyError(
-            f"policy {path} expects observations {_space_shapes(model.observation_space)}, "
-            f"the env gives {_space_shapes(observation_space)}"
+            f"policy {path} expects observations {recorded['observation_shapes']}, task {config.name}'s env gives {shapes}"
         )
-    if tuple(model.action_space.shape or ()) != tuple(action_shape):
-        raise PolicyError(f"policy {path} acts in shape {model.action_space.shape}, the env takes {action_shape}")
-    base = getattr(model, "base", "none")
+    base = data.get("base", "none")
     if base not in BASE_CONTROLLERS:
         raise PolicyError(f"policy {path} was trained over base {base!r}; this invman has {sorted(BASE_CONTROLLERS)}")
+    try:
+        model = SAC.load(path, device="cpu", custom_objects=replacements)
+    except Exception as exc:  # SB3 and torch raise zipfile, shape and value errors
+        message = " ".join(str(exc).split())[:300]
+        raise PolicyError(
+            f"cannot load policy {str(path)!r} for task {config.name} (observations {shapes}): {message}"
+        ) from exc
     return model
 
 

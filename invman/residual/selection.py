@@ -17,7 +17,7 @@ from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.pipeline import forward_operator, target_for
-from invman.residual.env import ResidualEnv, observation_space_for
+from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import training_handoffs
 from invman.residual.policy import acting, evaluate_policy_on, load_policy
 from invman.sim.world import World
@@ -44,7 +44,7 @@ def validate(
     if handoffs is not None and not Path(handoffs).is_file():
         raise ConfigError(f"--handoffs {str(handoffs)!r} is not a file; give a training run's handoffs.pt")
     target = target_for(config, forward_operator(config))
-    models = [load_policy(path, observation_space_for(config, target)) for path in policies]
+    models = [load_policy(path, config, target) for path in policies]
     pool = training_handoffs(config, Path(handoffs) if handoffs else None)
     world = World(config)
     try:

@@ -38,6 +38,7 @@ from invman.sim.world import World
 
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
 RECENT_EPISODES = 50  # training episodes the progress line averages over
+CURRICULUM_EPISODES = 50  # training episodes at one radius the curriculum judges before widening it
 
 
 def sac_arguments(settings: ResidualSettings) -> dict[str, Any]:
@@ -77,6 +78,8 @@ def build_model(settings: ResidualSettings, env: ResidualEnv, seed: int, out_dir
         initial_std=settings.initial_std,
         critic_warmup=settings.critic_warmup,
         residual_penalty=settings.residual_penalty,
+        task=env.config.name,
+        reward=env.reward_name,
         **sac_arguments(settings),
         **replay_buffer(settings.relabel_goals),
     )
@@ -88,6 +91,15 @@ def load_model(settings: ResidualSettings, env: ResidualEnv, folder: Path) -> An
 
     acting_env = ResidualActions(env, settings.base, settings.residual_scale)
     model = ResidualSAC.load(folder / "model.zip", env=acting_env, device="cpu")
+    for what, recorded, given in (
+        ("task", getattr(model, "task", None), env.config.name),
+        ("reward", getattr(model, "reward", None), env.reward_name),
+    ):
+        if recorded is not None and recorded != given:
+            raise PolicyError(
+                f"--resume: the checkpoint in {folder} trains {what} {recorded!r}, this call gives {given!r}; "
+                f"resume with --{'task' if what == 'task' else 'reward'} {recorded}"
+            )
     if (model.base, model.residual_scale) != (settings.base, settings.residual_scale):
         raise PolicyError(
             f"--resume: the checkpoint in {folder} acts over base {model.base!r} with residual_scale "
@@ -133,7 +145,17 @@ class TrainingRun:
         self.total = total
         self.progress = progress
         # steps: env steps so far; warmup_end: steps and wall time when the actor began to train
-        self.state: dict[str, Any] = {"steps": 0, "curve": [], "wall_s": 0.0, "warmup_end": None, "evaluation_s": 0.0}
+        # radius / at_radius: the curriculum's perturbation and the successes of the episodes trained at it
+        self.state: dict[str, Any] = {
+            "steps": 0,
+            "curve": [],
+            "wall_s": 0.0,
+            "warmup_end": None,
+            "evaluation_s": 0.0,
+            "radius": self.settings.curriculum_start,
+            "at_radius": [],
+        }
+        env.radius = self.settings.curriculum_start
         self.recent: list[tuple[bool, float]] = []  # the last training episodes: success, final distance
         self.started = time.monotonic()
         self.bar: Any = None
@@ -187,6 +209,7 @@ class TrainingRun:
             if finished:
                 self.recent.append((bool(info.get("success")), float(info.get("distance_mm", 0.0))))
                 del self.recent[:-RECENT_EPISODES]
+                self._curriculum(bool(info.get("success")))
         if self.state.get("warmup_end") is None and model._n_updates >= self.settings.critic_warmup:
             self.state["warmup_end"] = {"steps": done, "wall_s": round(time.monotonic() - self.started, 1)}
         if self.bar is not None:
@@ -195,6 +218,25 @@ class TrainingRun:
             self.evaluate(model, done)
         if done % self.settings.checkpoint_every == 0:
             self.save(model, done)
+
+    def _curriculum(self, success: bool) -> None:
+        """Widen the perturbation once enough of the episodes trained at the current radius succeed."""
+        settings = self.settings
+        if self.state["radius"] >= settings.perturbation:
+            return
+        at_radius = self.state["at_radius"]
+        at_radius.append(success)
+        del at_radius[:-CURRICULUM_EPISODES]
+        if len(at_radius) == CURRICULUM_EPISODES and np.mean(at_radius) >= settings.curriculum_success:
+            widened = min(settings.perturbation, self.state["radius"] + settings.curriculum_step)
+            self.state.update(radius=widened, at_radius=[])
+        self.env.radius = self.state["radius"]
+
+    def resume_curriculum(self) -> None:
+        """Put the env at the radius a resumed run had reached (runs older than the curriculum: the full one)."""
+        self.state.setdefault("radius", self.settings.perturbation)
+        self.state.setdefault("at_radius", [])
+        self.env.radius = self.state["radius"]
 
     def save(self, model: Any, done: int) -> None:
         """Checkpoint the run at ``done`` env steps."""
@@ -312,6 +354,7 @@ def _start(run: TrainingRun, seed: int, resume_run: bool) -> Any:
     if resume_run:
         model, found = resume(run.checkpoint, lambda folder: load_model(settings, env, folder))
         run.state = found.state
+        run.resume_curriculum()
         for why in found.skipped:
             print(f"invman train: skipped a damaged checkpoint: {why}", file=sys.stderr)
         run.restart_clock()

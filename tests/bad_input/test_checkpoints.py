@@ -4,6 +4,7 @@ a kill mid-swap is recovered, a handoff cache belongs to the settings that made 
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import gymnasium as gym
@@ -12,6 +13,8 @@ from stable_baselines3 import SAC
 
 from invman.errors import ConfigError, PolicyError
 from invman.residual.checkpoint import has_checkpoint, resume, save_checkpoint
+from invman.residual.handoffs import HandoffSnapshot
+from invman.structs import Literal
 
 
 def _model() -> SAC:
@@ -81,16 +84,40 @@ def test_a_handoff_cache_of_other_settings_is_not_reused(tmp_path, pushcube):
     from invman.residual.handoffs import _cached, cache_key
 
     cache = tmp_path / "handoffs.pt"
-    torch.save({"key": cache_key(pushcube, "handoff"), "snapshots": ["a snapshot"]}, cache)
-    assert _cached(cache, cache_key(pushcube, "handoff"), lambda: pytest.fail("should reuse")) == ["a snapshot"]
+    snap = HandoffSnapshot(
+        7, {"actors": {"cube": torch.zeros(13)}}, {"src": (0.1, 0.0, 0.02)}, (Literal.parse("not on(a,b)"),)
+    )
+    assert _cached(cache, cache_key(pushcube, "handoff"), lambda: [snap]) == [snap]  # made and stored
+    read = _cached(cache, cache_key(pushcube, "handoff"), lambda: pytest.fail("should reuse"))
+    assert [(r.seed, r.pose_positions, r.waived) for r in read] == [(7, {"src": (0.1, 0.0, 0.02)}, snap.waived)]
     other = dataclasses.replace(pushcube, residual=dataclasses.replace(pushcube.residual, handoff_height=0.08))
-    assert _cached(cache, cache_key(other, "handoff"), lambda: ["made again"]) == ["made again"]
+    again = HandoffSnapshot(8, {}, {})
+    assert _cached(cache, cache_key(other, "handoff"), lambda: [again]) == [again]
     with pytest.raises(ConfigError, match="no valid handoff"):
         _cached(tmp_path / "empty.pt", cache_key(pushcube, "handoff"), lambda: [])
     assert not (tmp_path / "empty.pt").exists()  # an empty pool is never cached
     cache.write_bytes(b"truncated")
     with pytest.raises(ConfigError, match="damaged"):
         _cached(cache, cache_key(pushcube, "handoff"), lambda: [])
+
+
+class _RunsCode:
+    def __reduce__(self):
+        return (Path.touch, (Path(os.environ["INVMAN_TEST_MARKER"]),))
+
+
+def test_a_handoff_pool_that_would_run_code_is_refused_and_nothing_runs(tmp_path, pushcube, monkeypatch):
+    import torch
+
+    from invman.residual.handoffs import _cached, cache_key
+
+    marker = tmp_path / "ran"
+    monkeypatch.setenv("INVMAN_TEST_MARKER", str(marker))
+    cache = tmp_path / "handoffs.pt"
+    torch.save({"key": cache_key(pushcube, "handoff"), "snapshots": [_RunsCode()]}, cache)
+    with pytest.raises(ConfigError, match="holds objects other than"):
+        _cached(cache, cache_key(pushcube, "handoff"), lambda: pytest.fail("should refuse, not remake"))
+    assert not marker.exists()
 
 
 def test_select_with_a_missing_handoff_cache_is_refused(refused, tmp_path, pushcube):

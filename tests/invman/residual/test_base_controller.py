@@ -107,6 +107,9 @@ def test_the_residual_is_added_to_the_base_and_clipped_where_the_base_closes_the
         assert restoring_action(obs)[3] == 1.0
         np.testing.assert_array_equal(act(obs), restoring_action(obs))
     assert composed("none", 1.0, lambda _: np.array([2.0, 0.0, 0.0, -3.0]))(above).tolist() == [1.0, 0.0, 0.0, -1.0]
+    # with no base the scale is the TCP's reach; the gripper's absolute target is not narrowed by it
+    reached = composed("none", 0.25, lambda _: np.array([1.0, -0.4, 0.2, 0.9]))(above)
+    np.testing.assert_allclose(reached, [0.25, -0.1, 0.05, 0.9], atol=1e-6)
     with pytest.raises(ConfigError, match=r"unknown base controller 'scripted'; valid are \['none', 'restore'\]"):
         base_controller("scripted")
 

@@ -72,7 +72,7 @@ def test_it_starts_at_a_zero_residual_with_a_small_spread_and_acts_from_the_firs
 def test_a_saved_policy_knows_its_base_and_scale(tmp_path):
     model = _model(base="none", residual_scale=0.5)
     model.save(tmp_path / "policy.zip")
-    loaded = SAC.load(tmp_path / "policy.zip", device="cpu")  # how invman eval loads policies
+    loaded = SAC.load(tmp_path / "policy.zip", device="cpu")
     assert (loaded.base, loaded.residual_scale) == ("none", 0.5)
     with th.no_grad():
         loaded.actor.mu.bias.fill_(float(np.arctanh(0.5)))  # a residual of 1.0 in Pendulum's [-2, 2] box
