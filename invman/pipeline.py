@@ -42,7 +42,8 @@ def demos_path(config: TaskConfig) -> Path:
     return config.directory / "generated" / "demos.json"
 
 
-def _cache_dir() -> Path:
+def cache_dir() -> Path:
+    """The user's invman cache: recorded demos, training pools (never a task folder)."""
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "invman"
 
 
@@ -56,7 +57,7 @@ def recorded_demos_path(config: TaskConfig) -> Path:
     if committed.is_file():
         return committed
     key = hashlib.sha256(str(config.directory.resolve()).encode()).hexdigest()[:12]
-    return _cache_dir() / f"{config.name}-{key}" / "demos.json"
+    return cache_dir() / f"{config.name}-{key}" / "demos.json"
 
 
 def forward_operator(config: TaskConfig, demos_file: str | Path | None = None) -> Extraction:

@@ -13,6 +13,7 @@ Run folder layout:
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import time
@@ -27,14 +28,13 @@ from stable_baselines3.common.callbacks import BaseCallback
 from invman.atomic import check_folder, write_bytes_via, write_json
 from invman.config import ResidualSettings, TaskConfig
 from invman.errors import ConfigError, PolicyError
-from invman.pipeline import forward_operator, target_for
 from invman.residual.base_controller import ResidualActions, base_controller, left_to_the_residual
 from invman.residual.checkpoint import has_checkpoint, resume, save_checkpoint
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import training_pool
+from invman.residual.make import residual_env
 from invman.residual.policy import evaluate_policy_on
 from invman.residual.reward import REWARDS
-from invman.sim.world import World
 
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
 RECENT_EPISODES = 50  # training episodes the progress line averages over
@@ -62,13 +62,13 @@ def replay_buffer(relabel_goals: int) -> dict[str, Any]:
     }
 
 
-def build_model(settings: ResidualSettings, env: ResidualEnv, seed: int, out_dir: Path) -> Any:
-    """A fresh learner acting on the residual over ``settings.base`` in ``env``."""
+def build_model(settings: ResidualSettings, env: ResidualActions, seed: int, out_dir: Path) -> Any:
+    """A fresh learner acting on the residual over ``settings.base`` in ``env`` (``make.residual_env``)."""
     from invman.residual.learner import ResidualSAC
 
     return ResidualSAC(
         "MultiInputPolicy",
-        ResidualActions(env, settings.base, settings.residual_scale),
+        env,
         seed=seed,
         device="cpu",
         tensorboard_log=str(out_dir / "tb"),
@@ -78,18 +78,18 @@ def build_model(settings: ResidualSettings, env: ResidualEnv, seed: int, out_dir
         initial_std=settings.initial_std,
         critic_warmup=settings.critic_warmup,
         residual_penalty=settings.residual_penalty,
-        task=env.config.name,
-        reward=env.reward_name,
+        task=env.residual_env.config.name,
+        reward=env.residual_env.reward_name,
         **sac_arguments(settings),
         **replay_buffer(settings.relabel_goals),
     )
 
 
-def load_model(settings: ResidualSettings, env: ResidualEnv, folder: Path) -> Any:
+def load_model(settings: ResidualSettings, acting_env: ResidualActions, folder: Path) -> Any:
     """The learner saved in checkpoint ``folder``, with its replay buffer."""
     from invman.residual.learner import ResidualSAC
 
-    acting_env = ResidualActions(env, settings.base, settings.residual_scale)
+    env = acting_env.residual_env
     model = ResidualSAC.load(folder / "model.zip", env=acting_env, device="cpu")
     for what, recorded, given in (
         ("task", getattr(model, "task", None), env.config.name),
@@ -134,11 +134,18 @@ class TrainingRun:
     """One training run's mutable state: the envs, the step count, the curve, the progress bar."""
 
     def __init__(
-        self, config: TaskConfig, env: ResidualEnv, eval_env: ResidualEnv, out_dir: Path, total: int, progress: bool
+        self,
+        config: TaskConfig,
+        acting_env: ResidualActions,
+        eval_env: ResidualEnv,
+        out_dir: Path,
+        total: int,
+        progress: bool,
     ) -> None:
         self.config = config
         self.settings = config.residual
-        self.env = env
+        self.acting_env = acting_env  # what SAC acts in: the residual over the base
+        self.env = acting_env.residual_env
         self.eval_env = eval_env
         self.out_dir = out_dir
         self.checkpoint = out_dir / "checkpoint"
@@ -155,7 +162,7 @@ class TrainingRun:
             "radius": self.settings.curriculum_start,
             "at_radius": [],
         }
-        env.radius = self.settings.curriculum_start
+        self.env.radius = self.settings.curriculum_start
         self.recent: list[tuple[bool, float]] = []  # the last training episodes: success, final distance
         self.started = time.monotonic()
         self.bar: Any = None
@@ -319,18 +326,17 @@ def train(
     kind = "handoff" if prefix else "post_forward"
     handoffs = training_pool(config, kind, cache, progress, workers=threads)  # a process per core the learner gets
     handoffs_s = time.monotonic() - started
-    world, eval_world = World(config), World(config)
-    try:
-        target = target_for(config, forward_operator(config))
-        env = ResidualEnv(config, world, handoffs, target, reward=reward)
-        eval_env = ResidualEnv(config, eval_world, handoffs, target, reward=reward)
+    with contextlib.ExitStack() as envs:
+        # what SAC acts in, made as gymnasium.make makes it, and the periodic evaluation's own world
+        acting_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward)))
+        eval_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward))).residual_env
         for literal, count in left_to_the_residual(config.residual.base, eval_env).items():
             print(
                 f"invman train: no base restores {literal} (base {config.residual.base!r}; active at {count} of "
                 f"{len(handoffs)} handoffs): the residual alone must",
                 file=sys.stderr,
             )
-        run = TrainingRun(config, env, eval_env, out_dir, steps, progress)
+        run = TrainingRun(config, acting_env, eval_env, out_dir, steps, progress)
         model = _start(run, seed, resume_run)
         run.state.setdefault("handoffs_s", round(handoffs_s, 1))  # a resumed run keeps the first one's
         remaining = steps - int(run.state["steps"])
@@ -343,14 +349,11 @@ def train(
             run.save(model, int(model.num_timesteps))
             raise
         return _finish(run, model, reward, seed, prefix, len(handoffs), overlay)
-    finally:
-        world.close()
-        eval_world.close()
 
 
 def _start(run: TrainingRun, seed: int, resume_run: bool) -> Any:
     """The learner: resumed from the newest whole checkpoint, or new."""
-    settings, env = run.settings, run.env
+    settings, env = run.settings, run.acting_env
     if resume_run:
         model, found = resume(run.checkpoint, lambda folder: load_model(settings, env, folder))
         run.state = found.state

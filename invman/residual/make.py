@@ -1,0 +1,70 @@
+"""The one way a residual env is made: invman's trainer and ``gymnasium.make`` both come through here.
+
+The env SAC sees is the residual env wrapped by ``ResidualActions``: its action is the residual over
+the task's base controller (``base = "none"``: the whole action, ``residual_scale`` its reach). Its
+observation is a goal dict and ``compute_reward`` recomputes Eq. 4 for relabelled goals, so SB3's
+``HerReplayBuffer`` works on it (with ``copy_info_dict=True``: the reward of a relabelled goal needs
+the step's stored margins).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from invman.config import TaskConfig, load_task, setting_overlay
+from invman.pipeline import cache_dir, forward_operator, target_for
+from invman.residual.base_controller import ResidualActions
+from invman.residual.env import ResidualEnv
+from invman.residual.handoffs import HandoffSnapshot, cache_key, training_pool
+from invman.sim.world import World
+
+
+class OwnWorldResidualActions(ResidualActions):
+    """A residual env in a world of its own, which ``close`` closes."""
+
+    def close(self) -> None:
+        super().close()
+        self.residual_env.world.close()
+
+
+def residual_env(config: TaskConfig, handoffs: list[HandoffSnapshot], reward: str = "ours") -> ResidualActions:
+    """A residual env of ``config`` over a pool of handoffs, in a world of its own, acting on the residual."""
+    world = World(config)
+    try:
+        env = ResidualEnv(config, world, handoffs, target_for(config, forward_operator(config)), reward=reward)
+    except BaseException:
+        world.close()
+        raise
+    return OwnWorldResidualActions(env, config.residual.base, config.residual.residual_scale)
+
+
+def pool_cache(config: TaskConfig, kind: str = "handoff") -> Path:
+    """Where a task's training pool is kept between calls: the user's cache, keyed by what the pool depends on."""
+    digest = hashlib.sha256(json.dumps(cache_key(config, kind), sort_keys=True).encode()).hexdigest()[:12]
+    return cache_dir() / f"{config.name}-{kind}-{digest}.pt"
+
+
+def make_residual_env(
+    task: str | Path,
+    reward: str = "ours",
+    overrides: Sequence[str] | Mapping[str, Any] = (),
+    domains: Sequence[str | Path] = (),
+    handoffs: str | Path | None = None,
+    progress: bool = False,
+) -> ResidualActions:
+    """The residual env of ``task`` as ``gymnasium.make`` gives it.
+
+    ``overrides``: ``--set`` assignments (``["base=none", "residual_scale=0.25"]``) or the nested
+    mapping of an overlay. ``handoffs``: a pool file (``invman train``'s ``handoffs.pt``); by default
+    the training pool is made once (about 20 s) and kept in the user's cache.
+    """
+    overlay = setting_overlay(list(overrides)) if not isinstance(overrides, Mapping) else dict(overrides)
+    config = load_task(task, domains=domains, overlay=overlay)
+    cache = Path(handoffs) if handoffs is not None else pool_cache(config)
+    if handoffs is None:
+        cache.parent.mkdir(parents=True, exist_ok=True)
+    return residual_env(config, training_pool(config, "handoff", cache, progress), reward)

@@ -1,0 +1,69 @@
+"""The residual env through gymnasium: registered ids, gymnasium's and SB3's env checkers, HER, errors."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+README = Path(__file__).resolve().parents[2] / "README.md"
+
+
+def _readme_example(heading: str) -> str:
+    text = README.read_text()
+    section = text.split(heading, 1)[1]
+    return re.search(r"```python\n(.*?)```", section, re.S).group(1)  # type: ignore[union-attr]
+
+
+def test_every_task_has_an_id():
+    import invman.envs  # noqa: F401  (registers the ids)
+
+    ids = {name for name in gym.registry if name.startswith("invman/")}
+    assert {"invman/Residual-v0", "invman/PushCube-Residual-v0", "invman/StackPyramid-Residual-v0"} <= ids
+
+
+def test_a_bad_task_or_override_is_gymnasiums_error_with_invmans_message():
+    with pytest.raises(gym.error.Error, match="invman: unknown task 'nosuch'.*found tasks"):
+        gym.make("invman.envs:invman/Residual-v0", task="nosuch")
+    with pytest.raises(gym.error.Error, match=r"invman: .*residual_scale must lie in"):
+        gym.make("invman.envs:invman/PushCube-Residual-v0", overrides=["residual_scale=5"])
+    with pytest.raises(gym.error.Error, match="takes task, reward, overrides"):
+        gym.make("invman.envs:invman/PushCube-Residual-v0", colour="red")
+
+
+@pytest.mark.sim
+def test_it_passes_gymnasiums_and_sb3s_checks_and_takes_overrides():
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    from invman.residual.base_controller import ResidualActions
+
+    env = gym.make("invman.envs:invman/PushCube-Residual-v0", overrides=["base=none", "residual_scale=0.25"])
+    try:
+        check_env(env.unwrapped, skip_render_check=True)
+        acting = env
+        while not isinstance(acting, ResidualActions):  # gymnasium's wrappers do not pass compute_reward on
+            acting = acting.env
+        sb3_check_env(acting, warn=True)
+        assert env.unwrapped.config.residual.base == "none"
+        obs, info = env.reset(seed=3)
+        again, _ = env.reset(seed=3)
+        np.testing.assert_array_equal(obs["observation"], again["observation"])
+        reward = env.get_wrapper_attr("compute_reward")(obs["achieved_goal"], obs["desired_goal"], info)
+        assert np.isfinite(reward)
+    finally:
+        env.close()
+
+
+@pytest.mark.sim
+def test_the_readmes_sb3_example_trains(monkeypatch):
+    """The README's example, run as written with its step count cut to a few hundred."""
+    code = _readme_example("## The residual env in gymnasium").replace("learn(5_000)", "learn(300)")
+    assert "HerReplayBuffer" in code and len(code.strip().splitlines()) <= 15
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    model = namespace["model"]
+    assert model.num_timesteps == 300 and model.replay_buffer.size() > 0
