@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import math
 import os
 import tomllib
@@ -86,6 +87,21 @@ def _check_number(where: str, name: str, value: Any, kind: type, bound: tuple[fl
     return value
 
 
+def _valid_ent_coef(value: Any) -> bool:
+    """SAC's entropy coefficient: a number > 0, ``auto``, or ``auto_X`` tuned from X > 0."""
+    if isinstance(value, bool) or not isinstance(value, str | float | int):
+        return False
+    if isinstance(value, str):
+        if value == "auto":
+            return True
+        start = value.removeprefix("auto_")
+        try:
+            return value.startswith("auto_") and math.isfinite(float(start)) and float(start) > 0
+        except ValueError:
+            return False
+    return math.isfinite(value) and value > 0
+
+
 @dataclass(frozen=True)
 class SacSettings:
     """stable-baselines3 SAC's hyper-parameters (``[residual.sac]``)."""
@@ -114,8 +130,15 @@ class SacSettings:
             raise ConfigError(
                 f"[residual.sac] gamma must lie in [0, 1] and tau in (0, 1], got {self.gamma}, {self.tau}"
             )
-        if not isinstance(self.ent_coef, str | float | int) or isinstance(self.ent_coef, bool):
-            raise ConfigError(f"[residual.sac] ent_coef must be a number or 'auto' / 'auto_X', got {self.ent_coef!r}")
+        if not _valid_ent_coef(self.ent_coef):
+            raise ConfigError(
+                f"[residual.sac] ent_coef must be a number > 0, 'auto' or 'auto_X' with X > 0, got {self.ent_coef!r}"
+            )
+        if self.buffer_size < self.batch_size:
+            raise ConfigError(
+                f"[residual.sac] buffer_size {self.buffer_size} is smaller than batch_size {self.batch_size}; "
+                "the replay buffer must hold at least one batch"
+            )
         arch = tuple(self.net_arch) if isinstance(self.net_arch, list | tuple) else None
         if not arch or any(isinstance(w, bool) or not isinstance(w, int) or w < 1 for w in arch):
             raise ConfigError(f"[residual.sac] net_arch must be a list of layer widths >= 1, got {self.net_arch!r}")
@@ -128,6 +151,16 @@ class SacSettings:
         # the same numbers either way
         policy = {"net_arch": list(self.net_arch), "optimizer_kwargs": {"foreach": True}}
         return {**values, "policy_kwargs": policy}
+
+
+# the largest count each setting may take: beyond it a run would not end in any budget this machine has
+_MOST = {
+    "episode_steps": 10_000,
+    "handoff_pool": 10_000,
+    "eval_episodes": 10_000,
+    "eval_every": 10_000_000,
+    "checkpoint_every": 10_000_000,
+}
 
 
 @dataclass(frozen=True)
@@ -157,6 +190,10 @@ class ResidualSettings:
 
     def __post_init__(self) -> None:
         positive = {"episode_steps", "handoff_pool", "eval_episodes", "eval_every", "checkpoint_every"}
+        for name in positive:
+            value = getattr(self, name)
+            if isinstance(value, int | float) and not isinstance(value, bool) and value > _MOST[name]:
+                raise ConfigError(f"[residual] {name} must be at most {_MOST[name]:,}, got {value!r}")
         above_zero = {"residual_scale", "initial_std"}
         for f in fields(self):
             value = getattr(self, f.name)
@@ -506,7 +543,18 @@ def _forward_skills(value: Any, skills: Mapping[str, Any]) -> tuple[str, ...]:
     return tuple(names)
 
 
+def _closest(name: str, valid: Sequence[str]) -> str:
+    """``valid`` as a message, the names closest to ``name`` first."""
+    near = difflib.get_close_matches(name, list(valid), n=3, cutoff=0.5)
+    return ", ".join(near + sorted(set(valid) - set(near)))
+
+
 def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
+    unknown = sorted(set(raw) - set(TABLES))
+    if unknown:
+        raise ConfigError(
+            f"unknown table [{unknown[0]}] (a typo is never ignored); tables are {_closest(unknown[0], TABLES)}"
+        )
     task = _section(raw, "task")
     objects, poses = _objects(raw), _poses(raw)
     skills = {name: _skill_parameters(name, s) for name, s in _section(raw, "skills").items()}

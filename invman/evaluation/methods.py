@@ -26,7 +26,7 @@ from invman.inverse import episode_target, restored_placements
 from invman.pipeline import forward_operator, replan, run_prefix, target_for
 from invman.planners.base import PlanStatus
 from invman.planners.registry import get_planner
-from invman.residual.base_controller import restoring_action
+from invman.residual.base_controller import base_controller, restoring_action
 from invman.residual.env import ResidualEnv, episode_from_here
 from invman.residual.handoffs import TRAIN_SEED_BASE
 from invman.residual.policy import Act, acting, load_policy, rollout
@@ -221,6 +221,7 @@ def check_evaluation(
         raise ConfigError(f"method {method!r} needs --policy (e.g. domains/{config.name}/policy.zip)")
     check_seeds(seeds)
     get_planner(planner)
+    base_controller(config.residual.base)  # an unknown base is named even where a policy brings its own
     if not (spec.needs_policy and policy):
         return None
     target = target or target_for(config, forward_operator(config))

@@ -235,7 +235,7 @@ class TrainingRun:
         at_radius.append(success)
         del at_radius[:-CURRICULUM_EPISODES]
         if len(at_radius) == CURRICULUM_EPISODES and np.mean(at_radius) >= settings.curriculum_success:
-            widened = min(settings.perturbation, self.state["radius"] + settings.curriculum_step)
+            widened = round(min(settings.perturbation, self.state["radius"] + settings.curriculum_step), 9)
             self.state.update(radius=widened, at_radius=[])
         self.env.radius = self.state["radius"]
 
@@ -284,6 +284,20 @@ def settings_notices(settings: ResidualSettings) -> list[str]:
     return notices
 
 
+def _check_something_is_active(env: ResidualEnv) -> None:
+    """Refuse a problem with nothing to learn: no literal of I(o) active at any handoff, even perturbed
+    to the corner of the perturbation's square (the reward is then 0 wherever the fences hold)."""
+    radius = env.settings.perturbation
+    for index in range(len(env.handoffs)):
+        env.reset(options={"handoff": index, "offset": np.full(2 * len(env.objects), radius)})
+        if env.active_mask.any():
+            return
+    raise ConfigError(
+        f"nothing is left to the residual: with perturbation {radius} no literal of I(o) is active at any of "
+        f"the {len(env.handoffs)} handoffs; widen [residual] perturbation beyond the at_pose tolerance"
+    )
+
+
 def _first_reaching(curve: list[dict[str, Any]], level: float) -> int | None:
     return next((c["steps"] for c in curve if c["success"] >= level), None)
 
@@ -330,6 +344,7 @@ def train(
         # what SAC acts in, made as gymnasium.make makes it, and the periodic evaluation's own world
         acting_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward)))
         eval_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward))).residual_env
+        _check_something_is_active(eval_env)
         for literal, count in left_to_the_residual(config.residual.base, eval_env).items():
             print(
                 f"invman train: no base restores {literal} (base {config.residual.base!r}; active at {count} of "

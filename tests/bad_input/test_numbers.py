@@ -69,10 +69,26 @@ def test_a_value_that_starts_with_a_dash_gets_the_options_own_check(refused, val
         "residual=3",
         "primitives.speed=nan",
         "poses.src.radius=-1",
+        # a typo'd table, or a table no task has, is refused, never ignored
+        "predicate.at_pose.tau=0.5",
+        "a.b.c=1",
+        "residul.base=none",
+        # every number has a range; SB3's settings are checked at load
+        "episode_steps=1e12",
+        "handoff_pool=1000000",
+        'ent_coef="banana"',
+        "ent_coef=auto_x",
+        "ent_coef=-1",
+        "buffer_size=1",
+        "base=teleport",
+        # a curriculum that never reaches the evaluation's perturbation
+        "curriculum_start=0.05",
+        "curriculum_start=0.01 curriculum_step=0",
     ],
 )
 def test_bad_settings(refused, setting):
-    refused([*EVAL, "--seeds", "0:1", "--set", setting])
+    sets = [part for assignment in setting.split(" ") for part in ("--set", assignment)]
+    refused([*EVAL, "--seeds", "0:1", *sets])
 
 
 @settings(max_examples=60, deadline=None)
