@@ -155,3 +155,64 @@ def paired_scatter_png(base: Sequence[float] | np.ndarray, learned: Mapping[str,
     written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
     plt.close(fig)
     return written
+
+
+def seed_curves_png(curves: Mapping[str, Sequence[Mapping[str, float]]], path: str | Path) -> Path:
+    """One method's runs, seed by seed: periodic success and mean distance against env steps, the
+    floor (each run's step-0 point, the policy holding still: the prefix's own share of those
+    episodes) dashed, and the curriculum's perturbation radius in grey."""
+    plt = _pyplot()
+    fig, (success_ax, distance_ax) = plt.subplots(1, 2, figsize=(10, 3.6), dpi=120)
+    radius_ax = success_ax.twinx()
+    for run, curve in curves.items():
+        steps = [int(c["steps"]) for c in curve]
+        (line,) = success_ax.plot(steps, [100 * c["success"] for c in curve], marker="o", ms=2, label=run)
+        distance_ax.plot(steps, [c["distance_mm"] for c in curve], marker="o", ms=2, color=line.get_color())
+        if curve:
+            success_ax.axhline(100 * curve[0]["success"], color=line.get_color(), ls="--", lw=0.8)
+            distance_ax.axhline(curve[0]["distance_mm"], color=line.get_color(), ls="--", lw=0.8)
+        radius_ax.plot(steps, [100 * float(c.get("radius") or 0.0) for c in curve], color="grey", lw=0.8, alpha=0.6)
+    success_ax.plot([], [], ls="--", color="black", lw=0.8, label="dashed: holding still (step 0)")
+    success_ax.plot([], [], color="grey", lw=0.8, label="grey: training perturbation (cm, right)")
+    success_ax.set(xlabel="env steps", ylabel="success @ 1 cm (%)", ylim=(-2, 102))
+    radius_ax.set(ylabel="perturbation radius (cm)", ylim=(0, 2.2))
+    distance_ax.set(xlabel="env steps", ylabel="mean final distance (mm)", yscale="log")
+    success_ax.legend(loc="lower right", fontsize=7)
+    for ax in (success_ax, distance_ax):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
+    plt.close(fig)
+    return written
+
+
+def success_by_perturbation_png(
+    episodes: Mapping[str, tuple[Sequence[float], Sequence[bool]]], path: str | Path, bin_mm: float = 5.0
+) -> Path:
+    """Success @ 1 cm against how far the perturbation moved the object (mm), one line per method, each
+    point a bin of ``bin_mm`` with its episode count."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 3.6), dpi=120)
+    for label, (moved, success) in episodes.items():
+        moved_mm, won = np.asarray(moved, dtype=float), np.asarray(success, dtype=bool)
+        bins = np.arange(0.0, moved_mm.max() + bin_mm, bin_mm)
+        which = np.clip(np.digitize(moved_mm, bins) - 1, 0, len(bins) - 1)
+        centres, rates, counts = [], [], []
+        for index in range(len(bins)):
+            inside = which == index
+            if inside.any():
+                centres.append(bins[index] + bin_mm / 2)
+                rates.append(100 * won[inside].mean())
+                counts.append(int(inside.sum()))
+        (line,) = ax.plot(centres, rates, marker="o", label=label)
+        for x, y, n in zip(centres, rates, counts, strict=True):
+            ax.annotate(str(n), (x, y), textcoords="offset points", xytext=(0, 4), fontsize=6, color=line.get_color())
+    ax.axvline(10, color="grey", ls="--", lw=0.8)
+    ax.set(xlabel="perturbation: how far the object was moved (mm; dashed: 10 mm)", ylabel="success @ 1 cm (%)")
+    ax.set_ylim(-2, 108)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
+    plt.close(fig)
+    return written

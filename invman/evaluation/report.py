@@ -26,6 +26,8 @@ from invman.evaluation.figures import (
     method_of,
     paired_scatter_png,
     reward_shape_png,
+    seed_curves_png,
+    success_by_perturbation_png,
 )
 from invman.evaluation.training_logs import training_diagnostics
 
@@ -36,14 +38,14 @@ PAIRED_ROWS = ("ours", "two_sided", "unbounded", "rl_only")  # trained over the 
 NAMES = {
     "prefix": "Symbolic prefix (no RL)",
     "random": "Symbolic + random action",
-    "ours": "**Symbolic + learned residual (ours)**",
+    "ours": "**Symbolic + SAC residual over the restore base (shipped)**",
     "rewind": "Trajectory rewind",
     "rl_only": "RL only (no prefix)",
     "replan": "Symbolic + replan (invman, beyond the paper)",
     "scripted": "Symbolic + the base controller alone (ours without its residual)",
     "two_sided": "Fences with tanh (two-sided)",
     "unbounded": "Unbounded margin (no tanh)",
-    "reward_alone": "Symbolic + SAC from the reward alone (no base controller)",
+    "reward_alone": "**Symbolic + SAC alone (the paper's method: the reward alone, no base)**",
 }
 
 
@@ -251,6 +253,51 @@ def _training_runs(run: Path) -> tuple[list[str], dict[str, Any]]:
     return lines, curves
 
 
+def perturbation_mm(seed: int, radius: float, objects: int) -> float:
+    """How far the held-out perturbation of episode ``seed`` moved the farthest restored object (mm):
+    ``methods.episode_offset``'s draw."""
+    offsets = np.random.default_rng(seed).uniform(-radius, radius, 2 * objects).reshape(objects, 2)
+    return float(np.linalg.norm(offsets, axis=1).max() * 1000.0)
+
+
+def _reward_alone(
+    figures: Path, evals: dict[str, list[dict[str, Any]]], curves: dict[str, Any], meta: dict[str, Any]
+) -> list[str]:
+    """SAC from the reward alone: its learning curves seed by seed and success by how far the cube moved."""
+    runs = {name: curve for name, curve in curves.items() if method_of(name) == "reward_alone"}
+    if not runs:
+        return []
+    seed_curves_png(runs, figures / "reward_alone_curves.png")
+    lines = [
+        "",
+        "## SAC alone: the learning",
+        "",
+        "Periodic evaluation (20 fixed episodes from the training handoffs at ±2 cm) of each seed, the "
+        "policy holding still at step 0 dashed; grey: the curriculum's training perturbation.",
+        "",
+        "![SAC alone, learning curves per seed](figures/reward_alone_curves.png)",
+    ]
+    radius, objects = float(meta.get("perturbation", 0.02)), int(meta.get("restored_objects", 1))
+    shown = {
+        NAMES[label].strip("*").split(" (")[0]: (
+            [perturbation_mm(e["seed"], radius, objects) for r in evals[label] for e in r["episodes"]],
+            [bool(e["success"]) for r in evals[label] for e in r["episodes"]],
+        )
+        for label in ("prefix", "reward_alone", "ours")
+        if label in evals and all(r.get("episodes") for r in evals[label])
+    }
+    if "reward_alone" in evals and shown:
+        success_by_perturbation_png(shown, figures / "success_by_perturbation.png")
+        lines += [
+            "",
+            "Held-out episodes by how far the perturbation moved the cube (every seed's episodes pooled; "
+            "the numbers are episode counts):",
+            "",
+            "![success by perturbation](figures/success_by_perturbation.png)",
+        ]
+    return lines
+
+
 def _figures(figures: Path, evals: dict[str, list[dict[str, Any]]], curves: dict[str, Any]) -> list[str]:
     reward_shape_png(0.02, figures / "reward_shape.png")
     lines = ["", "## Figures", "", "![reward shape](figures/reward_shape.png)"]
@@ -266,7 +313,7 @@ def _figures(figures: Path, evals: dict[str, list[dict[str, Any]]], curves: dict
     return lines
 
 
-TASK_ROWS = ("prefix", "ours", "replan", "scripted")
+TASK_ROWS = ("prefix", "reward_alone", "ours", "replan", "scripted")
 
 
 def _tasks(run: Path) -> list[str]:
@@ -285,7 +332,8 @@ def _tasks(run: Path) -> list[str]:
             "|---|---|---|---|---|",
             *(_row(label, evals[label]) for label in TASK_ROWS if label in evals),
         ]
-        missing = [label for label in TASK_ROWS if label not in evals]
+        # SAC alone appears where it was trained; the other rows are every task's
+        missing = [label for label in TASK_ROWS if label not in evals and label != "reward_alone"]
         if missing:
             lines.append(f"\nNot evaluated: {', '.join(missing)} (see {folder.name}/REPORT.md and the notes).")
         if (folder / "figures" / "fig3_run.png").is_file():
@@ -319,11 +367,14 @@ def write_report(run: str | Path) -> Path:
         *_tasks(run),
     ]
     training, curves = _training_runs(run)
-    lines += [*training, *_figures(run / "figures", evals, curves)]
+    lines += [
+        *training,
+        *_reward_alone(run / "figures", evals, curves, meta),
+        *_figures(run / "figures", evals, curves),
+    ]
     commands = meta.get("commands", [])
     if commands:
         lines += ["", "## Commands", "", "```", *commands, "```"]
-    notes = run / "NOTES.md"
-    if notes.is_file():
-        lines += ["", notes.read_text().strip()]
+    if (run / "NOTES.md").is_file():
+        lines += ["", "What was decided and why, with the evidence: [NOTES.md](NOTES.md)."]
     return write_text(run / "REPORT.md", "\n".join(lines) + "\n")

@@ -99,7 +99,7 @@ def test_table2(tmp_path):
     assert "| Fences with tanh (two-sided) | 2.00 ± 1.00 | 90.0 % |" in table2
     assert "| 10 % | at_pose(cube,src) 1, holding(cube) 1 |" in table2  # what failed, counted over episodes
     assert "| Unbounded margin (no tanh) | not trained with this configuration" in table2
-    assert "| **Symbolic + learned residual (ours)** | 1.00 ± 1.00 | 100.0 % |" in table2
+    assert "| **Symbolic + SAC residual over the restore base (shipped)** | 1.00 ± 1.00 | 100.0 % |" in table2
 
 
 def test_learned_vs_base_pairs_episodes_by_seed(tmp_path):
@@ -157,3 +157,29 @@ def test_the_report_has_a_table_for_every_task_folder_under_the_run(tmp_path):
     assert "### StackCube-v1 ([report](stackcube/REPORT.md))" in report
     assert "| Symbolic prefix (no RL) | 2.00 ± 1.00 | 90.0 % |" in report
     assert "Not evaluated: ours, replan, scripted" in report
+
+
+def test_sac_alone_gets_its_curves_per_seed_and_success_by_perturbation(tmp_path):
+    from invman.evaluation.report import perturbation_mm
+
+    (tmp_path / "eval").mkdir()
+    seeds = range(20)
+    moved = [perturbation_mm(seed, 0.02, 1) for seed in seeds]
+    for label in ("prefix", "reward_alone-seed0", "ours-seed0"):
+        result = _eval(label, 0.5, [5.0] * len(seeds))
+        for seed, episode in zip(seeds, result["episodes"], strict=True):
+            episode.update(seed=seed, success=label != "prefix" or moved[seed] < 10)
+        (tmp_path / "eval" / f"{label}.json").write_text(json.dumps(result))
+    run = tmp_path / "train" / "reward_alone-seed0"
+    run.mkdir(parents=True)
+    (run / "train.json").write_text(json.dumps({"steps": 100, "wall_s": 5, "final_eval": None}))
+    curve = [
+        {"steps": s, "success": v, "distance_mm": 15 - 10 * v, "radius": 0.01 + 0.01 * v}
+        for s, v in ((0, 0.15), (50, 0.5), (100, 0.9))
+    ]
+    (run / "curve.json").write_text(json.dumps(curve))
+    report = write_report(tmp_path).read_text()
+    assert "SAC alone (the paper's method" in report and "## SAC alone: the learning" in report
+    for png in ("reward_alone_curves.png", "success_by_perturbation.png"):
+        assert (tmp_path / "figures" / png).stat().st_size > 1000
+    assert all(0 <= m <= 20 * 2**0.5 for m in moved) and max(moved) > 10  # mm, within the square's corner
