@@ -40,6 +40,7 @@ bench: setup
 	$(PY) bench/bench_planners.py --suite tests/fixtures/ipc
 	$(PY) bench/bench_symbolic.py --task $(TASK)
 	$(PY) bench/bench_training.py --task $(TASK)
+	$(PY) bench/bench_training.py --task $(TASK) --steps 6000 --method bench/reproduce.toml:reward_alone
 	$(PY) bench/bench_step_costs.py --task $(TASK)
 	$(PY) bench/bench_eval_scale.py --task $(TASK)
 

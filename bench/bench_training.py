@@ -5,6 +5,11 @@ copied from ``--handoffs``) and prints the phases ``train.json`` records: the ha
 critic's warm-up (the actor still), SAC proper, and the periodic evaluation inside both.
 
     python bench/bench_training.py --task pushcube --steps 4000
+    python bench/bench_training.py --task pushcube --method bench/reproduce.toml:reward_alone
+
+``--method SPEC:LABEL`` trains with the settings of a sweep spec's ``[trained.LABEL]`` (its ``set``
+list), so the learner is benched as the sweep configures it. The env steps per second and the
+gradient steps per second are printed for SAC proper, with what 20 000 and 200 000 steps would take.
 """
 
 from __future__ import annotations
@@ -12,9 +17,10 @@ from __future__ import annotations
 import argparse
 import shutil
 import tempfile
+import tomllib
 from pathlib import Path
 
-from invman.config import load_task
+from invman.config import load_task, setting_overlay
 from invman.residual.train import train
 
 
@@ -24,8 +30,16 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=4000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--handoffs", help="a handoffs.pt to reuse (skips making the pool)")
+    parser.add_argument("--method", help="SPEC.toml:LABEL, a sweep spec's [trained.LABEL] settings")
     args = parser.parse_args()
-    config = load_task(args.task)
+    assignments: list[str] = []
+    if args.method:
+        spec, _, label = args.method.rpartition(":")
+        trained = tomllib.loads(Path(spec).read_text())["trained"]
+        if label not in trained:
+            parser.error(f"--method {args.method}: {spec} has no [trained.{label}]; it has {sorted(trained)}")
+        assignments = list(trained[label].get("set", []))
+    config = load_task(args.task, overlay=setting_overlay(assignments))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         out.mkdir()
@@ -42,12 +56,17 @@ def main() -> None:
         f"  SAC (actor and critic)  {sac['wall_s']:>8} s  {sac['steps']:>6} steps  {sac['steps_per_s'] or float('nan'):6.1f} steps/s"
     )
     print(f"  periodic evaluation     {phases['periodic_evaluation_s']:>8} s  (inside the two above)")
-    total = config.residual
+    settings = config.residual
     per_step = sac["wall_s"] / sac["steps"] if sac["steps"] else float("nan")
+    updates = settings.sac.gradient_steps / settings.sac.train_freq  # gradient steps per env step, as configured
     print(
-        f"  at this rate 20 000 steps take ~{(warmup['wall_s'] + per_step * (20000 - warmup['steps'])) / 60:.1f} min "
-        f"(critic_warmup {total.critic_warmup} gradient steps)"
+        f"  SAC: {1 / per_step:6.1f} env steps/s, {updates / per_step:6.1f} gradient steps/s ({' '.join(assignments) or 'the task as shipped'})"
     )
+    for total in (20_000, 200_000):
+        minutes = (warmup["wall_s"] + per_step * (total - warmup["steps"])) / 60
+        print(
+            f"  at this rate {total:,} steps take ~{minutes:.1f} min (critic_warmup {settings.critic_warmup} gradient steps)"
+        )
 
 
 if __name__ == "__main__":
