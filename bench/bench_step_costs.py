@@ -74,13 +74,13 @@ def thread_comparison(task: str, blocks: int, steps: int, fill: int) -> None:
     from invman.config import load_task
     from invman.pipeline import forward_operator, target_for
     from invman.residual.env import ResidualEnv
-    from invman.residual.handoffs import training_handoffs
+    from invman.residual.handoffs import training_pool
     from invman.residual.train import build_model, learner_threads
     from invman.sim.world import World
 
     config = load_task(task)
     threads = learner_threads()
-    handoffs = training_handoffs(config, None, progress=False, workers=threads)
+    handoffs = training_pool(config, "handoff", None, progress=False, workers=threads)
     world = World(config)
     with tempfile.TemporaryDirectory() as tmp:
         env = ResidualEnv(config, world, handoffs, target_for(config, forward_operator(config)))

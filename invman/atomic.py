@@ -38,6 +38,16 @@ def check_writable(path: str | Path) -> Path:
     return _check_ancestor(path, path.parent, "output")
 
 
+def check_not_an_input(output: str | Path, *inputs: str | Path | None, what: str = "output") -> Path:
+    """Refuse an output that is one of the same call's input files (also through a link): writing it
+    would replace what the call reads."""
+    target = Path(os.path.realpath(output))
+    for given in inputs:
+        if given is not None and Path(os.path.realpath(given)) == target:
+            raise ConfigError(f"{what} {str(output)!r} is the input {str(given)!r} of the same call; write elsewhere")
+    return Path(output)
+
+
 def check_folder(path: str | Path) -> Path:
     """Fail before any work when ``path`` cannot be an output folder (a file there, no permission)."""
     path = Path(path)
@@ -65,13 +75,18 @@ def write_text(path: str | Path, text: str) -> Path:
     return write_texts({Path(path): text})[0]
 
 
+def _through_links(path: Path) -> Path:
+    """Where a write to ``path`` lands: a symbolic link's target, so the link stays a link."""
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
+
+
 def write_texts(files: dict[Path, str]) -> list[Path]:
     """Write a set of files together: every one is staged before any is replaced, so a failure while
     writing leaves the old set whole (the renames that follow are each atomic)."""
     staged: dict[Path, str] = {}
     try:
         for path, text in files.items():
-            staged[Path(path)] = _staged(Path(path), text)
+            staged[_through_links(Path(path))] = _staged(_through_links(Path(path)), text)
         for path, tmp in staged.items():
             os.replace(tmp, path)
     except BaseException:
@@ -96,7 +111,7 @@ def write_json(path: str | Path, data: Any) -> Path:
 
 def write_bytes_via(path: str | Path, writer: Any) -> Path:
     """Call ``writer(tmp_path)`` to produce a file, then move it onto ``path`` atomically."""
-    path = Path(path)
+    path = _through_links(Path(path))
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
     os.close(handle)

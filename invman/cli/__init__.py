@@ -33,10 +33,19 @@ def _os_error_line(exc: OSError) -> str:
     return f"cannot use{where}: {exc.strerror or exc}"
 
 
+def _open_closed_streams() -> None:
+    """A stream the caller closed (``>&-``, ``2>&-``) is None in Python: what would go there is dropped,
+    as for a reader that went away, and the command's work and exit code stand."""
+    for name in ("stdout", "stderr"):
+        if getattr(sys, name) is None:
+            setattr(sys, name, open(os.devnull, "w"))  # noqa: SIM115 (lives until exit)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one subcommand; user errors print one line and return 2."""
     from invman.cli.parser import build_parser
 
+    _open_closed_streams()
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -154,10 +154,11 @@ def cmd_planners(args: argparse.Namespace) -> int:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from invman.atomic import check_writable, write_text
+    from invman.atomic import check_not_an_input, check_writable, write_text
     from invman.planners.registry import get_planner
 
     if args.plan_file:
+        check_not_an_input(args.plan_file, args.domain, args.problem, what="--plan-file")
         check_writable(args.plan_file)  # before the search, not after it
     result = get_planner(args.planner).solve(args.domain, args.problem, timeout_s=args.timeout)
     data = result.to_dict()
@@ -351,10 +352,11 @@ def _workers(args: argparse.Namespace) -> int | None:
 
 
 def cmd_select(args: argparse.Namespace) -> int:
-    from invman.atomic import check_writable
+    from invman.atomic import check_not_an_input, check_writable
     from invman.residual.selection import copy_best, validate
 
     if args.copy_to:
+        check_not_an_input(args.copy_to, *args.policies, args.handoffs, what="--copy-to")
         check_writable(args.copy_to)
     results = validate(_task(args), args.policies, args.episodes, handoffs=args.handoffs)
     rows = [

@@ -211,11 +211,12 @@ def cache_key(config: TaskConfig, kind: str) -> dict[str, Any]:
 
 
 def _cached(
-    cache: Path | None, key: dict[str, Any], make: Callable[[], list[HandoffSnapshot]]
+    cache: Path | None, key: dict[str, Any], make: Callable[[], list[HandoffSnapshot]], read_only: bool = False
 ) -> list[HandoffSnapshot]:
     """Load snapshots from ``cache`` when it was made with ``key``, else make and store them (atomically).
 
-    A cache made with other settings is remade, never reused; an empty pool is an error, never cached.
+    A cache made with other settings is remade, never reused (``read_only``: refused, the file kept:
+    a pool given as an input is not replaced); an empty pool is an error, never cached.
     """
     import torch
 
@@ -231,6 +232,12 @@ def _cached(
             ) from exc
         if isinstance(stored, dict) and stored.get("key") == key and stored.get("snapshots"):
             return [_from_stored(cache, item) for item in stored["snapshots"]]
+        if read_only:
+            made_for = stored.get("key", {}).get("task") if isinstance(stored, dict) else None
+            raise ConfigError(
+                f"handoff pool {cache} was made for task {made_for!r} or with other settings, not for "
+                f"{key['task']!r} as given; pass that task's own training pool (its run's handoffs.pt)"
+            )
         print(f"invman: {cache} was made with other settings or seeds; making the pool again")
     snaps = make()
     if not snaps:
@@ -282,11 +289,13 @@ def training_pool(
     )
 
 
-def training_handoffs(
-    config: TaskConfig, cache: Path | None, progress: bool = True, workers: int = 1
-) -> list[HandoffSnapshot]:
-    """The training pool of valid handoffs (``training_pool``)."""
-    return training_pool(config, "handoff", cache, progress, workers)
+def training_handoffs(config: TaskConfig, cache: Path | None, progress: bool = True) -> list[HandoffSnapshot]:
+    """The training pool of valid handoffs read from ``cache``, an input (refused, not remade, when it
+    was made for another task or other settings); made in the caller's process when ``cache`` is None."""
+    key = cache_key(config, "handoff")
+    return _cached(
+        cache, key, lambda: make_pool(config, "handoff", _training_seeds(config), 1, progress), cache is not None
+    )
 
 
 def perturb(world: World, obj_actor: str, offset_xy: np.ndarray) -> None:

@@ -46,15 +46,18 @@ def validate(
     target = target_for(config, forward_operator(config))
     models = [load_policy(path, config, target) for path in policies]
     pool = training_handoffs(config, Path(handoffs) if handoffs else None)
-    world = World(config)
-    try:
-        env = ResidualEnv(config, world, pool, target)
-        results = []
-        for path, model in zip(policies, models, strict=True):
-            metrics = evaluate_policy_on(env, acting(model), episodes, VALIDATION_SEED)
-            results.append({"policy": str(path), **metrics})
-    finally:
-        world.close()
+    results = []
+    for path, model in zip(policies, models, strict=True):
+        # a world of its own per policy: restores depend on what the scene simulated before (NOTES.md),
+        # so a shared world scored one policy by its place in the list
+        world = World(config)
+        try:
+            metrics = evaluate_policy_on(
+                ResidualEnv(config, world, pool, target), acting(model), episodes, VALIDATION_SEED
+            )
+        finally:
+            world.close()
+        results.append({"policy": str(path), **metrics})
     return sorted(results, key=rank_key)
 
 

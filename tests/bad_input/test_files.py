@@ -81,3 +81,45 @@ def test_a_task_search_folder_that_is_not_a_folder(refused, tmp_path, monkeypatc
     refused(["--domains", PDDL / "hanoi-3.pddl", "tasks"], "is a file")
     monkeypatch.setenv("INVMAN_DOMAINS", str(tmp_path / "gone"))
     refused(["tasks"], "$INVMAN_DOMAINS entry")
+
+
+def test_an_output_that_is_an_input_of_the_same_call_is_refused(refused, tmp_path, pushcube):
+    import shutil
+
+    domain, problem = tmp_path / "domain.pddl", tmp_path / "problem.pddl"
+    shutil.copy(pushcube.directory / "generated" / "domain.pddl", domain)
+    shutil.copy(pushcube.directory / "generated" / "problem.pddl", problem)
+    before = domain.read_text()
+    refused(["plan", domain, problem, "--plan-file", domain], "is the input")
+    link = tmp_path / "link.pddl"
+    link.symlink_to(problem)
+    refused(["plan", domain, problem, "--plan-file", link], "is the input")
+    assert domain.read_text() == before and link.is_symlink()
+    policy = pushcube.directory / "policy.zip"
+    refused(["select", "--task", "pushcube", "--policies", policy, "--copy-to", policy], "is the input")
+
+
+def test_an_output_through_a_link_writes_its_target_and_keeps_the_link(tmp_path):
+    from invman.atomic import write_text
+
+    target = tmp_path / "plans" / "plan.txt"
+    target.parent.mkdir()
+    target.write_text("old")
+    link = tmp_path / "plan.txt"
+    link.symlink_to(target)
+    write_text(link, "new")
+    assert link.is_symlink() and target.read_text() == "new"
+
+
+def test_a_handoff_pool_given_as_input_is_never_replaced(refused, tmp_path, pushcube):
+    import torch
+
+    from invman.residual.handoffs import cache_key
+
+    pool = tmp_path / "handoffs.pt"
+    key = {**cache_key(pushcube, "handoff"), "task": "pullcube"}
+    torch.save({"key": key, "snapshots": [{"seed": 1, "state": {}, "pose_positions": {}, "waived": []}]}, pool)
+    before = pool.read_bytes()
+    policy = pushcube.directory / "policy.zip"
+    refused(["select", "--task", "pushcube", "--policies", policy, "--handoffs", pool], "made for task 'pullcube'")
+    assert pool.read_bytes() == before
