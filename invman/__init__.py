@@ -1,3 +1,29 @@
-"""invman: learn to undo robot skills with symbolic planning and a residual policy."""
+"""invman: learn to undo robot skills with symbolic planning and a residual policy.
+
+The public surface is ``invman.api``'s, re-exported here and imported on first use, so that
+``import invman`` loads neither the simulator nor torch:
+
+    task = invman.load_task("pushcube")
+    operator = invman.extract(task)                      # from the task's committed demos
+    files = invman.emit(task, "out")                     # out/domain.pddl, problem.pddl, bindings.json
+    result = invman.plan(files["domain"], files["problem"], planner="pyperplan")
+    episode = invman.run_episode(task, seed=0, policy=task.directory / "policy.zip")
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
+__all__ = ["emit", "evaluate", "extract", "load_task", "make_env", "plan", "record_demos", "run_episode"]
+
+if TYPE_CHECKING:
+    from invman.api import emit, evaluate, extract, load_task, make_env, plan, record_demos, run_episode
+
+
+def __getattr__(name: str) -> Any:
+    if name in __all__:
+        from invman import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'invman' has no attribute {name!r}; its public names are {__all__}")

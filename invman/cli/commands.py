@@ -78,21 +78,15 @@ def cmd_demos(args: argparse.Namespace) -> int:
 
 
 def _extraction(args: argparse.Namespace, demos_file: str | Path, skill: str | None, task_name: str | None) -> Any:
+    from invman.api import extract
     from invman.demos import load_demos
-    from invman.extraction import extract_operator
-    from invman.pipeline import forward_operator
 
-    task, demos = load_demos(demos_file)
-    config = _task(args, task_name or task)
-    if len(config.forward_skills) > 1 and skill in (None, config.forward_skill):
-        return config, demos, forward_operator(config, demos_file)  # each step's operator and their composition
-    skill = skill or demos[0].skill
-    order = [p.name for p in config.skill(skill)] if skill in config.skills else None
-    return config, demos, extract_operator(demos, config.predicates, skill, config.extraction_theta, order)
+    task, _ = load_demos(demos_file)
+    return extract(_task(args, task_name or task), demos_file, skill)
 
 
 def cmd_extract(args: argparse.Namespace) -> int:
-    _, _, extraction = _extraction(args, args.demos, args.skill, args.task)
+    extraction = _extraction(args, args.demos, args.skill, args.task)
 
     def evidence(step: Any) -> str:
         rows = [
@@ -118,25 +112,9 @@ def cmd_extract(args: argparse.Namespace) -> int:
 
 
 def cmd_emit(args: argparse.Namespace) -> int:
-    from invman.atomic import check_folder
-    from invman.pddl.emit import emit
-    from invman.pipeline import inverse_planning_task, recorded_demos_path, target_for
+    from invman.api import emit
 
-    task_config = _task(args)
-    check_folder(args.out)
-    demos_file = args.demos or recorded_demos_path(task_config)
-    config, demos, extraction = _extraction(args, demos_file, task_config.forward_skill, args.task)
-    # the post-forward state of the first demo (of a sequence: its last step's)
-    state = next((d.end for d in demos if d.skill == config.forward_skills[-1]), demos[0].end)
-    target = target_for(config, extraction)
-    files = emit(
-        inverse_planning_task(config, extraction, target, state),
-        state,
-        args.out,
-        negations=args.negations,
-        extra={"task": config.name, "operator": extraction.to_dict(), "inverse_target": target.strs()},
-    )
-    for kind, path in files.items():
+    for kind, path in emit(_task(args), args.out, demos=args.demos, negations=args.negations).items():
         print(f"{kind:9s} {path}")
     return 0
 
@@ -154,13 +132,13 @@ def cmd_planners(args: argparse.Namespace) -> int:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
+    from invman.api import plan
     from invman.atomic import check_not_an_input, check_writable, write_text
-    from invman.planners.registry import get_planner
 
     if args.plan_file:
         check_not_an_input(args.plan_file, args.domain, args.problem, what="--plan-file")
         check_writable(args.plan_file)  # before the search, not after it
-    result = get_planner(args.planner).solve(args.domain, args.problem, timeout_s=args.timeout)
+    result = plan(args.domain, args.problem, args.planner, timeout_s=args.timeout)
     data = result.to_dict()
     if args.plan_file and result.status.value == "solved":
         write_text(args.plan_file, ipc_plan(data["plan"], data["unreachable"]))
@@ -189,37 +167,6 @@ def ipc_plan(steps: list[str], unreachable: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _refine(config: Any, world: Any, target: Any, model: Any, seed: int, radius: float) -> dict[str, Any]:
-    """Perturb the handoff by the episode's offset, run the residual policy, report the end."""
-    from invman.evaluation.methods import episode_offset
-    from invman.residual.env import episode_from_here
-    from invman.residual.policy import acting, rollout
-
-    offset = episode_offset(seed, radius, target)
-    env, obs, info = episode_from_here(config, world, target, offset)
-    start_mm = info["distance_mm"]
-    split = {
-        name: active
-        for name, active, counted in zip(env.literal_names, env.active_mask, env.counted_mask, strict=True)
-        if counted
-    }
-    info, steps = rollout(env, obs, acting(model))
-    # what the episode asks for (a waived literal is listed under "waived", not here)
-    asked = zip(env.literal_names, info["literals_hold"], info["counted"], strict=True)
-    literals = {name: held for name, held, counted in asked if counted}
-    return {
-        "residual_steps": steps,
-        "perturbation_mm": [round(float(v) * 1000, 2) for v in env.offset.reshape(-1)],  # as applied
-        "perturbed_distance_mm": round(start_mm, 3),
-        "residual_fence": [k for k, active in split.items() if not active],
-        "residual_active": [k for k, active in split.items() if active],  # neither lists a waived literal
-        "final_distance_mm": round(info["distance_mm"], 3),
-        "success": info["success"],
-        "fence_violations": info["fence_violations"],
-        "final_literals": literals,
-    }
-
-
 def _run_table(summary: dict[str, Any]) -> str:
     rows = [[s["step"], "ok" if s["success"] else "FAILED", str(s["steps"]), s["reason"]] for s in summary["steps"]]
     lines = [_aligned(rows, ["step", "result", "sim steps", "why it stopped"]), "", "at the handoff:"]
@@ -246,30 +193,9 @@ def _run_table(summary: dict[str, Any]) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from invman.atomic import check_folder
-    from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
-    from invman.planners.registry import get_planner
-    from invman.residual.policy import load_policy
-    from invman.sim.world import World
+    from invman.api import run_episode
 
-    config = _task(args)
-    get_planner(args.planner)
-    if args.out:
-        check_folder(args.out)
-    extraction = forward_operator(config)
-    target = target_for(config, extraction)
-    # the policy is checked before any simulation
-    model = load_policy(args.policy, config, target) if args.policy else None
-    world = World(config)
-    try:
-        prefix = run_prefix(config, world, args.seed, args.planner, extraction, target, workdir=args.out)
-        summary = prefix_summary(world, prefix, target)
-        summary["handoff_distance_mm"] = summary["final_distance_mm"]
-        if model is not None:
-            radius = config.residual.perturbation if args.perturbation is None else args.perturbation
-            summary.update(_refine(config, world, prefix.target, model, args.seed, radius))
-    finally:
-        world.close()
+    summary = run_episode(_task(args), args.seed, args.planner, args.policy, args.perturbation, args.out)
     _print(summary, args.json, _run_table(summary))
     return 0
 

@@ -1,0 +1,188 @@
+"""invman's public Python surface, one function a step of the pipeline; ``invman`` re-exports it and the
+command line is a thin layer over it.
+
+Each function takes plain values (a task name or folder, paths, seeds) or what an earlier one returned,
+and raises ``invman.errors.InvmanError`` subclasses naming a bad value. Simulation, torch and
+stable-baselines3 are imported when a function needs them, never by ``import invman``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from invman.config import TaskConfig, merge_overlay, setting_overlay
+from invman.config import load_task as _load_task
+from invman.demos import Demo
+from invman.extraction import Extraction
+from invman.planners.base import PlanResult
+
+
+def load_task(
+    task: str | Path,
+    overrides: Sequence[str] | Mapping[str, Any] = (),
+    domains: Sequence[str | Path] = (),
+    overlay: Mapping[str, Any] | None = None,
+) -> TaskConfig:
+    """A task by name (on the search path: ``domains``, ``$INVMAN_DOMAINS``, the shipped ones) or folder.
+
+    ``overrides``: ``--set`` assignments (``["base=none", "predicates.at_pose.tau=0.02"]``) or a nested
+    mapping, laid over ``overlay`` (a ``--config-overlay`` file's tables), laid over task.toml.
+    """
+    assigned = setting_overlay(list(overrides)) if not isinstance(overrides, Mapping) else dict(overrides)
+    return _load_task(task, domains=domains, overlay=merge_overlay(dict(overlay or {}), assigned))
+
+
+def record_demos(
+    task: TaskConfig, n: int = 3, seed: int = 10_000, skill: str | None = None, progress: bool = False
+) -> list[Demo]:
+    """Run the forward execution (or one ``skill``) from ``n`` resets, seeds ``seed`` .. ``seed + n - 1``;
+    a skill sequence gives one demo per step and seed."""
+    from invman.sim.forward import record_demos as record
+
+    if skill is not None:
+        task.skill(skill)
+    return record(task, n, seed, skill=skill, progress=progress)
+
+
+def extract(task: TaskConfig, demos: str | Path | None = None, skill: str | None = None) -> Extraction:
+    """The STRIPS operator of ``skill`` (default: the demos' first skill; of a sequence, the composition of
+    its steps' operators) from a demo file (default: the task's committed or recorded demos), with the
+    per-atom evidence."""
+    from invman.demos import load_demos
+    from invman.extraction import extract_operator
+    from invman.pipeline import forward_operator, recorded_demos_path
+
+    demos_file = Path(demos) if demos is not None else recorded_demos_path(task)
+    _, recorded = load_demos(demos_file)
+    if len(task.forward_skills) > 1 and skill in (None, task.forward_skill):
+        return forward_operator(task, demos_file)
+    skill = skill or recorded[0].skill
+    order = [p.name for p in task.skill(skill)] if skill in task.skills else None
+    return extract_operator(recorded, task.predicates, skill, task.extraction_theta, order)
+
+
+def emit(
+    task: TaskConfig, out: str | Path, demos: str | Path | None = None, negations: str = "compile"
+) -> dict[str, Path]:
+    """Write ``out/domain.pddl``, ``out/problem.pddl`` and ``out/bindings.json`` for the inverse of the
+    task's forward execution, from the state after its first demo; the files' paths by kind."""
+    from invman.atomic import check_folder
+    from invman.demos import load_demos
+    from invman.pddl.emit import emit as write_files
+    from invman.pipeline import inverse_planning_task, recorded_demos_path, target_for
+
+    check_folder(out)
+    demos_file = Path(demos) if demos is not None else recorded_demos_path(task)
+    _, recorded = load_demos(demos_file)
+    extraction = extract(task, demos_file, task.forward_skill)
+    # the post-forward state of the first demo (of a sequence: its last step's)
+    state = next((d.end for d in recorded if d.skill == task.forward_skills[-1]), recorded[0].end)
+    target = target_for(task, extraction)
+    return write_files(
+        inverse_planning_task(task, extraction, target, state),
+        state,
+        out,
+        negations=negations,
+        extra={"task": task.name, "operator": extraction.to_dict(), "inverse_target": target.strs()},
+    )
+
+
+def plan(domain: str | Path, problem: str | Path, planner: str = "bfs", timeout_s: float = 60.0) -> PlanResult:
+    """A validated plan for the PDDL files with the planner of that name (``invman planners``), and the
+    goal literals no action reaches."""
+    from invman.planners.registry import get_planner
+
+    return get_planner(planner).solve(domain, problem, timeout_s=timeout_s)
+
+
+def run_episode(
+    task: TaskConfig,
+    seed: int,
+    planner: str = "bfs",
+    policy: str | Path | None = None,
+    perturbation: float | None = None,
+    workdir: str | Path | None = None,
+) -> dict[str, Any]:
+    """One episode: the forward skill, emit, plan, execute, hand off (the ``invman run --json`` shape);
+    with a ``policy``, the handoff perturbed (``perturbation`` in m, default the task's) and refined."""
+    from invman.atomic import check_folder
+    from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
+    from invman.planners.registry import get_planner
+    from invman.residual.policy import load_policy
+    from invman.sim.world import World
+
+    get_planner(planner)
+    if workdir is not None:
+        check_folder(workdir)
+    extraction = forward_operator(task)
+    target = target_for(task, extraction)
+    model = load_policy(policy, task, target) if policy is not None else None  # checked before any simulation
+    world = World(task)
+    try:
+        prefix = run_prefix(task, world, seed, planner, extraction, target, workdir=workdir)
+        summary = prefix_summary(world, prefix, target)
+        summary["handoff_distance_mm"] = summary["final_distance_mm"]
+        if model is not None:
+            radius = task.residual.perturbation if perturbation is None else perturbation
+            summary.update(_refine(task, world, prefix.target, model, seed, radius))
+    finally:
+        world.close()
+    return summary
+
+
+def _refine(config: TaskConfig, world: Any, target: Any, model: Any, seed: int, radius: float) -> dict[str, Any]:
+    """Perturb the handoff by the episode's offset, run the residual policy, report the end."""
+    from invman.evaluation.methods import episode_offset
+    from invman.residual.env import episode_from_here
+    from invman.residual.policy import acting, rollout
+
+    offset = episode_offset(seed, radius, target)
+    env, obs, info = episode_from_here(config, world, target, offset)
+    start_mm = info["distance_mm"]
+    split = {
+        name: active
+        for name, active, counted in zip(env.literal_names, env.active_mask, env.counted_mask, strict=True)
+        if counted
+    }
+    info, steps = rollout(env, obs, acting(model))
+    # what the episode asks for (a waived literal is listed under "waived", not here)
+    asked = zip(env.literal_names, info["literals_hold"], info["counted"], strict=True)
+    literals = {name: held for name, held, counted in asked if counted}
+    return {
+        "residual_steps": steps,
+        "perturbation_mm": [round(float(v) * 1000, 2) for v in env.offset.reshape(-1)],  # as applied
+        "perturbed_distance_mm": round(start_mm, 3),
+        "residual_fence": [k for k, active in split.items() if not active],
+        "residual_active": [k for k, active in split.items() if active],  # neither lists a waived literal
+        "final_distance_mm": round(info["distance_mm"], 3),
+        "success": info["success"],
+        "fence_violations": info["fence_violations"],
+        "final_literals": literals,
+    }
+
+
+def evaluate(
+    task: TaskConfig,
+    method: str,
+    seeds: Sequence[int],
+    policy: str | Path | None = None,
+    planner: str = "bfs",
+    progress: bool = False,
+) -> dict[str, Any]:
+    """Held-out evaluation of ``method`` (prefix, random, ours, scripted, replan, rewind, rl_only) on
+    ``seeds``, in this process: the ``invman eval --json`` shape, every episode included."""
+    from invman.evaluation.methods import evaluate as run
+    from invman.evaluation.methods import summarise
+
+    results = run(task, method, seeds, policy=policy, planner=planner, progress=progress)
+    return {**summarise(method, results), "episodes": [r.__dict__ for r in results]}
+
+
+def make_env(task: str | Path, **kwargs: Any) -> Any:
+    """The task's residual env, as ``gymnasium.make("invman/<Task>-Residual-v0", ...)`` gives it
+    (``invman.residual.make.make_residual_env``'s keywords)."""
+    from invman.residual.make import make_residual_env
+
+    return make_residual_env(task, **kwargs)
