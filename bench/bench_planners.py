@@ -4,7 +4,9 @@
 ``tests/fixtures/ipc``); ``--task T`` takes the task's generated inverse problem
 (``domains/T/generated``, e.g. StackPyramid's four-step unstacking). Each planner runs as ``invman plan`` does (in-process, ``--timeout``), and,
 for comparison, pyperplan's own command line runs on the same files. The optimal length is breadth-first
-search's (``bfs``, shortest plans). Also prints the split of one call (read, ground, search, validate).
+search's (``bfs``, shortest plans). First it prints the front end's fixed cost: ``invman plan`` as a
+fresh process, end to end, with bfs and with pyperplan, beside pyperplan's own command line on the same
+small problem (gripper task01; medians of ``--repeat-fixed`` calls, side by side in one run).
 """
 
 from __future__ import annotations
@@ -54,6 +56,30 @@ def _pyperplan_cli(domain: Path, problem: Path, timeout: float) -> tuple[float, 
         return wall, (len(solution.read_text().split("\n")) - 1 if solution.is_file() else None)
 
 
+def _median_wall(command: list[str], cwd: Path, repeat: int) -> float:
+    walls = []
+    for _ in range(repeat):
+        started = time.monotonic()
+        subprocess.run(command, cwd=cwd, capture_output=True, check=False)
+        walls.append(time.monotonic() - started)
+    return statistics.median(walls)
+
+
+def fixed_cost(domain: Path, problem: Path, repeat: int) -> None:
+    """``invman plan`` end to end (a fresh process each call) against pyperplan's command line."""
+    bin_dir = Path(sys.executable).parent
+    with tempfile.TemporaryDirectory() as tmp:
+        shutil.copy(domain, Path(tmp) / "domain.pddl")
+        shutil.copy(problem, Path(tmp) / "problem.pddl")
+        files = ["domain.pddl", "problem.pddl"]
+        cli = _median_wall([str(bin_dir / "pyperplan"), *files], Path(tmp), repeat)
+        print(f"fixed cost on {problem.parent.name}/{problem.stem}, median of {repeat} fresh processes:")
+        print(f"  pyperplan's command line      {cli:6.3f} s")
+        for planner in ("bfs", "pyperplan"):
+            wall = _median_wall([str(bin_dir / "invman"), "plan", *files, "--planner", planner], Path(tmp), repeat)
+            print(f"  invman plan --planner {planner:9s} {wall:6.3f} s  ({wall / cli:4.1f} x the command line)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--suite", default=str(ROOT / "tests/fixtures/ipc"))
@@ -61,7 +87,10 @@ def main() -> None:
     parser.add_argument("--planners", help="comma-separated (default: every available one but cmd:)")
     parser.add_argument("--timeout", type=float, default=60.0)
     parser.add_argument("--repeat", type=int, default=1, help="median over this many calls")
+    parser.add_argument("--repeat-fixed", type=int, default=5, help="fresh processes timed for the fixed cost")
     args = parser.parse_args()
+    gripper = ROOT / "tests/fixtures/ipc/gripper"
+    fixed_cost(gripper / "domain.pddl", gripper / "task01.pddl", args.repeat_fixed)
     names = (
         args.planners.split(",")
         if args.planners

@@ -164,7 +164,7 @@ def _planning_commands(sub: Any) -> None:
 
 def _episode_commands(sub: Any) -> None:
     """run, train, eval, select: episodes in the simulator."""
-    from invman.evaluation.methods import METHODS
+    from invman.evaluation.method_names import METHOD_NAMES
     from invman.planners.registry import NAME_FORMS
     from invman.residual.reward import REWARDS
 
@@ -196,7 +196,7 @@ def _episode_commands(sub: Any) -> None:
 
     p = sub.add_parser("eval", help="evaluate a method on held-out seeds")
     _add_task_options(p)
-    p.add_argument("--method", required=True, choices=list(METHODS))
+    p.add_argument("--method", required=True, choices=list(METHOD_NAMES))
     p.add_argument("--seeds", required=True, help="A:B means A, A+1, ..., B-1")
     p.add_argument("--policy")
     p.add_argument("--planner", default="bfs", help=f"one of {', '.join(NAME_FORMS)}")

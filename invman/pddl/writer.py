@@ -9,6 +9,7 @@ from typing import Any
 from invman.atomic import write_text
 from invman.errors import InvmanError, PddlError
 from invman.pddl.task import EQUALITY, PlanningTask, type_members
+from invman.pddl.unified_planning_import import defer_configspace
 
 
 def _strip(var: str) -> str:
@@ -32,6 +33,7 @@ def to_up_problem(task: PlanningTask) -> Any:
 
 
 def _up_model(task: PlanningTask) -> Any:
+    defer_configspace()
     from unified_planning.shortcuts import (
         BoolType,
         Equals,
@@ -105,6 +107,7 @@ def render(task: PlanningTask) -> tuple[str, str, dict[str, str]]:
     The writer renames objects that clash with PDDL keywords (``goal`` becomes ``goal_``); the
     renamings (object -> PDDL name) go into the bindings sidecar.
     """
+    defer_configspace()
     from unified_planning.io import PDDLWriter
 
     up_problem = to_up_problem(task)

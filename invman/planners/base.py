@@ -14,6 +14,7 @@ from invman.pddl.either import compile_either, compiled_step, has_either
 from invman.pddl.negation import compile_negations
 from invman.pddl.reader import FRAGMENT, read_files, read_task
 from invman.pddl.task import PlanningTask
+from invman.pddl.unified_planning_import import defer_configspace
 from invman.pddl.writer import to_up_problem, write_pddl
 from invman.planners.grounded import GroundTask, ground, simulate, unreachable_goals
 from invman.structs import Literal
@@ -55,6 +56,7 @@ def normalise_step(step: str) -> str:
 
 
 def _up_validate(problem: Any, plan: list[str]) -> None:
+    defer_configspace()
     from unified_planning.plans import ActionInstance, SequentialPlan
     from unified_planning.shortcuts import PlanValidator, get_environment
 
@@ -79,6 +81,7 @@ def validate_with_up(task: PlanningTask, plan: list[str]) -> None:
 
 def read_up_problem(domain: str | Path, problem: str | Path) -> Any:
     """Parse PDDL with unified-planning's reader (for the features outside invman's own reader)."""
+    defer_configspace()
     from unified_planning.io import PDDLReader
 
     try:

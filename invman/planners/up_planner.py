@@ -9,6 +9,7 @@ from invman.errors import PlannerError
 from invman.pddl.either import compile_either, has_either, original_step
 from invman.pddl.reader import BEYOND, FRAGMENT
 from invman.pddl.task import PlanningTask
+from invman.pddl.unified_planning_import import defer_configspace
 from invman.pddl.writer import to_up_problem
 from invman.planners.base import Planner
 from invman.planners.grounded import GroundTask
@@ -16,6 +17,7 @@ from invman.planners.grounded import GroundTask
 
 def installed_engines() -> list[str]:
     """Names of the unified-planning engines that can solve one-shot planning problems here."""
+    defer_configspace()
     from unified_planning.shortcuts import get_environment
 
     factory = get_environment().factory
@@ -67,6 +69,7 @@ class UpPlanner(Planner):
         return self._plan(up_problem, timeout_s), up_problem
 
     def _plan(self, problem: Any, timeout_s: float) -> list[str] | None:
+        defer_configspace()
         from unified_planning.engines import PlanGenerationResultStatus as Status
         from unified_planning.shortcuts import OneshotPlanner, get_environment
 

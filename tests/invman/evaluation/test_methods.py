@@ -37,3 +37,10 @@ def test_an_episode_does_not_depend_on_the_episodes_before_it(pushcube):
     after = evaluate(pushcube, "ours", [24, 25], policy=policy, progress=False)[1]
     assert after.seed == alone.seed == 25
     assert after.distance_mm == alone.distance_mm
+
+
+def test_the_command_lines_method_names_are_the_registrys():
+    from invman.evaluation.method_names import METHOD_NAMES
+    from invman.evaluation.methods import METHODS
+
+    assert tuple(METHODS) == METHOD_NAMES
