@@ -72,3 +72,15 @@ def test_the_installed_package_plans_and_emits_the_shipped_task(installed, tmp_p
     assert (tmp_path / "pddl" / "domain.pddl").read_text() == (shipped / "domain.pddl").read_text()
     after = sorted(p.relative_to(site) for p in (site / "invman").rglob("*") if "__pycache__" not in p.parts)
     assert after == before  # nothing written into the installed package
+
+
+def test_every_shipped_task_folder_is_listed_as_package_data():
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    folders = {
+        f"invman.domains.{'.'.join(p.relative_to(ROOT / 'domains').parts)}"
+        for p in (ROOT / "domains").rglob("*")
+        if p.is_dir() and "__pycache__" not in p.parts
+    }
+    assert folders <= listed, f"add to pyproject.toml's packages: {sorted(folders - listed)}"
