@@ -25,6 +25,10 @@ from typing import Any
 import numpy as np
 from stable_baselines3 import SAC
 
+from invman.config import ResidualSettings
+
+_SHIPPED = ResidualSettings()  # the defaults are the settings' own, written once (invman/config.py)
+
 # the no-base policy's first mean gripper action: nearly open (the squashing never reaches 1)
 OPEN_FINGERS = 0.9
 
@@ -35,11 +39,11 @@ class ResidualSAC(SAC):
     def __init__(
         self,
         *args: Any,
-        base: str = "restore",
-        residual_scale: float = 1.0,
-        initial_std: float = 0.3,
-        critic_warmup: int = 0,
-        residual_penalty: float = 0.0,
+        base: str = _SHIPPED.base,
+        residual_scale: float = _SHIPPED.residual_scale,
+        initial_std: float = _SHIPPED.initial_std,
+        critic_warmup: int = _SHIPPED.critic_warmup,
+        residual_penalty: float = _SHIPPED.residual_penalty,
         task: str | None = None,
         reward: str | None = None,
         **kwargs: Any,

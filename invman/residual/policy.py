@@ -96,7 +96,10 @@ def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> 
         raise PolicyError(
             f"policy {path} expects observations {recorded['observation_shapes']}, task {config.name}'s env gives {shapes}"
         )
-    base = data.get("base", "none")
+    missing = [key for key in ("base", "residual_scale") if key not in data]
+    if missing:
+        raise PolicyError(f"policy {path} does not record its {' and '.join(missing)}: it is not a policy.zip invman train wrote")
+    base = data["base"]
     if base not in BASE_CONTROLLERS:
         raise PolicyError(f"policy {path} was trained over base {base!r}; this invman has {sorted(BASE_CONTROLLERS)}")
     try:
@@ -112,10 +115,9 @@ def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> 
 def acting(model: Any) -> Act:
     """The arm's action of a loaded policy: its base controller's plus its deterministic residual.
 
-    The base and the residual's scale are the ones the policy was trained with (saved in the file); a
-    policy saved without them acts on the whole action box by itself.
+    The base and the residual's scale are the ones the policy was trained with (its file's record).
     """
-    base, scale = getattr(model, "base", "none"), float(getattr(model, "residual_scale", 1.0))
+    base, scale = model.base, float(model.residual_scale)
     return composed(base, scale, lambda obs: model.predict(obs, deterministic=True)[0])
 
 

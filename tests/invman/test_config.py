@@ -1,3 +1,5 @@
+import tomllib
+
 import pytest
 
 from invman.config import load_task
@@ -39,9 +41,7 @@ def test_unknown_skill(pushcube):
 
 
 def test_unknown_residual_setting(tmp_path, pushcube):
-    text = (
-        (pushcube.directory / "task.toml").read_text().replace("[residual]\n", "[residual]\ncurriculum_posture = 1\n")
-    )
+    text = (pushcube.directory / "task.toml").read_text() + "\n[residual]\ncurriculum_posture = 1\n"
     path = tmp_path / "task.toml"
     path.write_text(text)
     with pytest.raises(ConfigError, match=r"unknown key\(s\) \['curriculum_posture'\]"):
@@ -68,12 +68,9 @@ def test_unknown_residual_setting(tmp_path, pushcube):
     ],
 )
 def test_bad_residual_settings(tmp_path, pushcube, setting, message):
-    text = (pushcube.directory / "task.toml").read_text().replace("[residual]\n", f"[residual]\n{setting}\n")
-    key = setting.split(" =")[0]
-    # drop the file's own line for that key so the bad value is the only one
-    lines = [line for line in text.splitlines() if not line.startswith(f"{key} ") or line == setting]
+    assert "residual" not in tomllib.loads((pushcube.directory / "task.toml").read_text())  # every default
     path = tmp_path / "task.toml"
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text((pushcube.directory / "task.toml").read_text() + f"\n[residual]\n{setting}\n")
     with pytest.raises(ConfigError, match=message):
         load_task(path)
 
@@ -86,3 +83,22 @@ def test_a_task_config_pickles_for_the_pool_workers_and_stays_read_only():
     assert copy == config and copy.residual.sac.train_freq == 3
     with pytest.raises(TypeError):
         copy.skills["another"] = ()  # type: ignore[index]
+
+
+def test_no_shipped_task_restates_a_residual_default():
+    """A task.toml's [residual] and [residual.sac] say what the task changes; a restated default would
+    be a second place for it (and go stale when the default moves)."""
+    import tomllib
+    from dataclasses import fields
+
+    from invman.config import SHIPPED_DOMAINS, ResidualSettings, SacSettings
+
+    defaults, sac_defaults = ResidualSettings(), SacSettings()
+    for path in sorted(SHIPPED_DOMAINS.glob("*/task.toml")):
+        residual = tomllib.loads(path.read_text()).get("residual", {})
+        for name in {f.name for f in fields(ResidualSettings)} - {"sac"}:
+            if name in residual:
+                assert residual[name] != getattr(defaults, name), f"{path}: [residual] {name} is its default"
+        for name, value in residual.get("sac", {}).items():
+            value = tuple(value) if isinstance(value, list) else value
+            assert value != getattr(sac_defaults, name), f"{path}: [residual.sac] {name} is its default"

@@ -80,9 +80,9 @@ def test_a_saved_policy_knows_its_base_and_scale(tmp_path):
 
 
 def test_after_the_warm_up_without_a_penalty_the_step_is_sacs():
-    ours = _model(critic_warmup=0)  # each model made just before it learns: making one reseeds torch
+    ours = _model(critic_warmup=0, residual_penalty=0.0)  # each made just before it learns: making one reseeds torch
     ours.learn(120)
-    sacs = _model(critic_warmup=0)
+    sacs = _model(critic_warmup=0, residual_penalty=0.0)
     sacs.train = lambda gradient_steps, batch_size=64: SAC.train(sacs, gradient_steps, batch_size)  # type: ignore[method-assign]
     sacs.learn(120)
     for name in ("critic", "critic_target", "actor"):
@@ -93,7 +93,7 @@ def test_after_the_warm_up_without_a_penalty_the_step_is_sacs():
 
 
 def test_the_penalty_keeps_the_residual_smaller():
-    free = _model(critic_warmup=0)
+    free = _model(critic_warmup=0, residual_penalty=0.0)
     free.learn(300)
     held = _model(critic_warmup=0, residual_penalty=100.0)
     held.learn(300)
