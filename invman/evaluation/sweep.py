@@ -25,6 +25,7 @@ one progress bar counts the jobs.
 from __future__ import annotations
 
 import json
+import re
 import time
 import tomllib
 from collections.abc import Callable, Sequence
@@ -32,10 +33,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from invman.atomic import write_json
+from invman.atomic import check_folder, write_json
 from invman.config import load_task, setting_overlay
 from invman.errors import ConfigError, InvmanError
-from invman.evaluation.methods import METHODS
+from invman.evaluation.methods import METHODS, check_seeds
 from invman.options import parse_count, parse_seeds
 from invman.residual.base_controller import base_controller
 from invman.residual.reward import REWARDS
@@ -78,8 +79,70 @@ class Spec:
         return self.run if len(self.tasks) == 1 else self.run / task
 
 
+LABEL = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}")  # a label names files: a name, never a path
+
+
+def _strings(where: str, value: Any, default: list[str], empty: bool = True) -> tuple[str, ...]:
+    """A TOML list of strings (a bare string is refused: iterated, it would be one name a character)."""
+    value = default if value is None else value
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ConfigError(f"{where} must be a list of strings, e.g. {default or ['...']}, got {value!r}")
+    if not value and not empty:
+        raise ConfigError(f"{where} is empty; give at least one, e.g. {default}")
+    twice = sorted({v for v in value if value.count(v) > 1})
+    if twice:
+        raise ConfigError(f"{where} names {twice} more than once: each would run again into the same files")
+    return tuple(value)
+
+
+def _flag(where: str, value: Any, default: bool) -> bool:
+    """A TOML boolean (``"no"`` is a string, and a string is true)."""
+    if value is None:
+        return default
+    if not isinstance(value, bool):
+        raise ConfigError(f"{where} must be true or false, got {value!r}")
+    return value
+
+
+def _count(where: str, value: Any, default: int) -> int:
+    value = default if value is None else value
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(f"{where} must be a whole number, got {value!r}")
+    return parse_count(value, where, 1, 10**8)
+
+
+def _seeds(where: str, value: Any, default: str) -> tuple[range, str]:
+    value = default if value is None else value
+    if not isinstance(value, str):
+        raise ConfigError(f'{where} must be a string "A:B", got {value!r}')
+    return parse_seeds(value, where), value
+
+
+def _trained(path: Path, raw: Any) -> tuple[Trained, ...]:
+    if not isinstance(raw, dict):
+        raise ConfigError(f"sweep spec {path}: [trained] must be a table of [trained.LABEL] tables, got {raw!r}")
+    trained = []
+    for label, table in raw.items():
+        where = f"sweep spec {path}: [trained.{label}]"
+        if not LABEL.fullmatch(label) or ".." in label:
+            raise ConfigError(f"{where}: a label names files, so letters, digits, _ . - only (no path), got {label!r}")
+        if not isinstance(table, dict):
+            raise ConfigError(f"{where} must be a table (reward, prefix, set, steps), got {table!r}")
+        extra = sorted(set(table) - {"reward", "prefix", "set", "steps"})
+        if extra:
+            raise ConfigError(f"{where} has unknown key(s) {extra}; valid are prefix, reward, set, steps")
+        reward = table.get("reward", "ours")
+        if reward not in REWARDS:
+            raise ConfigError(f"{where} reward {reward!r}; valid are {sorted(REWARDS)}")
+        steps = _count(f"{where} steps", table["steps"], 1) if "steps" in table else None
+        assignments = _strings(f"{where} set", table.get("set"), [])
+        trained.append(Trained(label, reward, _flag(f"{where} prefix", table.get("prefix"), True), assignments, steps))
+    return tuple(trained)
+
+
 def read_spec(path: str | Path, domains: Sequence[str] = ()) -> Spec:
-    """Read and check a sweep spec: every task, method, reward and setting, before anything runs."""
+    """Read and check a sweep spec whole, before anything runs: types, ranges, seeds, every task, method,
+    reward and setting, labels (names, never paths), duplicates, and that the run folder can be written."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"sweep spec {str(path)!r} is not a file; give a TOML file (see bench/reproduce.toml)")
@@ -91,47 +154,38 @@ def read_spec(path: str | Path, domains: Sequence[str] = ()) -> Spec:
     unknown = sorted(set(raw) - known)
     if unknown:
         raise ConfigError(f"sweep spec {path}: unknown key(s) {unknown}; valid are {sorted(known)}")
-    tasks = tuple(str(t) for t in raw.get("tasks", ["pushcube"]))
-    untrained = tuple(str(m) for m in raw.get("untrained", []))
+    tasks = _strings(f"sweep spec {path}: tasks", raw.get("tasks"), ["pushcube"], empty=False)
+    untrained = _strings(f"sweep spec {path}: untrained", raw.get("untrained"), [])
     bad = [m for m in untrained if m not in METHODS or METHODS[m].needs_policy]
     if bad:
         valid = [m for m, spec in METHODS.items() if not spec.needs_policy]
         raise ConfigError(
             f"sweep spec {path}: untrained method(s) {bad}; valid are {valid} (trained ones go in [trained])"
         )
-    trained = []
-    for label, table in dict(raw.get("trained", {})).items():
-        extra = sorted(set(table) - {"reward", "prefix", "set", "steps"})
-        if extra:
-            raise ConfigError(
-                f"sweep spec {path}: [trained.{label}] has unknown key(s) {extra}; valid are prefix, reward, set, steps"
-            )
-        reward = str(table.get("reward", "ours"))
-        if reward not in REWARDS:
-            raise ConfigError(f"sweep spec {path}: [trained.{label}] reward {reward!r}; valid are {sorted(REWARDS)}")
-        trained.append(
-            Trained(
-                label,
-                reward,
-                bool(table.get("prefix", True)),
-                tuple(str(a) for a in table.get("set", [])),
-                parse_count(str(table["steps"]), f"[trained.{label}] steps", 1, 10**8) if "steps" in table else None,
-            )
-        )
+    run = raw.get("run", "runs/sweep")
+    if not isinstance(run, str) or not run.strip():
+        raise ConfigError(f'sweep spec {path}: run must name a folder, e.g. "runs/sweep", got {run!r}')
+    train_seeds, train_text = _seeds(f"sweep spec {path}: train_seeds", raw.get("train_seeds"), "0:3")
+    eval_seeds, eval_text = _seeds(f"sweep spec {path}: eval_seeds", raw.get("eval_seeds"), "0:100")
+    try:
+        check_seeds(eval_seeds)
+    except ConfigError as exc:
+        raise ConfigError(f"sweep spec {path}: eval_seeds {eval_text}: {exc}") from None
     spec = Spec(
-        run=Path(str(raw.get("run", "runs/sweep"))),
+        run=check_folder(run),
         tasks=tasks,
-        steps=parse_count(str(raw.get("steps", 50_000)), "steps", 1, 10**8),
-        train_seeds=parse_seeds(str(raw.get("train_seeds", "0:3")), "train_seeds"),
-        eval_seeds=parse_seeds(str(raw.get("eval_seeds", "0:100")), "eval_seeds"),
-        eval_seeds_text=str(raw.get("eval_seeds", "0:100")),
-        train_seeds_text=str(raw.get("train_seeds", "0:3")),
-        trained=tuple(trained),
+        steps=_count(f"sweep spec {path}: steps", raw.get("steps"), 50_000),
+        train_seeds=train_seeds,
+        eval_seeds=eval_seeds,
+        eval_seeds_text=eval_text,
+        train_seeds_text=train_text,
+        trained=_trained(path, raw.get("trained", {})),
         untrained=untrained,
-        screenshots=bool(raw.get("screenshots", True)),
+        screenshots=_flag(f"sweep spec {path}: screenshots", raw.get("screenshots"), True),
         domains=tuple(domains),
     )
     for task in tasks:  # unknown tasks and settings fail here, before any job
+        load_task(task, domains=domains)
         for method in spec.trained:
             config = load_task(task, domains=domains, overlay=setting_overlay(list(method.assignments)))
             base_controller(config.residual.base)

@@ -98,7 +98,9 @@ def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> 
         )
     missing = [key for key in ("base", "residual_scale") if key not in data]
     if missing:
-        raise PolicyError(f"policy {path} does not record its {' and '.join(missing)}: it is not a policy.zip invman train wrote")
+        raise PolicyError(
+            f"policy {path} does not record its {' and '.join(missing)}: it is not a policy.zip invman train wrote"
+        )
     base = data["base"]
     if base not in BASE_CONTROLLERS:
         raise PolicyError(f"policy {path} was trained over base {base!r}; this invman has {sorted(BASE_CONTROLLERS)}")
