@@ -8,24 +8,11 @@ registries, ``commands.py`` holds one function a subcommand.
 from __future__ import annotations
 
 import os
-import signal
 import sys
 from collections.abc import Sequence
-from typing import Any
 
 from invman.errors import USER_ERRORS
-
-
-def _interrupt_on_sigterm() -> None:
-    """SIGTERM ends a run as Ctrl-C does: checkpoints and temporary files are handled on the way out."""
-
-    def handler(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
-
-    try:
-        signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread (e.g. inside a test runner's worker)
-        pass
+from invman.interrupt import deferred_interrupts
 
 
 def _os_error_line(exc: OSError) -> str:
@@ -51,10 +38,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, or a bad option (one line already printed)
         return int(exc.code or 0) if not isinstance(exc.code, str) else 2
-    previous = signal.getsignal(signal.SIGTERM)
-    _interrupt_on_sigterm()
     try:
-        return int(args.func(args))
+        with deferred_interrupts():
+            return int(args.func(args))
     except USER_ERRORS as exc:
         print(f"invman {args.command}: error: {exc}", file=sys.stderr)
         return 2
@@ -75,11 +61,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"invman {args.command}: interrupted", file=sys.stderr)
         return 130
-    finally:
-        try:
-            signal.signal(signal.SIGTERM, previous)
-        except ValueError:  # not the main thread: nothing was installed
-            pass
 
 
 if __name__ == "__main__":

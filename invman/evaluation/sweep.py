@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from invman import interrupt
 from invman.atomic import check_folder, write_json
 from invman.config import load_task, setting_overlay
 from invman.errors import ConfigError, InvmanError
@@ -297,6 +298,7 @@ def run_sweep(
     try:
         if workers == 1 and not address:
             for job in [*todo_train, *todo_eval]:
+                interrupt.check()  # between jobs too: an interrupted sweep never starts the next one
                 log(run_job(spec, job))
                 bar.update(1)
         else:

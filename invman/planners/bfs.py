@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections import deque
 
+from invman import interrupt
 from invman.errors import PlannerError
 from invman.planners.grounded import GroundTask
 
@@ -16,8 +17,10 @@ def breadth_first_search(task: GroundTask, timeout_s: float = 60.0, max_states: 
         return []
     parents: dict[frozenset, tuple[frozenset, str] | None] = {task.init: None}
     frontier = deque([task.init])
+    expanded = 0
     while frontier:
         state = frontier.popleft()
+        expanded += 1
         for action in task.actions:
             if not action.applicable(state):
                 continue
@@ -34,6 +37,8 @@ def breadth_first_search(task: GroundTask, timeout_s: float = 60.0, max_states: 
                     node = previous
                 return plan[::-1]
             frontier.append(successor)
+        if expanded % 1024 == 0:
+            interrupt.check()  # a safe point for Ctrl-C and SIGTERM in a long search
         if len(parents) > max_states:
             raise PlannerError(f"bfs gave up after {max_states} states; try pyperplan:gbf or up:fast-downward")
         if time.monotonic() - start > timeout_s:

@@ -8,9 +8,11 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from invman import interrupt
 from invman.errors import PlannerError
 
 
@@ -36,8 +38,16 @@ def run_in_group(
         errors="replace",
         start_new_session=True,
     )
+    deadline = time.monotonic() + timeout_s
     try:
-        stdout, stderr = process.communicate(timeout=timeout_s)
+        while True:
+            interrupt.check()  # a safe point for Ctrl-C and SIGTERM every POLL_S while the planner runs
+            try:
+                stdout, stderr = process.communicate(timeout=min(POLL_S, max(0.0, deadline - time.monotonic())))
+                break
+            except subprocess.TimeoutExpired:
+                if time.monotonic() >= deadline:
+                    raise
     except subprocess.TimeoutExpired:
         _kill_group(process)
         raise PlannerError(f"{what} did not finish within the --timeout; its process group was killed") from None
@@ -45,3 +55,6 @@ def run_in_group(
         _kill_group(process)
         raise
     return subprocess.CompletedProcess(command, process.returncode, stdout, stderr)
+
+
+POLL_S = 0.2

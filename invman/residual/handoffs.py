@@ -9,6 +9,7 @@ world that then trains on it.
 from __future__ import annotations
 
 import os
+import signal
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -123,6 +124,9 @@ def _start_worker(config: TaskConfig, kind: str) -> None:
     if parent is not None:  # a killed training leaves no idle worker behind (the pool's own shutdown needs it alive)
         threading.Thread(target=_exit_with, args=(parent.sentinel,), daemon=True).start()
     torch.set_num_threads(1)  # the workers share the machine's cores between them
+    # Ctrl-C reaches the whole process group: the parent honours it and shuts the pool down; a worker
+    # that raised too would print its own traceback
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     _worker.update(config=config, world=World(config), extraction=forward_operator(config), make=MAKERS[kind])
 
 

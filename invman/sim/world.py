@@ -9,6 +9,7 @@ import numpy as np
 
 from grounding import SceneGraph
 from grounding.maniskill import PoseBinding, actor_pose, scene_from_env
+from invman import interrupt
 from invman.config import TaskConfig
 from invman.errors import ConfigError
 
@@ -64,6 +65,7 @@ def control_step(env: Any, action: Any) -> None:
     """
     import torch
 
+    interrupt.check()  # a safe point for Ctrl-C and SIGTERM, every control step
     unwrapped = env.unwrapped
     with torch.no_grad():
         unwrapped._step_action(action)
