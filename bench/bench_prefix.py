@@ -13,6 +13,7 @@ from invman.config import load_task
 from invman.inverse import restored_placements
 from invman.options import parse_seeds
 from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
+from invman.planners.registry import get_planner
 from invman.sim.world import World
 
 
@@ -23,13 +24,14 @@ def main() -> None:
     parser.add_argument("--planner", default="bfs")
     args = parser.parse_args()
     config = load_task(args.task)
+    planner = get_planner(args.planner)
     extraction = forward_operator(config)
     target = target_for(config, extraction)
     world = World(config)
     rows, seconds = [], []
     for seed in tqdm(parse_seeds(args.seeds), desc=f"prefix ({args.planner})"):
         started = time.monotonic()
-        rows.append(prefix_summary(world, run_prefix(config, world, seed, args.planner, extraction, target), target))
+        rows.append(prefix_summary(world, run_prefix(config, world, seed, planner, extraction, target), target))
         seconds.append(time.monotonic() - started)
     world.close()
     distances = np.asarray([r["final_distance_mm"] for r in rows])

@@ -113,7 +113,7 @@ def run_episode(
     from invman.residual.policy import load_policy
     from invman.sim.world import World
 
-    get_planner(planner)
+    chosen = get_planner(planner)  # the name looked up once, here at the edge
     if workdir is not None:
         check_folder(workdir)
     extraction = forward_operator(task)
@@ -121,7 +121,7 @@ def run_episode(
     model = load_policy(policy, task, target) if policy is not None else None  # checked before any simulation
     world = World(task)
     try:
-        prefix = run_prefix(task, world, seed, planner, extraction, target, workdir=workdir)
+        prefix = run_prefix(task, world, seed, chosen, extraction, target, workdir=workdir)
         summary = prefix_summary(world, prefix, target)
         summary["handoff_distance_mm"] = summary["final_distance_mm"]
         if model is not None:
@@ -175,8 +175,9 @@ def evaluate(
     ``seeds``, in this process: the ``invman eval --json`` shape, every episode included."""
     from invman.evaluation.methods import evaluate as run
     from invman.evaluation.methods import summarise
+    from invman.planners.registry import get_planner
 
-    results = run(task, method, seeds, policy=policy, planner=planner, progress=progress)
+    results = run(task, method, seeds, policy=policy, planner=get_planner(planner), progress=progress)
     return {**summarise(method, results), "episodes": [r.__dict__ for r in results]}
 
 

@@ -25,8 +25,7 @@ from invman.extraction import Extraction, extract_operator
 from invman.inverse import Handoff, episode_target, inverse_target, restored_placements, split_handoff
 from invman.pddl.emit import emit, inverse_task, load_bindings
 from invman.pddl.task import PlanningTask
-from invman.planners.base import PlanResult, PlanStatus
-from invman.planners.registry import get_planner
+from invman.planners.base import Planner, PlanResult, PlanStatus
 from invman.sim.executor import ExecutedStep, execute_plan
 from invman.sim.forward import record_demos, run_forward
 from invman.sim.primitives import Primitives
@@ -101,7 +100,7 @@ def plan_and_execute(
     extraction: Extraction,
     target: InverseTarget,
     state: SceneGraph,
-    planner: str,
+    planner: Planner,
     primitives: Primitives,
     workdir: str | Path | None = None,
 ) -> tuple[PlanResult, list[ExecutedStep], dict[str, Path]]:
@@ -110,7 +109,7 @@ def plan_and_execute(
     with tempfile.TemporaryDirectory(prefix="invman-run-") as tmp:
         directory = Path(workdir) if workdir else Path(tmp)
         files = emit(task, state, directory)
-        plan = get_planner(planner).solve(files["domain"], files["problem"])
+        plan = planner.solve(files["domain"], files["problem"])
         bindings = load_bindings(files["bindings"])
     executed = execute_plan(list(plan.plan), bindings, primitives) if plan.status is PlanStatus.SOLVED else []
     return plan, executed, files if workdir else {}
@@ -142,7 +141,7 @@ def run_prefix(
     config: TaskConfig,
     world: World,
     seed: int,
-    planner: str,
+    planner: Planner,
     extraction: Extraction,
     target: InverseTarget,
     workdir: str | Path | None = None,
@@ -153,7 +152,6 @@ def run_prefix(
 
     ``target`` is the task's I(o); each try grounds it at its own start (``episode_target``).
     """
-    get_planner(planner)  # an unknown name fails before any simulation
     retries = 0
     while True:
         episode_seed = (seed + retries * RETRY_SEED_STRIDE) % 2**32  # ManiSkill's seeds are 32-bit
@@ -178,7 +176,7 @@ def run_prefix(
 
 
 def replan(
-    config: TaskConfig, world: World, planner: str, extraction: Extraction, target: InverseTarget
+    config: TaskConfig, world: World, planner: Planner, extraction: Extraction, target: InverseTarget
 ) -> tuple[int, PlanResult]:
     """Close the loop symbolically: name each restored object's current place as a pose, plan I(o) again, execute.
 

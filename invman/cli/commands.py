@@ -230,18 +230,20 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from invman.atomic import check_writable
     from invman.evaluation.methods import check_evaluation, evaluate, summarise, write_evaluation
     from invman.options import parse_seeds
+    from invman.planners.registry import get_planner
 
     config = _task(args)
     seeds = parse_seeds(args.seeds)
+    planner = get_planner(args.planner)  # the name looked up once, here at the edge
     if args.out:
         check_writable(args.out)
     workers = _workers(args)
     if workers == 1 and not args.address:
-        results = evaluate(config, args.method, seeds, policy=args.policy, planner=args.planner)
+        results = evaluate(config, args.method, seeds, policy=args.policy, planner=planner)
     else:
         from invman.evaluation.distributed import evaluate_distributed, policy_path
 
-        check_evaluation(config, args.method, seeds, args.policy, args.planner)  # before Ray starts
+        check_evaluation(config, args.method, seeds, args.policy)  # before Ray starts
         results = evaluate_distributed(
             str(config.directory),
             args.method,

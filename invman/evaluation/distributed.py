@@ -99,6 +99,7 @@ def _worker_class(ray: Any) -> Any:
             from invman.config import load_task
             from invman.evaluation.methods import Evaluation, get_method
             from invman.pipeline import forward_operator, target_for
+            from invman.planners.registry import get_planner
             from invman.residual.policy import acting, load_policy
             from invman.sim.world import World
 
@@ -108,7 +109,8 @@ def _worker_class(ray: Any) -> Any:
             target = target_for(config, extraction)
             act = acting(load_policy(policy, config, target)) if policy else None
             self.method = get_method(method)
-            self.run_state = Evaluation(config, World(config), extraction, target, planner, act)
+            # the planner crosses to the worker by name, looked up once here, at the worker's edge
+            self.run_state = Evaluation(config, World(config), extraction, target, get_planner(planner), act)
 
         def episode(self, seed: int) -> dict[str, Any]:
             from invman.evaluation.methods import run_episode

@@ -24,8 +24,8 @@ from invman.errors import ConfigError
 from invman.extraction import Extraction
 from invman.inverse import episode_target, restored_placements
 from invman.pipeline import forward_operator, replan, run_prefix, target_for
-from invman.planners.base import PlanStatus
-from invman.planners.registry import get_planner
+from invman.planners.base import Planner, PlanStatus
+from invman.planners.builtin import BfsPlanner
 from invman.residual.base_controller import base_controller, restoring_action
 from invman.residual.env import ResidualEnv, episode_from_here
 from invman.residual.handoffs import TRAIN_SEED_BASE
@@ -57,7 +57,7 @@ class Evaluation:
     world: World
     extraction: Extraction
     target: InverseTarget
-    planner: str
+    planner: Planner
     act: Act | None = None
 
     def offset(self, seed: int) -> np.ndarray:
@@ -209,10 +209,9 @@ def check_evaluation(
     method: str,
     seeds: Sequence[int],
     policy: str | Path | None,
-    planner: str,
     target: InverseTarget | None = None,
 ) -> Act | None:
-    """Everything that can be checked before any simulation: method, policy, seeds, planner; the policy.
+    """Everything that can be checked before any simulation: method, policy, seeds; the policy.
 
     ``target`` (I(o)) is derived from the task's demos when not given.
     """
@@ -220,7 +219,6 @@ def check_evaluation(
     if spec.needs_policy and policy is None:
         raise ConfigError(f"method {method!r} needs --policy (e.g. domains/{config.name}/policy.zip)")
     check_seeds(seeds)
-    get_planner(planner)
     base_controller(config.residual.base)  # an unknown base is named even where a policy brings its own
     if not (spec.needs_policy and policy):
         return None
@@ -233,17 +231,18 @@ def evaluate(
     method: str,
     seeds: Sequence[int],
     policy: str | Path | None = None,
-    planner: str = "bfs",
+    planner: Planner | None = None,
     progress: bool = True,
     on_episode: Callable[[EpisodeResult], None] | None = None,
 ) -> list[EpisodeResult]:
-    """Run ``method`` on every seed, one after another in this process; one result per episode."""
+    """Run ``method`` on every seed, one after another in this process; one result per episode.
+    ``planner``: the prefix's (and replan's), bfs when None."""
     extraction = forward_operator(config)
     target = target_for(config, extraction)
-    act = check_evaluation(config, method, seeds, policy, planner, target)
+    act = check_evaluation(config, method, seeds, policy, target)
     spec = get_method(method)
     world = World(config)
-    run = Evaluation(config, world, extraction, target, planner, act)
+    run = Evaluation(config, world, extraction, target, planner or BfsPlanner(), act)
     results = []
     try:
         for seed in tqdm(seeds, desc=f"eval {method}", disable=not progress):

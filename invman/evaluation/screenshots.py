@@ -11,6 +11,7 @@ from invman.atomic import write_bytes_via
 from invman.config import TaskConfig
 from invman.evaluation.methods import episode_offset
 from invman.pipeline import forward_operator, run_prefix, target_for
+from invman.planners.builtin import BfsPlanner
 from invman.residual.env import episode_from_here
 from invman.residual.policy import acting, load_policy, rollout
 from invman.sim.world import World
@@ -42,7 +43,7 @@ def screenshots(config: TaskConfig, seed: int, out: str | Path, policy: str | Pa
             config,
             world,
             seed,
-            "bfs",
+            BfsPlanner(),
             extraction,
             target,
             on_start=lambda w: frames.__setitem__("a_start", _frame(w)),

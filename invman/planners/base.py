@@ -5,6 +5,7 @@ from __future__ import annotations
 import enum
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -105,6 +106,9 @@ class Planner:
     needs_files = False  # search reads PDDL files rather than the grounded task
     supports_negations = True
     features: frozenset[str] = FRAGMENT
+    # the planners that take what this one lacks, for its refusal; the registry, which knows every
+    # planner, gives each planner it makes this (a planner made by hand names none)
+    alternatives: Callable[[frozenset[str]], list[str]] | None = None
 
     def available(self) -> tuple[bool, str]:
         """Whether the planner can run here, and why not."""
@@ -130,7 +134,7 @@ class Planner:
         task, features = read_files(domain, problem)
         missing = features - self.features
         if missing:
-            raise PlannerError(unsupported(self.name, missing))
+            raise PlannerError(unsupported(self.name, missing, self.alternatives(missing) if self.alternatives else []))
         if features - FRAGMENT:
             return self._solve_outside(Path(domain), Path(problem), deadline, started)
         grounded = ground(task, deadline)
@@ -186,11 +190,8 @@ def _rewritten(task: PlanningTask, directory: Path) -> tuple[Path, Path]:
     return files
 
 
-def unsupported(planner: str, features: frozenset[str]) -> str:
-    """One line: what the planner lacks and which planners take it."""
-    from invman.planners.registry import planners_supporting
-
-    names = planners_supporting(features)
+def unsupported(planner: str, features: frozenset[str], names: list[str]) -> str:
+    """One line: what the planner lacks and which planners (``names``) take it."""
     where = (
         f"planners here that support {'it' if len(features) == 1 else 'them'}: {', '.join(names)}"
         if names

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from invman.errors import PlannerError
 from invman.planners.base import Planner
 from invman.planners.builtin import BfsPlanner
@@ -14,19 +16,30 @@ KNOWN_UP_ENGINES = ("fast-downward", "fast-downward-opt", "pyperplan", "pyperpla
 NAME_FORMS = ["bfs", "pyperplan", "pyperplan:SEARCH", "up:ENGINE", "cmd:TEMPLATE"]
 
 
+def _pyperplan(search: str) -> Planner:
+    if search not in PYPERPLAN_SEARCHES:
+        raise PlannerError(f"unknown pyperplan search {search!r}; valid are {list(PYPERPLAN_SEARCHES)}")
+    return PyperplanPlanner(search)
+
+
+# the one table of planner names: a family, and how the rest of the name (after ``family:``) makes one
+FAMILIES: dict[str, Callable[[str], Planner]] = {
+    "bfs": lambda rest: BfsPlanner(),
+    "pyperplan": lambda rest: _pyperplan(rest or "bfs"),
+    "up": UpPlanner,
+    "cmd": CommandPlanner,
+}
+NEEDS_ARGUMENT = {"up", "cmd"}  # up:ENGINE and cmd:TEMPLATE name an engine or a command
+TAKES_ARGUMENT = {"pyperplan"} | NEEDS_ARGUMENT
+
+
 def get_planner(name: str) -> Planner:
-    """Return the planner called ``name``."""
-    if name == "bfs":
-        return BfsPlanner()
-    if name == "pyperplan" or name.startswith("pyperplan:"):
-        search = name.partition(":")[2] or "bfs"
-        if search not in PYPERPLAN_SEARCHES:
-            raise PlannerError(f"unknown pyperplan search {search!r}; valid are {list(PYPERPLAN_SEARCHES)}")
-        return PyperplanPlanner(search)
-    if name.startswith("up:") and name[3:]:
-        return UpPlanner(name[3:])
-    if name.startswith("cmd:") and name[4:]:
-        return CommandPlanner(name[4:])
+    """Return the planner called ``name``: the one lookup of a name, at the edge (CLI, API, sweep spec)."""
+    family, sep, rest = name.partition(":")
+    if family in FAMILIES and (family in TAKES_ARGUMENT or not sep) and (rest or family not in NEEDS_ARGUMENT):
+        planner = FAMILIES[family](rest)
+        planner.alternatives = planners_supporting
+        return planner
     raise PlannerError(f"unknown planner {name!r}; valid names are {NAME_FORMS}, e.g. up:fast-downward")
 
 

@@ -24,6 +24,8 @@ from invman.errors import ConfigError, InvmanError
 from invman.extraction import Extraction
 from invman.inverse import episode_target, restored_placements
 from invman.pipeline import forward_operator, run_prefix, target_for
+from invman.planners.base import Planner
+from invman.planners.builtin import BfsPlanner
 from invman.sim.forward import run_forward
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
@@ -77,7 +79,7 @@ def restore(world: World, snap: HandoffSnapshot, base_mode: str) -> None:
 
 
 def valid_handoff(
-    config: TaskConfig, world: World, seed: int, extraction: Extraction | None = None, planner: str = "bfs"
+    config: TaskConfig, world: World, seed: int, extraction: Extraction | None = None, planner: Planner | None = None
 ) -> HandoffSnapshot | None:
     """Run the prefix on ``seed`` (retrying invalid handoffs); the settled snapshot, or None if no try was valid.
 
@@ -85,7 +87,8 @@ def valid_handoff(
     """
     extraction = extraction or forward_operator(config)
     target = target_for(config, extraction)
-    prefix = run_prefix(config, world, seed, planner, extraction, target)
+    # the pool's plans are bfs's: shortest, and the same whatever the hash seed (results/NOTES.md)
+    prefix = run_prefix(config, world, seed, planner or BfsPlanner(), extraction, target)
     if not prefix.handoff.valid:
         return None
     settle_posture(world, config.residual.handoff_height, [obj for obj, _ in restored_placements(target)])

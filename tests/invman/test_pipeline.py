@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from invman.pipeline import forward_operator, prefix_summary, recorded_demos_path, run_prefix, target_for
+from invman.planners.builtin import BfsPlanner
 from invman.sim.world import World
 
 
@@ -19,7 +20,7 @@ def world(pushcube):
 def test_one_episode_hands_off(world, pushcube):
     extraction = forward_operator(pushcube)
     target = target_for(pushcube, extraction)
-    prefix = run_prefix(pushcube, world, 11, "bfs", extraction, target)
+    prefix = run_prefix(pushcube, world, 11, BfsPlanner(), extraction, target)
     summary = prefix_summary(world, prefix, target)
     assert summary["plan"] == ["(pick cube goal_)", "(place cube src)"]
     assert summary["valid"]
@@ -47,7 +48,7 @@ def test_pickcube_puts_the_held_cube_back_from_the_air():
         extraction = forward_operator(pickcube)
         target = target_for(pickcube, extraction)
         seed = next(s for s in range(20, 60) if abs(_yaw_after_reset(world, s)) > 0.5)  # a cube turned > 28 deg
-        prefix = run_prefix(pickcube, world, seed, "bfs", extraction, target)
+        prefix = run_prefix(pickcube, world, seed, BfsPlanner(), extraction, target)
         summary = prefix_summary(world, prefix, target)
         assert summary["plan"] == ["(put cube goal_ src)"]  # from the held state, one step
         assert summary["valid"] and "not holding(cube)" in summary["fence"]
@@ -76,7 +77,7 @@ def test_the_stacking_tasks_are_undone_in_the_order_the_plan_gives(task, steps):
     try:
         extraction = forward_operator(config)
         target = target_for(config, extraction)
-        prefix = run_prefix(config, world, 0, "bfs", extraction, target)
+        prefix = run_prefix(config, world, 0, BfsPlanner(), extraction, target)
         summary = prefix_summary(world, prefix, target)
         assert prefix.forward_ok  # the forward execution (StackPyramid: both steps) succeeded
         assert [step.strip("()").split()[0] for step in summary["plan"]] == steps
@@ -98,7 +99,7 @@ def test_a_stackpyramid_start_with_the_cubes_already_beside_each_other_waives_no
         target = target_for(config, extraction)
         # the first held-out start whose sources stand within next_to's reach (resets only: cheap)
         seed = next(s for s in range(100) if episode_target(target, world.reset(s), config.predicates).waived)
-        prefix = run_prefix(config, world, seed, "bfs", extraction, target, workdir=tmp_path)
+        prefix = run_prefix(config, world, seed, BfsPlanner(), extraction, target, workdir=tmp_path)
         summary = prefix_summary(world, prefix, target)
     finally:
         world.close()
