@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -123,3 +125,23 @@ def write_bytes_via(path: str | Path, writer: Any) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+@contextlib.contextmanager
+def run_lock(folder: Path, what: str) -> Iterator[None]:
+    """Hold ``folder``'s lock while the block runs: a second writer of the same run folder is refused,
+    not let in to interleave its checkpoints with the first's. The lock goes with the process (a kill
+    leaves none behind)."""
+    import fcntl
+
+    handle = open(folder / ".lock", "w")  # noqa: SIM115 (closed below)
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ConfigError(
+                f"{str(folder)!r} is in use by another {what}; wait for it to end, or write into another folder"
+            ) from None
+        yield
+    finally:
+        handle.close()

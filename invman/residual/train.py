@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from invman.atomic import check_folder, write_bytes_via, write_json
+from invman.atomic import check_folder, run_lock, write_bytes_via, write_json
 from invman.config import ResidualSettings, TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.residual.base_controller import ResidualActions, base_controller, left_to_the_residual
@@ -324,15 +324,51 @@ def train(
     recorded: it is already part of ``config``. A Ctrl-C (or SIGTERM, turned into one by the CLI)
     saves a checkpoint that ``resume_run`` continues from.
     """
-    import torch
-
     _check_arguments(config, steps, reward)
     for notice in settings_notices(config.residual):
         print(f"invman train: {notice}", file=sys.stderr)
     out_dir = check_folder(out)
-    if resume_run and not has_checkpoint(out_dir / "checkpoint"):
-        raise PolicyError(f"--resume: no checkpoint in {out_dir}; train without --resume first")
+    if resume_run:
+        if not has_checkpoint(out_dir / "checkpoint"):
+            raise PolicyError(f"--resume: no checkpoint in {out_dir}; train without --resume first")
+        _check_resumable(out_dir, config.name, reward)  # before the pool, which a foreign run's would be remade over
     out_dir.mkdir(parents=True, exist_ok=True)
+    with run_lock(out_dir, "invman train"):
+        return _train_here(config, steps, seed, out_dir, reward, resume_run, progress, prefix, overlay, threads)
+
+
+def _check_resumable(out_dir: Path, task: str, reward: str) -> None:
+    """Refuse to resume a run of another task or reward, read from the checkpoint's own record."""
+    from invman.residual.policy import _stored_data
+
+    for folder in ("checkpoint", "checkpoint.prev"):
+        model = out_dir / folder / "model.zip"
+        if model.is_file():
+            data = _stored_data(model)
+            for what, given in (("task", task), ("reward", reward)):
+                if data.get(what) not in (None, given):
+                    raise PolicyError(
+                        f"--resume: the run in {out_dir} trains {what} {data[what]!r}, this call gives {given!r}; "
+                        f"resume it with its own {what}, or train into another --out"
+                    )
+            return
+
+
+def _train_here(
+    config: TaskConfig,
+    steps: int,
+    seed: int,
+    out_dir: Path,
+    reward: str,
+    resume_run: bool,
+    progress: bool,
+    prefix: bool,
+    overlay: Mapping[str, Any] | None,
+    threads: int | None,
+) -> dict[str, Any]:
+    """``train``'s work, in the run folder it holds the lock of."""
+    import torch
+
     threads = threads or learner_threads()
     torch.set_num_threads(threads)
     cache = out_dir / ("handoffs.pt" if prefix else "post_forward.pt")

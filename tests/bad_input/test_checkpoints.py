@@ -132,3 +132,30 @@ def test_select_with_a_missing_handoff_cache_is_refused(refused, tmp_path, pushc
 def test_state_json_is_plain_json(model, tmp_path):
     target = _two_checkpoints(model, tmp_path)
     assert json.loads((target / "state.json").read_text()) == {"steps": 200}
+
+
+def test_two_writers_of_one_run_folder_the_second_is_refused(tmp_path):
+    from invman.atomic import run_lock
+
+    with run_lock(tmp_path, "invman train"):
+        with pytest.raises(ConfigError, match="in use by another invman train"):
+            with run_lock(tmp_path, "invman train"):
+                pass
+    with run_lock(tmp_path, "invman train"):  # free again once the first is done
+        pass
+
+
+def test_resume_of_another_tasks_run_is_refused_before_its_pool_is_touched(tmp_path, pushcube, refused):
+    import zipfile
+
+    run = tmp_path / "run"
+    (run / "checkpoint").mkdir(parents=True)
+    with zipfile.ZipFile(run / "checkpoint" / "model.zip", "w") as archive:
+        archive.writestr("data", json.dumps({"task": "pullcube", "reward": "ours"}))
+    for name in ("replay_buffer.pkl", "state.json"):
+        (run / "checkpoint" / name).write_text("{}")
+    (run / "handoffs.pt").write_bytes(b"pullcube's pool")
+    argv = ["train", "--task", "pushcube", "--steps", "10", "--seed", "0", "--out", run, "--resume"]
+    refused(argv, "trains task 'pullcube'")
+    refused([*argv, "--reward", "two_sided"], "trains task 'pullcube'")
+    assert (run / "handoffs.pt").read_bytes() == b"pullcube's pool"
