@@ -49,10 +49,45 @@ NAMES = {
 }
 
 
+EVAL_FIELDS = {
+    "n": int,
+    "distance_mm_mean": float,
+    "distance_mm_std": float,
+    "success_at_1cm": float,
+    "fence_violations": float,
+}
+EPISODE_FIELDS = {"distance_mm": float}  # what every table reads; seed and success where a figure needs them
+
+
+def _read_json(path: Path, shape: type, what: str) -> Any:
+    """A JSON file invman wrote, checked for its shape: a damaged or foreign file is named, not a traceback."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path} is not {what} (not JSON: {exc}); write it again with invman") from exc
+    if not isinstance(data, shape):
+        raise ConfigError(f"{path} is not {what}: a {type(data).__name__} where a {shape.__name__} belongs")
+    return data
+
+
+def _fields(path: Path, data: dict[str, Any], fields: dict[str, type], what: str) -> None:
+    for name, kind in fields.items():
+        value = data.get(name)
+        numeric = kind in (int, float) and isinstance(value, int | float) and not isinstance(value, bool)
+        if not (numeric or (kind is bool and isinstance(value, bool))):
+            raise ConfigError(f"{path} is not {what}: {name} is {value!r}, a {kind.__name__} belongs there")
+
+
 def _load_evals(run: Path) -> dict[str, list[dict[str, Any]]]:
     grouped: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for path in sorted((run / "eval").glob("*.json")):
-        data = json.loads(path.read_text())
+        data = _read_json(path, dict, "an evaluation (invman eval --out)")
+        _fields(path, data, EVAL_FIELDS, "an evaluation (invman eval --out)")
+        episodes = data.get("episodes", [])
+        if not isinstance(episodes, list) or not all(isinstance(e, dict) for e in episodes):
+            raise ConfigError(f"{path} is not an evaluation: its episodes are not a list of tables")
+        for episode in episodes:
+            _fields(path, episode, EPISODE_FIELDS, "an evaluation's episode")
         grouped[method_of(path.stem)].append(data)
     return grouped
 
@@ -224,10 +259,17 @@ def _training_runs(run: Path) -> tuple[list[str], dict[str, Any]]:
     curves = {}
     trains = []
     for train_json in sorted((run / "train").glob("*/train.json")):
-        trains.append((train_json.parent.name, json.loads(train_json.read_text())))
+        summary = _read_json(train_json, dict, "a training's summary (invman train)")
+        _fields(train_json, summary, {"steps": int, "wall_s": float}, "a training's summary (invman train)")
+        trains.append((train_json.parent.name, summary))
         curve_path = train_json.parent / "curve.json"
         if curve_path.is_file():
-            curves[train_json.parent.name] = json.loads(curve_path.read_text())
+            curve = _read_json(curve_path, list, "a learning curve (invman train)")
+            for point in curve:
+                if not isinstance(point, dict):
+                    raise ConfigError(f"{curve_path} is not a learning curve: {point!r} is no table")
+                _fields(curve_path, point, {"steps": int, "success": float}, "a learning curve's point")
+            curves[train_json.parent.name] = curve
     if not trains:
         return [], curves
     lines = [
@@ -323,7 +365,7 @@ def _tasks(run: Path) -> list[str]:
     for folder in sorted(p for p in run.iterdir() if (p / "eval").is_dir()):
         evals = _load_evals(folder)
         meta_path = folder / "meta.json"
-        meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+        meta = _read_json(meta_path, dict, "a run's meta.json") if meta_path.is_file() else {}
         lines += [
             "",
             f"### {meta.get('task', folder.name)} ([report]({folder.name}/REPORT.md))",
@@ -350,7 +392,7 @@ def write_report(run: str | Path) -> Path:
         )
     evals = _load_evals(run)
     meta_path = run / "meta.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    meta = _read_json(meta_path, dict, "a run's meta.json") if meta_path.is_file() else {}
     # the paper's numbers are PushCube's: other tasks' tables have no paper columns to compare with
     paper = meta.get("task", "PushCube-v1") in ("PushCube-v1", "pushcube")
     lines = [

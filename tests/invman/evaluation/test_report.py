@@ -183,3 +183,25 @@ def test_sac_alone_gets_its_curves_per_seed_and_success_by_perturbation(tmp_path
     for png in ("reward_alone_curves.png", "success_by_perturbation.png"):
         assert (tmp_path / "figures" / png).stat().st_size > 1000
     assert all(0 <= m <= 20 * 2**0.5 for m in moved) and max(moved) > 10  # mm, within the square's corner
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "says"),
+    [
+        ("eval/prefix.json", "garbage", "not JSON"),
+        ("eval/prefix.json", "[1, 2]", "a list where a dict belongs"),
+        ("eval/prefix.json", '{"n": "many"}', "n is 'many'"),
+        ("train/ours-seed0/train.json", "[]", "a list where a dict belongs"),
+        ("train/ours-seed0/curve.json", '{"steps": 1}', "a dict where a list belongs"),
+    ],
+)
+def test_a_damaged_file_of_invmans_own_is_named_not_a_traceback(tmp_path, name, content, says):
+    (tmp_path / "eval").mkdir()
+    (tmp_path / "eval" / "prefix.json").write_text(json.dumps(_eval("prefix", 0.2, [15.0, 12.0])))
+    run = tmp_path / "train" / "ours-seed0"
+    run.mkdir(parents=True)
+    (run / "train.json").write_text(json.dumps({"steps": 100, "wall_s": 5, "final_eval": None}))
+    (tmp_path / name).write_text(content)
+    with pytest.raises(ConfigError, match=says):
+        write_report(tmp_path)
+    assert main(["report", str(tmp_path)]) == 2
