@@ -49,14 +49,16 @@ NAMES = {
 }
 
 
-EVAL_FIELDS = {
+EVAL_FIELDS: dict[str, type] = {
     "n": int,
     "distance_mm_mean": float,
     "distance_mm_std": float,
     "success_at_1cm": float,
     "fence_violations": float,
 }
-EPISODE_FIELDS = {"distance_mm": float}  # what every table reads; seed and success where a figure needs them
+EPISODE_FIELDS: dict[str, type] = {
+    "distance_mm": float
+}  # what every table reads; seed and success where a figure needs them
 
 
 def _read_json(path: Path, shape: type, what: str) -> Any:

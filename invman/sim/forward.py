@@ -15,7 +15,7 @@ from invman.sim.world import World
 def run_skill(primitives: Primitives, config: TaskConfig, skill: str) -> PrimitiveResult:
     """Run ``skill`` on the objects its task.toml binding names."""
     args = tuple(p.bound_to for p in config.skill(skill))
-    return run_named(skill, primitives, args)  # type: ignore[no-any-return]
+    return run_named(primitives.world.skills, skill, primitives, args)  # type: ignore[no-any-return]
 
 
 def run_forward(primitives: Primitives, config: TaskConfig) -> PrimitiveResult:

@@ -7,7 +7,6 @@ PrimitiveResult; success is judged with the task's own soft predicates, so "pick
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -329,10 +328,11 @@ class Primitives:
         self.arm.release_control()
 
     def registry(self) -> Mapping[str, Callable[..., PrimitiveResult]]:
-        """PDDL action name -> primitive bound to these primitives, for the executor (``skills.SKILLS``)."""
-        from invman.sim.skills import SKILLS
+        """PDDL action name -> primitive bound to these primitives, for the executor (the world's task's skills)."""
+        from invman.sim.skills import run_named
 
-        return {name: functools.partial(function, self) for name, function in SKILLS.items()}
+        skills = self.world.skills
+        return {name: (lambda *objects, name=name: run_named(skills, name, self, objects)) for name in skills}
 
 
 # a neighbour's centre within this (m, in xy) of an object's can be hit by the open fingers grasping it

@@ -76,9 +76,11 @@ class World:
     """One env of one task: reset by seed, read as a scene graph, snapshot and restore."""
 
     def __init__(self, config: TaskConfig, env: Any | None = None, render: bool = False) -> None:
-        from invman.sim.skills import load_task_skills
+        from invman.sim.skills import task_skills
 
-        load_task_skills(config)  # a skill or primitive without an implementation fails before the env starts
+        # the task's skills, invman's and its folder's own: one without an implementation fails here,
+        # before the env starts
+        self.skills = task_skills(config)
         self.config = config
         self.env = env if env is not None else make_env(config, render=render)
         self.pose_positions: dict[str, tuple[float, float, float]] = {}
