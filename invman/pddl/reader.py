@@ -62,6 +62,11 @@ def _tokens(text: str, where: str) -> list[str]:
     return re.findall(r"\(|\)|[^\s()]+", text)
 
 
+# the deepest nesting read: the readers of formulas recurse, and Python's stack (as unified-planning's
+# reader's) ends near 1 000 frames; IPC domains nest fewer than 20
+MAX_NESTING = 200
+
+
 def parse_sexpr(text: str, where: str) -> SExpr:
     """The one top-level s-expression of ``text``."""
     tokens = _tokens(text, where)
@@ -69,6 +74,11 @@ def parse_sexpr(text: str, where: str) -> SExpr:
     for token in tokens:
         if token == "(":
             stack.append([])
+            if len(stack) > MAX_NESTING:
+                raise PddlError(
+                    f"cannot parse {where}: parentheses nested deeper than {MAX_NESTING}; PDDL formulas that deep "
+                    "are no domain's (flatten the (and ...) of (and ...))"
+                )
         elif token == ")":
             if len(stack) == 1:
                 raise PddlError(f"cannot parse {where}: an unmatched ')'")

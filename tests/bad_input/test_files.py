@@ -123,3 +123,15 @@ def test_a_handoff_pool_given_as_input_is_never_replaced(refused, tmp_path, push
     policy = pushcube.directory / "policy.zip"
     refused(["select", "--task", "pushcube", "--policies", policy, "--handoffs", pool], "made for task 'pullcube'")
     assert pool.read_bytes() == before
+
+
+def test_a_formula_nested_past_any_domain_is_refused_in_one_line(refused, tmp_path):
+    deep = "(and " * 10_000 + "(clear ?x)" + ")" * 10_000
+    domain = tmp_path / "domain.pddl"
+    domain.write_text(
+        "(define (domain deep) (:requirements :strips) (:predicates (clear ?x))\n"
+        f"  (:action a :parameters (?x) :precondition {deep} :effect (not (clear ?x))))\n"
+    )
+    problem = tmp_path / "problem.pddl"
+    problem.write_text("(define (problem p) (:domain deep) (:objects o) (:init (clear o)) (:goal (not (clear o))))\n")
+    refused(["plan", domain, problem], "nested deeper than")
