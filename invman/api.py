@@ -12,6 +12,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from invman.config import TaskConfig, merge_overlay, setting_overlay
 from invman.config import load_task as _load_task
 from invman.demos import Demo
@@ -104,10 +106,15 @@ def run_episode(
     policy: str | Path | None = None,
     perturbation: float | None = None,
     workdir: str | Path | None = None,
+    video: str | Path | None = None,
 ) -> dict[str, Any]:
     """One episode: the forward skill, emit, plan, execute, hand off (the ``invman run --json`` shape);
-    with a ``policy``, the handoff perturbed (``perturbation`` in m, default the task's) and refined."""
+    with a ``policy``, the handoff perturbed (``perturbation`` in m, default the task's) and refined;
+    with ``video`` (an .mp4 path), every control step rendered and captioned with its phase."""
+    from contextlib import nullcontext
+
     from invman.atomic import check_folder
+    from invman.evaluation.video import EpisodeVideo, check_video_path
     from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
     from invman.planners.registry import get_planner
     from invman.residual.policy import load_policy
@@ -119,14 +126,17 @@ def run_episode(
     extraction = forward_operator(task)
     target = target_for(task, extraction)
     model = load_policy(policy, task, target) if policy is not None else None  # checked before any simulation
-    world = World(task)
+    if video is not None:
+        check_video_path(video)
+    world = World(task, render=video is not None)
     try:
-        prefix = run_prefix(task, world, seed, chosen, extraction, target, workdir=workdir)
-        summary = prefix_summary(world, prefix, target)
-        summary["handoff_distance_mm"] = summary["final_distance_mm"]
-        if model is not None:
-            radius = task.residual.perturbation if perturbation is None else perturbation
-            summary.update(_refine(task, world, prefix.target, model, seed, radius))
+        with EpisodeVideo(world, video) if video is not None else nullcontext():
+            prefix = run_prefix(task, world, seed, chosen, extraction, target, workdir=workdir)
+            summary = prefix_summary(world, prefix, target)
+            summary["handoff_distance_mm"] = summary["final_distance_mm"]
+            if model is not None:
+                radius = task.residual.perturbation if perturbation is None else perturbation
+                summary.update(_refine(task, world, prefix.target, model, seed, radius))
     finally:
         world.close()
     return summary
@@ -146,6 +156,8 @@ def _refine(config: TaskConfig, world: Any, target: Any, model: Any, seed: int, 
         for name, active, counted in zip(env.literal_names, env.active_mask, env.counted_mask, strict=True)
         if counted
     }
+    moved = ", ".join(f"{v:+.1f}" for v in 1000 * np.ravel(offset))
+    world.narrate(f"residual policy ({model.base} base); the handoff moved by ({moved}) mm")
     info, steps = rollout(env, obs, acting(model))
     # what the episode asks for (a waived literal is listed under "waived", not here)
     asked = zip(env.literal_names, info["literals_hold"], info["counted"], strict=True)

@@ -195,7 +195,7 @@ def _run_table(summary: dict[str, Any]) -> str:
 def cmd_run(args: argparse.Namespace) -> int:
     from invman.api import run_episode
 
-    summary = run_episode(_task(args), args.seed, args.planner, args.policy, args.perturbation, args.out)
+    summary = run_episode(_task(args), args.seed, args.planner, args.policy, args.perturbation, args.out, args.video)
     _print(summary, args.json, _run_table(summary))
     return 0
 

@@ -53,6 +53,7 @@ def settle_posture(world: World, height: float, objects: list[str]) -> None:
     holds the orientation, and upright it cannot reach past x ~ 0.15 m (the hand then stops there), so
     it is pitched as the primitives pitch it for the farthest x the perturbation can carry an object to.
     """
+    world.narrate("handoff: the hand settles over the object, open")
     primitives = Primitives(world)
     position = world.position(objects[0])
     reach = max(float(world.position(obj)[0]) for obj in objects) + np.sqrt(2) * world.config.residual.perturbation

@@ -40,7 +40,8 @@ def execute_plan(plan: list[str], bindings: dict[str, Any], primitives: Primitiv
             primitives.world.pose_positions[str(entry["scene"])] = tuple(entry["position"])  # type: ignore[assignment]
     registry = primitives.registry()
     executed = []
-    for step in plan:
+    for index, step in enumerate(plan):
+        primitives.world.narrate(f"plan step {index + 1}/{len(plan)}: {step}")
         name, args = resolve(step, bindings)
         if name not in registry:
             raise ExecutionError(

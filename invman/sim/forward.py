@@ -15,6 +15,7 @@ from invman.sim.world import World
 def run_skill(primitives: Primitives, config: TaskConfig, skill: str) -> PrimitiveResult:
     """Run ``skill`` on the objects its task.toml binding names."""
     args = tuple(p.bound_to for p in config.skill(skill))
+    primitives.world.narrate(f"forward skill: {skill}({', '.join(args)})")
     return run_named(primitives.world.skills, skill, primitives, args)  # type: ignore[no-any-return]
 
 

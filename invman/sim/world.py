@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import logging
-from typing import Any
+import weakref
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -70,6 +71,20 @@ def control_step(env: Any, action: Any) -> None:
     with torch.no_grad():
         unwrapped._step_action(action)
     unwrapped._elapsed_steps += 1
+    for observer in _OBSERVERS.get(env, ()):
+        observer.stepped()
+
+
+class StepObserver(Protocol):
+    """Something that watches a world's control steps (a video recorder) and is told what happens."""
+
+    def stepped(self) -> None: ...
+
+    def caption(self, text: str) -> None: ...
+
+
+# env -> its observers: the arm steps the env itself (``control_step(env, ...)``), not the world
+_OBSERVERS: weakref.WeakKeyDictionary[Any, list[StepObserver]] = weakref.WeakKeyDictionary()
 
 
 class World:
@@ -138,6 +153,15 @@ class World:
     def step(self, action: Any) -> None:
         """One control step of the env under ``action`` (``control_step``)."""
         control_step(self.env, action)
+
+    def observe(self, observer: StepObserver) -> None:
+        """Tell ``observer`` of every control step from now on, and of what ``narrate`` says."""
+        _OBSERVERS.setdefault(self.env, []).append(observer)
+
+    def narrate(self, text: str) -> None:
+        """Say what the world's steps are about to do (a video's caption); nothing when nobody observes."""
+        for observer in _OBSERVERS.get(self.env, ()):
+            observer.caption(text)
 
     def success(self) -> bool:
         """ManiSkill's own success flag for the current state."""

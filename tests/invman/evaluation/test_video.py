@@ -1,0 +1,46 @@
+"""Episode videos: real software rendering, each frame captioned with what the world was told runs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from invman.evaluation.video import EpisodeVideo
+
+
+@pytest.mark.sim
+def test_the_steps_of_a_world_become_captioned_frames(tmp_path, pushcube):
+    import imageio.v3 as iio
+
+    from invman.sim.world import World
+
+    world = World(pushcube, render=True)
+    try:
+        world.reset(0)
+        path = tmp_path / "episode.mp4"
+        with EpisodeVideo(world, path) as video:
+            world.narrate("phase one")
+            for _ in range(3):
+                world.step(np.array([0.0, 0.0, 0.0, 1.0], dtype=np.float32))
+            world.narrate("phase two")
+            world.step(np.array([0.0, 0.0, 0.5, 1.0], dtype=np.float32))
+        assert video.frames == 4 and path.is_file() and not video.partial.exists()
+        frames = list(iio.imiter(path))
+        assert len(frames) == 4 and frames[0].shape[-1] == 3
+        band = frames[0][:10].astype(float)  # the caption's dark band over the scene
+        assert band.mean() < 60 and frames[0][200:300].astype(float).mean() > 60
+    finally:
+        world.close()
+
+
+def test_a_video_that_cannot_be_written_is_refused_before_the_simulator_starts(capsys, tmp_path):
+    from invman.cli import main
+
+    def refused_cli(argv, says):
+        assert main([str(a) for a in argv]) == 2
+        err = capsys.readouterr().err
+        assert says in err and err.count(chr(10)) == 1, err
+
+    (tmp_path / "file").write_text("x")
+    refused_cli(["run", "--task", "pushcube", "--seed", "0", "--video", tmp_path / "file" / "v.mp4"], "is a file")
+    refused_cli(["run", "--task", "pushcube", "--seed", "0", "--video", tmp_path / "v.avi"], "ending in .mp4")
