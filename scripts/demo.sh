@@ -25,5 +25,9 @@ else
   echo "(no $FOLDER/policy.zip: the prefix alone; train one with invman train --task $TASK)"
   $INV run --task "$TASK" --seed 123 --planner bfs --out "$OUT/run"
 fi
+if [ -f "$FOLDER/policy_reward_alone.zip" ]; then
+  echo "== 5b. the same episode with SAC alone (the paper's method: no base controller); add --video F.mp4 to watch it"
+  $INV run --task "$TASK" --seed 123 --planner bfs --policy "$FOLDER/policy_reward_alone.zip"
+fi
 echo "== 6. the same perturbed handoff restored by planning again (invman's symbolic closed loop)"
 $INV eval --task "$TASK" --method replan --seeds 123:124

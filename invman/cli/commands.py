@@ -238,8 +238,20 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.out:
         check_writable(args.out)
     workers = _workers(args)
+    from invman.errors import ConfigError
+
+    if args.videos is not None and (workers != 1 or args.address):
+        raise ConfigError(f"--videos {args.videos!r} records in this process; evaluate with --workers 1 to record")
     if workers == 1 and not args.address:
-        results = evaluate(config, args.method, seeds, policy=args.policy, planner=planner)
+        results = evaluate(
+            config,
+            args.method,
+            seeds,
+            policy=args.policy,
+            planner=planner,
+            videos=args.videos,
+            video_episodes=args.video_episodes,
+        )
     else:
         from invman.evaluation.distributed import evaluate_distributed, policy_path
 

@@ -202,6 +202,8 @@ def _episode_commands(sub: Any) -> None:
     p.add_argument("--policy")
     p.add_argument("--planner", default="bfs", help=f"one of {', '.join(NAME_FORMS)}")
     p.add_argument("--out", help="also write per-episode results as JSON here")
+    p.add_argument("--videos", metavar="DIR", help="record the first episodes here, METHOD-seedS.mp4 each")
+    p.add_argument("--video-episodes", type=_count("--video-episodes", 1000), default=1, metavar="N")
     _add_ray_options(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_eval)

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from invman.atomic import write_json
+from invman.atomic import check_folder, write_json
 from invman.config import TaskConfig
 from invman.errors import ConfigError
 from invman.extraction import Extraction
@@ -100,6 +100,7 @@ def _prefix(run: Evaluation, seed: int) -> Outcome:
 
 def _random(run: Evaluation, seed: int) -> Outcome:
     env, obs, _ = run.after_prefix(seed)
+    run.world.narrate("random actions in the whole box")
     rng = np.random.default_rng(seed)
     info, steps = rollout(env, obs, lambda _: rng.uniform(-1.0, 1.0, 4), run.budget)
     return env, info, steps
@@ -107,12 +108,14 @@ def _random(run: Evaluation, seed: int) -> Outcome:
 
 def _policy(run: Evaluation, seed: int) -> Outcome:
     env, obs, _ = run.after_prefix(seed)
+    run.world.narrate("residual policy")
     info, steps = rollout(env, obs, run.policy(), run.budget)
     return env, info, steps
 
 
 def _scripted(run: Evaluation, seed: int) -> Outcome:
     env, obs, _ = run.after_prefix(seed)
+    run.world.narrate("the base controller alone")
     info, steps = rollout(env, obs, restoring_action, run.budget)
     return env, info, steps
 
@@ -234,19 +237,30 @@ def evaluate(
     planner: Planner | None = None,
     progress: bool = True,
     on_episode: Callable[[EpisodeResult], None] | None = None,
+    videos: str | Path | None = None,
+    video_episodes: int = 1,
 ) -> list[EpisodeResult]:
     """Run ``method`` on every seed, one after another in this process; one result per episode.
-    ``planner``: the prefix's (and replan's), bfs when None."""
+    ``planner``: the prefix's (and replan's), bfs when None. ``videos``: a folder where the first
+    ``video_episodes`` episodes are recorded, ``METHOD-seedS.mp4`` each (``video.EpisodeVideo``)."""
+    from invman.evaluation.video import EpisodeVideo
+
     extraction = forward_operator(config)
     target = target_for(config, extraction)
     act = check_evaluation(config, method, seeds, policy, target)
     spec = get_method(method)
-    world = World(config)
+    if videos is not None:
+        check_folder(videos)
+    world = World(config, render=videos is not None)
     run = Evaluation(config, world, extraction, target, planner or BfsPlanner(), act)
     results = []
     try:
-        for seed in tqdm(seeds, desc=f"eval {method}", disable=not progress):
-            result = run_episode(spec, run, seed)
+        for index, seed in enumerate(tqdm(seeds, desc=f"eval {method}", disable=not progress)):
+            if videos is not None and index < video_episodes:
+                with EpisodeVideo(world, Path(videos) / f"{method}-seed{seed}.mp4"):
+                    result = run_episode(spec, run, seed)
+            else:
+                result = run_episode(spec, run, seed)
             results.append(result)
             if on_episode:
                 on_episode(result)

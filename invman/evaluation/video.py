@@ -63,6 +63,7 @@ class EpisodeVideo:
     def __exit__(
         self, kind: type[BaseException] | None, error: BaseException | None, trace: TracebackType | None
     ) -> None:
+        self.world.unobserve(self)
         self.writer.close()
         if kind is None:
             self.partial.replace(self.path)

@@ -158,6 +158,12 @@ class World:
         """Tell ``observer`` of every control step from now on, and of what ``narrate`` says."""
         _OBSERVERS.setdefault(self.env, []).append(observer)
 
+    def unobserve(self, observer: StepObserver) -> None:
+        """Stop telling ``observer``."""
+        observers = _OBSERVERS.get(self.env, [])
+        if observer in observers:
+            observers.remove(observer)
+
     def narrate(self, text: str) -> None:
         """Say what the world's steps are about to do (a video's caption); nothing when nobody observes."""
         for observer in _OBSERVERS.get(self.env, ()):

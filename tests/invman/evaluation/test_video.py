@@ -44,3 +44,13 @@ def test_a_video_that_cannot_be_written_is_refused_before_the_simulator_starts(c
     (tmp_path / "file").write_text("x")
     refused_cli(["run", "--task", "pushcube", "--seed", "0", "--video", tmp_path / "file" / "v.mp4"], "is a file")
     refused_cli(["run", "--task", "pushcube", "--seed", "0", "--video", tmp_path / "v.avi"], "ending in .mp4")
+
+
+@pytest.mark.sim
+def test_eval_records_its_first_episodes_and_the_video_changes_no_number(tmp_path, pushcube):
+    from invman.evaluation.methods import evaluate
+
+    plain = evaluate(pushcube, "prefix", range(3, 5), progress=False)
+    filmed = evaluate(pushcube, "prefix", range(3, 5), progress=False, videos=tmp_path, video_episodes=1)
+    assert [r.distance_mm for r in plain] == [r.distance_mm for r in filmed]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["prefix-seed3.mp4"]
