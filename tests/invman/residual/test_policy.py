@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from invman.residual.env import ResidualEnv, observation_space_for
+from invman.residual.env import ResidualEnv
 from invman.residual.policy import load_policy
 from invman.residual.train import replay_buffer
 
@@ -18,11 +18,27 @@ def test_run_with_a_policy_and_a_mismatched_policy(pushcube, handoff_setup, tmp_
     from stable_baselines3 import SAC
 
     from invman.cli import main
+    from invman.residual.learner import ResidualSAC
 
     world, handoffs, target = handoff_setup
     env = ResidualEnv(pushcube, world, handoffs, target)
-    model = SAC("MultiInputPolicy", env, seed=0, learning_starts=10, device="cpu", **replay_buffer(4))
+    model = ResidualSAC(
+        "MultiInputPolicy",
+        env,
+        seed=0,
+        learning_starts=10,
+        device="cpu",
+        base="none",
+        residual_scale=1.0,
+        task="pushcube",
+        reward="ours",
+        **replay_buffer(4),
+    )
     model.save(tmp_path / "policy.zip")
+    # a plain SB3 file does not say how it acts: refused, not guessed
+    SAC("MultiInputPolicy", env, seed=0, device="cpu", **replay_buffer(4)).save(tmp_path / "plain.zip")
+    assert main(["run", "--task", "pushcube", "--seed", "7", "--policy", str(tmp_path / "plain.zip")]) == 2
+    assert "does not record its base and residual_scale" in capsys.readouterr().err
     assert main(["run", "--task", "pushcube", "--seed", "7", "--policy", str(tmp_path / "policy.zip"), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["residual_steps"] == pushcube.residual.episode_steps
@@ -41,13 +57,13 @@ def test_run_with_a_policy_and_a_mismatched_policy(pushcube, handoff_setup, tmp_
         str(tmp_path / "pendulum.zip"),
     ]
     assert main(argv) == 2
-    assert "expects observations (3,)" in capsys.readouterr().err
+    assert "pendulum.zip does not record its base" in capsys.readouterr().err
 
 
 def test_the_shipped_policy_fits_the_env(pushcube, handoff_setup):
     world, handoffs, target = handoff_setup
     env = ResidualEnv(pushcube, world, handoffs, target)
     # raises if it was made for another env
-    model = load_policy(pushcube.directory / "policy.zip", observation_space_for(pushcube, target))
+    model = load_policy(pushcube.directory / "policy.zip", pushcube, target)
     obs, _ = env.reset(options={"handoff": 0, "offset": [0.01, 0.0]})
     assert env.action_space.contains(model.predict(obs, deterministic=True)[0])
