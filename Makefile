@@ -19,8 +19,8 @@ $(STAMP): pyproject.toml scripts/setup_vulkan.sh
 
 # ruff, mypy and the layer contract (import-linter, pyproject.toml [tool.importlinter])
 lint: setup
-	$(VENV)/bin/ruff check invman grounding tests bench
-	$(VENV)/bin/ruff format --check invman grounding tests bench
+	$(VENV)/bin/ruff check invman grounding tests bench analyses sweeps
+	$(VENV)/bin/ruff format --check invman grounding tests bench analyses sweeps
 	$(VENV)/bin/mypy
 	$(VENV)/bin/lint-imports
 
@@ -40,19 +40,19 @@ bench: setup
 	$(PY) bench/bench_planners.py --suite tests/fixtures/ipc
 	$(PY) bench/bench_symbolic.py --task $(TASK)
 	$(PY) bench/bench_training.py --task $(TASK)
-	$(PY) bench/bench_training.py --task $(TASK) --steps 6000 --method bench/reproduce.toml:reward_alone
+	$(PY) bench/bench_training.py --task $(TASK) --steps 6000 --method sweeps/pushcube.toml:reward_alone
 	$(PY) bench/bench_step_costs.py --task $(TASK)
 	$(PY) bench/bench_eval_scale.py --task $(TASK)
 
 # hours: every trained row of the reports (3 training seeds x every trained method), the critics'
 # values, then the reports
 reproduce: setup
-	$(VENV)/bin/invman sweep bench/reproduce.toml --workers auto
-	$(VENV)/bin/invman sweep bench/pullcube.toml --workers auto
-	$(VENV)/bin/invman sweep bench/pickcube.toml --workers auto
-	$(VENV)/bin/invman sweep bench/stackcube.toml --workers auto
-	$(VENV)/bin/invman sweep bench/stackpyramid.toml --workers auto
-	$(PY) bench/bench_critic_values.py $(foreach m,ours two_sided unbounded,$(foreach k,0 1 2,results/train/$(m)-seed$(k)))
+	$(VENV)/bin/invman sweep sweeps/pushcube.toml --workers auto
+	$(VENV)/bin/invman sweep sweeps/pullcube.toml --workers auto
+	$(VENV)/bin/invman sweep sweeps/pickcube.toml --workers auto
+	$(VENV)/bin/invman sweep sweeps/stackcube.toml --workers auto
+	$(VENV)/bin/invman sweep sweeps/stackpyramid.toml --workers auto
+	$(PY) analyses/critic_values.py $(foreach m,ours two_sided unbounded,$(foreach k,0 1 2,results/train/$(m)-seed$(k)))
 	for task in pullcube pickcube stackcube stackpyramid; do $(VENV)/bin/invman report results/$$task; done
 	$(VENV)/bin/invman report results
 

@@ -5,7 +5,7 @@ copied from ``--handoffs``) and prints the phases ``train.json`` records: the ha
 critic's warm-up (the actor still), SAC proper, and the periodic evaluation inside both.
 
     python bench/bench_training.py --task pushcube --steps 4000
-    python bench/bench_training.py --task pushcube --method bench/reproduce.toml:reward_alone
+    python bench/bench_training.py --task pushcube --method sweeps/pushcube.toml:reward_alone
 
 ``--method SPEC:LABEL`` trains with the settings of a sweep spec's ``[trained.LABEL]`` (its ``set``
 list), so the learner is benched as the sweep configures it. The env steps per second and the

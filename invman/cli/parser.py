@@ -209,7 +209,7 @@ def _episode_commands(sub: Any) -> None:
     p.set_defaults(func=commands.cmd_eval)
 
     p = sub.add_parser("sweep", help="trainings and evaluations of a spec (TOML), resumable, then the report")
-    p.add_argument("spec", help="a sweep spec, e.g. bench/reproduce.toml")
+    p.add_argument("spec", help="a sweep spec, e.g. sweeps/pushcube.toml")
     _add_ray_options(p)
     p.set_defaults(func=commands.cmd_sweep)
 

@@ -1,6 +1,6 @@
 """A sweep: trainings (task x method x seed x settings overlay) and their evaluations, then the report.
 
-The spec is a TOML file (``bench/reproduce.toml`` is the report's)::
+The spec is a TOML file (``sweeps/pushcube.toml`` is the report's)::
 
     run = "results"              # the run folder: train/, eval/, REPORT.md
     tasks = ["pushcube"]         # one task: RUN/train, RUN/eval; several: RUN/<task>/...
@@ -146,7 +146,7 @@ def read_spec(path: str | Path, domains: Sequence[str] = ()) -> Spec:
     reward and setting, labels (names, never paths), duplicates, and that the run folder can be written."""
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(f"sweep spec {str(path)!r} is not a file; give a TOML file (see bench/reproduce.toml)")
+        raise ConfigError(f"sweep spec {str(path)!r} is not a file; give a TOML file (see sweeps/pushcube.toml)")
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

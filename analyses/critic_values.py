@@ -6,7 +6,7 @@ Q(s, a) against the returns the stored rewards allow: with per-step rewards in [
 entropy term at most alpha x max log pi, every discounted return lies in [r_min - alpha max log pi,
 r_max] / (1 - gamma). The share of samples outside it is the divergence.
 
-    python bench/bench_critic_values.py results/train/ours-seed0 results/train/unbounded-seed0 ...
+    python analyses/critic_values.py results/train/ours-seed0 results/train/unbounded-seed0 ...
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ seed, so choosing a design by these figures never looks at the evaluation seeds.
 mean, p95 and share within 2 mm of the final distance, success and fence violations, and on how many
 episodes it ended closer / farther than the base alone, with the mean paired difference.
 
-    python bench/bench_paired.py --task pushcube --episodes 100 runs/a/policy.zip runs/b/policy.zip
+    python analyses/paired.py --task pushcube --episodes 100 runs/a/policy.zip runs/b/policy.zip
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
-"""Regenerate one task's report rows: the sweep spec ``bench/<task>.toml`` (PushCube's is
-``bench/reproduce.toml``), resumable, then its report. ``make reproduce`` runs every task's.
+"""Regenerate one task's report rows: its sweep spec ``sweeps/<task>.toml``, resumable, then its
+report. ``make reproduce`` runs every task's.
 
-    python bench/reproduce.py --task stackcube [--workers auto]
+    python sweeps/reproduce.py --task stackcube [--workers auto]
 """
 
 from __future__ import annotations
@@ -12,18 +12,17 @@ from pathlib import Path
 
 from invman.cli import main as invman
 
-BENCH = Path(__file__).resolve().parent
-SPECS = {"pushcube": BENCH / "reproduce.toml"}
+SWEEPS = Path(__file__).resolve().parent
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--task", default="pushcube", help="a shipped task with a sweep spec in bench/")
+    parser.add_argument("--task", default="pushcube", help="a shipped task with a sweep spec in sweeps/")
     parser.add_argument("--workers", default="1", help="Ray workers: N >= 1 or auto")
     args = parser.parse_args()
-    spec = SPECS.get(args.task, BENCH / f"{args.task}.toml")
+    spec = SWEEPS / f"{args.task}.toml"
     if not spec.is_file():
-        known = sorted([*SPECS, *(p.stem for p in BENCH.glob("*.toml") if p.stem != "reproduce")])
+        known = sorted(p.stem for p in SWEEPS.glob("*.toml"))
         print(
             f"reproduce.py: error: no sweep spec for task {args.task!r} ({spec}); tasks with one: {known}",
             file=sys.stderr,
