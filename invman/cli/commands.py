@@ -141,7 +141,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     result = plan(args.domain, args.problem, args.planner, timeout_s=args.timeout)
     data = result.to_dict()
     if args.plan_file and result.status.value == "solved":
-        write_text(args.plan_file, ipc_plan(data["plan"], data["unreachable"]))
+        write_text(args.plan_file, result.ipc_text())
     table = "\n".join(
         [f"planner {data['planner']}: {data['status']} in {data['time_s']:.3f} s"]
         + [f"  {i + 1}. {s}" for i, s in enumerate(data["plan"])]
@@ -156,15 +156,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
         print(f"invman plan: unsolvable: {args.planner} found no plan for {args.problem}", file=sys.stderr)
         return 1
     return 0
-
-
-def ipc_plan(steps: list[str], unreachable: list[str]) -> str:
-    """A plan as the IPC writes it: one ``(action args)`` a line, then its unit cost as a comment; goals
-    split off as unreachable are named too, since the plan does not reach them."""
-    lines = [*steps, f"; cost = {len(steps)} (unit cost)"]
-    if unreachable:
-        lines.append(f"; not planned for (unreachable): {', '.join(unreachable)}")
-    return "\n".join(lines) + "\n"
 
 
 def _run_table(summary: dict[str, Any]) -> str:

@@ -31,8 +31,10 @@ from invman.evaluation.figures import (
 )
 from invman.evaluation.training_logs import training_diagnostics
 
-PAPER_TABLE1 = {"prefix": ("16.6 ± 6.6", "10 %"), "random": ("18.8 ± 17.2", "50 %"), "ours": ("1.4 ± 3.2", "90 %")}
-PAPER_TABLE2 = {"two_sided": "10 %", "unbounded": "0 %", "ours": "90 %"}
+# the paper's numbers, as data beside this module (its RL row is SAC from the reward alone)
+_PAPER = json.loads((Path(__file__).with_name("paper.json")).read_text(encoding="utf-8"))
+PAPER_TABLE1: dict[str, tuple[str, str]] = {label: (d, s) for label, (d, s) in _PAPER["table1"].items()}
+PAPER_TABLE2: dict[str, str] = dict(_PAPER["table2"])
 ABLATION_ROWS = ("two_sided", "unbounded", "ours")
 PAIRED_ROWS = ("ours", "two_sided", "unbounded", "rl_only")  # trained over the base controller
 NAMES = {
@@ -138,7 +140,7 @@ def _first(curve: list[dict[str, Any]], level: float) -> str:
 TABLE1_ROWS = ("prefix", "random", "ours", "reward_alone", "rewind", "rl_only", "replan", "scripted")
 NOT_IN_PAPER = {
     "rl_only": "not reported",
-    "reward_alone": "the paper's setting",
+    "ours": "beyond the paper (a base)",
     "rewind": "inapplicable",
     "replan": "not in the paper",
     "scripted": "not in the paper",

@@ -39,6 +39,15 @@ class PlanResult:
     time_s: float
     validated_by: tuple[str, ...] = field(default_factory=tuple)
 
+    def ipc_text(self) -> str:
+        """The plan as the IPC writes it (VAL and Fast Downward's sas_plan): one ``(action args)`` a line,
+        then its unit cost as a comment; goals split off as unreachable are named too, since the plan
+        does not reach them."""
+        lines = [*self.plan, f"; cost = {len(self.plan)} (unit cost)"]
+        if self.unreachable:
+            lines.append(f"; not planned for (unreachable): {', '.join(str(lit) for lit in self.unreachable)}")
+        return "\n".join(lines) + "\n"
+
     def to_dict(self) -> dict[str, Any]:
         """The ``invman plan --json`` shape."""
         return {

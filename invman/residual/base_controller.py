@@ -23,7 +23,8 @@ import gymnasium as gym
 import numpy as np
 
 from invman.errors import ConfigError
-from invman.residual.env import ObservationLayout, ResidualEnv
+from invman.residual.env import ResidualEnv
+from invman.residual.observation import ObservationLayout
 
 GAIN = 30.0  # action per metre of TCP error (1.0 = a 10 cm target step)
 # the carried object is this close to the goal pose in xy: let go (closer than this, the carry's last

@@ -3,7 +3,7 @@
 The env is goal-conditioned on the poses its at_pose literals restore (PushCube: ``src``), so SAC can
 relabel episodes with goals they did reach (hindsight experience replay); the reward of a relabelled
 transition is the same Eq. 4 with the relabelled poses (``compute_reward``). The observation is laid
-out by ``ObservationLayout``; the action is the 4-D pd_ee_delta_pos action in [-1, 1], unchanged;
+out by ``observation.ObservationLayout``; the action is the 4-D pd_ee_delta_pos action in [-1, 1], unchanged;
 the reward is ``ResidualReward`` with F and A split at the perturbed handoff (Eq. 4), over the
 literals the episode's I(o) asks for (a snapshot names those it waives: ``inverse.episode_target``).
 """
@@ -22,129 +22,9 @@ from invman.config import TaskConfig
 from invman.errors import ConfigError
 from invman.inverse import InverseTarget, restored_placements
 from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_posture, snapshot
+from invman.residual.observation import ObservationLayout, recomputed_from_goals
 from invman.residual.reward import ResidualReward
 from invman.sim.world import World
-
-
-class ObservationLayout:
-    """Where each number of the residual observation sits, and in which unit; shared with the base controller.
-
-    With k restored objects (the ``at_pose`` literals of I(o) the forward skill deleted; k = 1 on
-    PushCube, PullCube, PickCube and StackCube):
-
-    ``observation``  0 .. 3k-1      (x_tcp - x_obj_i) / TOOL_SCALE   the tool relative to each object
-                     3k             gripper width / WIDTH_SCALE      the gripper_open literal's quantity
-                     3k+1 .. 5k     each object's xy velocity / VELOCITY_SCALE
-                     5k+1           share of the step budget left (1 at the start, 0 at the end): the
-                                    fences are judged when the budget ends, so a policy must know when
-                                    to let go (without it the return is not a function of the state;
-                                    Pardo et al. 2018)
-                     5k+2 ..        sigma_p tanh(m_p / c_p) of every literal of I(o) that is not
-                                    recomputed from the goals, in I(o) order (Eq. 3)
-    ``achieved_goal``  (x_obj_i - x_pose0_i) / GOAL_SCALE, object after object: what the at_pose
-                       literals compare ...
-    ``desired_goal``   (x_pose_i - x_pose0_i) / GOAL_SCALE ... with this (x_pose0_i: pose i at the
-                       episode's start, so the numbers stay small)
-    The paper used 12 numbers; each at_pose literal enters here as its two positions. A reader of an
-    observation finds k from the goal's length.
-    """
-
-    # units fine enough for millimetre placement: a 2 mm error is 0.2 of a goal unit
-    GOAL_SCALE = 0.01
-    TOOL_SCALE = 0.02
-    WIDTH_SCALE = 0.08
-    VELOCITY_SCALE = 0.1
-
-    def __init__(self, literal_count: int, objects: int = 1) -> None:
-        self.literal_count = literal_count
-        self.objects = objects
-
-    @property
-    def size(self) -> int:
-        """Length of the ``observation`` vector."""
-        return self.literals_at(self.objects) + self.literal_count
-
-    @staticmethod
-    def width_at(objects: int) -> int:
-        """Index of the gripper width."""
-        return 3 * objects
-
-    @staticmethod
-    def time_left_at(objects: int) -> int:
-        """Index of the share of the budget left."""
-        return 5 * objects + 1
-
-    @staticmethod
-    def literals_at(objects: int) -> int:
-        """Index of the first literal term."""
-        return 5 * objects + 2
-
-    def space(self) -> gym.spaces.Dict:
-        """The gymnasium observation space."""
-        goal = gym.spaces.Box(-np.inf, np.inf, shape=(3 * self.objects,), dtype=np.float32)
-        return gym.spaces.Dict(
-            {
-                "observation": gym.spaces.Box(-np.inf, np.inf, shape=(self.size,), dtype=np.float32),
-                "achieved_goal": goal,
-                "desired_goal": goal,
-            }
-        )
-
-    def pack(
-        self,
-        tool_relative: np.ndarray,
-        gripper_width: float,
-        velocity_xy: np.ndarray,
-        time_left: float,
-        literal_terms: np.ndarray,
-        objects: np.ndarray,
-        goals: np.ndarray,
-        frame: np.ndarray,
-    ) -> dict[str, np.ndarray]:
-        """Lay the quantities out as the observation dict (positions (k, 3) in metres, world frame)."""
-        parts: list[Any] = [
-            np.reshape(tool_relative, -1) / self.TOOL_SCALE,
-            [gripper_width / self.WIDTH_SCALE],
-            np.reshape(velocity_xy, -1) / self.VELOCITY_SCALE,
-            [time_left],
-            literal_terms,
-        ]
-        return {
-            "observation": np.concatenate(parts).astype(np.float32),
-            "achieved_goal": (np.reshape(objects - frame, -1) / self.GOAL_SCALE).astype(np.float32),
-            "desired_goal": (np.reshape(goals - frame, -1) / self.GOAL_SCALE).astype(np.float32),
-        }
-
-    @staticmethod
-    def object_count(obs: dict[str, np.ndarray]) -> int:
-        """k, the number of restored objects an observation describes."""
-        return int(np.shape(obs["achieved_goal"])[-1]) // 3
-
-    @classmethod
-    def object_positions(cls, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """Each object's position in the episode frame, metres, (k, 3)."""
-        return obs["achieved_goal"].astype(np.float64).reshape(-1, 3) * cls.GOAL_SCALE
-
-    @classmethod
-    def goal_positions(cls, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """Each goal pose's position in the episode frame, metres, (k, 3)."""
-        return obs["desired_goal"].astype(np.float64).reshape(-1, 3) * cls.GOAL_SCALE
-
-    @classmethod
-    def tool_relative(cls, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """TCP minus each object, metres, (k, 3)."""
-        k = cls.object_count(obs)
-        return obs["observation"][: 3 * k].astype(np.float64).reshape(k, 3) * cls.TOOL_SCALE
-
-    @classmethod
-    def gripper_width(cls, obs: dict[str, np.ndarray]) -> float:
-        """The normalised gripper width (1: fully open)."""
-        return float(obs["observation"][cls.width_at(cls.object_count(obs))])
-
-    @classmethod
-    def time_left(cls, obs: dict[str, np.ndarray]) -> float:
-        """The share of the step budget left."""
-        return float(obs["observation"][cls.time_left_at(cls.object_count(obs))])
 
 
 class ResidualEnv(gym.Env):
@@ -197,10 +77,7 @@ class ResidualEnv(gym.Env):
         self._temperatures = np.array([p.temperature for p, _ in self._terms], dtype=np.float64)
         # the literals over restored objects and goal poses only, one of the poses among them, are
         # recomputed from the goals when a goal is relabelled; the others keep their stored margins
-        restored = set(self.objects) | set(self.poses)
-        self._goal_terms = np.array(
-            [bool(set(args) & set(self.poses)) and set(args) <= restored for _, args in self._terms], dtype=bool
-        )
+        self._goal_terms = np.array(recomputed_from_goals(target), dtype=bool)
         self._goal_predicates = [t for t, goal in zip(self._terms, self._goal_terms, strict=True) if goal]
         if not self._goal_terms.any():
             raise ConfigError(f"no literal of I(o) mentions the poses {self.poses}; nothing to restore")
@@ -371,17 +248,6 @@ class ResidualEnv(gym.Env):
 
 # gap kept between a perturbed object's footprint circle and any other object's
 CLEARANCE = 0.001
-
-
-def observation_space_for(config: TaskConfig, target: InverseTarget) -> gym.spaces.Dict:
-    """The observation space a residual env of ``target`` has, without a simulator (to check policies early)."""
-    placements = restored_placements(target)
-    restored = {name for placement in placements for name in placement}
-    poses = {pose for _, pose in placements}
-    recomputed = sum(
-        bool(set(t.literal.atom.args) & poses) and set(t.literal.atom.args) <= restored for t in target.literals
-    )
-    return ObservationLayout(len(target.literals) - recomputed, len(placements)).space()
 
 
 def episode_from_here(

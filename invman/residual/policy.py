@@ -13,7 +13,8 @@ import numpy as np
 from invman.config import TaskConfig
 from invman.errors import PolicyError
 from invman.residual.base_controller import BASE_CONTROLLERS, Act, Observation, composed
-from invman.residual.env import ResidualEnv, observation_space_for
+from invman.residual.env import ResidualEnv
+from invman.residual.observation import observation_space_for
 from invman.structs import InverseTarget
 
 # what a policy file says of itself (ResidualSAC's attributes, saved in its data as plain JSON)

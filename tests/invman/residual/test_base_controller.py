@@ -19,7 +19,8 @@ from invman.residual.base_controller import (
     composed,
     restoring_action,
 )
-from invman.residual.env import ObservationLayout, ResidualEnv
+from invman.residual.env import ResidualEnv
+from invman.residual.observation import ObservationLayout
 from invman.residual.train import replay_buffer
 
 GOAL_SCALE, TIME_LEFT, TOOL_SCALE = (

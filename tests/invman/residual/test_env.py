@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from invman.residual.env import ObservationLayout, ResidualEnv, observation_space_for
+from invman.residual.env import ResidualEnv
+from invman.residual.observation import ObservationLayout, observation_space_for
 
 pytestmark = pytest.mark.sim
 GOAL_SCALE, TIME_LEFT = ObservationLayout.GOAL_SCALE, ObservationLayout.time_left_at(1)
