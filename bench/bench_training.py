@@ -20,7 +20,8 @@ import tempfile
 import tomllib
 from pathlib import Path
 
-from invman.config import load_task, setting_overlay
+from invman.config import load_task
+from invman.overrides import setting_overlay
 from invman.residual.train import train
 
 

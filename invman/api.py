@@ -14,10 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from invman.config import TaskConfig, merge_overlay, setting_overlay
+from invman.config import TaskConfig
 from invman.config import load_task as _load_task
 from invman.demos import Demo
 from invman.extraction import Extraction
+from invman.overrides import merge_overlay, setting_overlay
 from invman.planners.base import PlanResult
 
 

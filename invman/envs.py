@@ -16,8 +16,9 @@ from typing import Any
 
 import gymnasium as gym
 
-from invman.config import available_tasks, load_task
+from invman.config import load_task
 from invman.errors import InvmanError
+from invman.task_search import available_tasks
 
 NAMESPACE = "invman"
 

@@ -28,7 +28,7 @@ def _task(args: argparse.Namespace, name: str | None = None) -> Any:
 
 
 def _overlay(args: argparse.Namespace) -> dict[str, Any]:
-    from invman.config import merge_overlay, read_overlay, setting_overlay
+    from invman.overrides import merge_overlay, read_overlay, setting_overlay
 
     overlay: dict[str, Any] = {}
     if getattr(args, "config_overlay", None):
@@ -314,7 +314,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
-    from invman.config import load_task, task_folders
+    from invman.config import load_task
+    from invman.task_search import task_folders
 
     tasks: list[dict[str, Any]] = []
     for name, folder in task_folders(args.domains or ()).items():

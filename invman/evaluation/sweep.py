@@ -35,10 +35,11 @@ from typing import Any
 
 from invman import interrupt
 from invman.atomic import check_folder, write_json
-from invman.config import load_task, setting_overlay
+from invman.config import load_task
 from invman.errors import ConfigError, InvmanError
 from invman.evaluation.methods import METHODS, check_seeds
 from invman.options import parse_count, parse_seeds
+from invman.overrides import setting_overlay
 from invman.residual.base_controller import base_controller
 from invman.residual.reward import REWARDS
 

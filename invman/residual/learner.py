@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 from stable_baselines3 import SAC
 
-from invman.config import ResidualSettings
+from invman.settings import ResidualSettings
 
-_SHIPPED = ResidualSettings()  # the defaults are the settings' own, written once (invman/config.py)
+_SHIPPED = ResidualSettings()  # the defaults are the settings' own, written once (invman/settings.py)
 
 # the no-base policy's first mean gripper action: nearly open (the squashing never reaches 1)
 OPEN_FINGERS = 0.9

@@ -15,7 +15,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from invman.config import TaskConfig, load_task, setting_overlay
+from invman.config import TaskConfig, load_task
+from invman.overrides import setting_overlay
 from invman.pipeline import cache_dir, forward_operator, target_for
 from invman.residual.base_controller import ResidualActions
 from invman.residual.env import ResidualEnv

@@ -26,7 +26,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from invman.atomic import check_folder, run_lock, write_bytes_via, write_json
-from invman.config import ResidualSettings, TaskConfig
+from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.residual.base_controller import ResidualActions, base_controller, left_to_the_residual
 from invman.residual.checkpoint import has_checkpoint, resume, save_checkpoint
@@ -35,6 +35,7 @@ from invman.residual.handoffs import training_pool
 from invman.residual.make import residual_env
 from invman.residual.policy import evaluate_policy_on
 from invman.residual.reward import REWARDS
+from invman.settings import ResidualSettings
 
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
 RECENT_EPISODES = 50  # training episodes the progress line averages over

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from invman.config import PrimitiveSettings
+from invman.settings import PrimitiveSettings
 from invman.sim.world import control_step
 
 POSE_MODE = "pd_ee_delta_pose"

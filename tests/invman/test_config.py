@@ -91,7 +91,8 @@ def test_no_shipped_task_restates_a_residual_default():
     import tomllib
     from dataclasses import fields
 
-    from invman.config import SHIPPED_DOMAINS, ResidualSettings, SacSettings
+    from invman.settings import ResidualSettings, SacSettings
+    from invman.task_search import SHIPPED_DOMAINS
 
     defaults, sac_defaults = ResidualSettings(), SacSettings()
     for path in sorted(SHIPPED_DOMAINS.glob("*/task.toml")):

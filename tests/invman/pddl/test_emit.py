@@ -5,11 +5,12 @@ import pytest
 from pyperplan.pddl.parser import Parser
 
 from invman.cli import main
-from invman.config import available_tasks, load_task
+from invman.config import load_task
 from invman.errors import PddlError
 from invman.pddl.negation import compile_negations
 from invman.pddl.reader import read_task
 from invman.planners.grounded import ground, simulate
+from invman.task_search import available_tasks
 from tests.conftest import PDDL
 
 SHIPPED = available_tasks()

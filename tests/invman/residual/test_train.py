@@ -10,9 +10,9 @@ import os
 import numpy as np
 import pytest
 
-from invman.config import ResidualSettings
 from invman.residual.env import ResidualEnv
 from invman.residual.train import learner_threads, replay_buffer, settings_notices
+from invman.settings import ResidualSettings
 from invman.sim.world import World
 
 

@@ -1,0 +1,197 @@
+"""The numbers of a task's learning problem and its tools, each default written once: the residual's
+settings and its learner's (SAC), the scripted primitives', the handoff's; checked where they are made."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from invman.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class PrimitiveSettings:
+    """Gains and limits of the scripted TCP controller (see ``invman.sim.arm``)."""
+
+    speed: float
+    gain: float
+    position_tolerance: float
+    motion_steps: int
+    approach_height: float
+    lift_height: float
+    tilt_from_x: float
+    tilt_per_m: float
+    max_tilt: float
+    settle_steps: int
+
+
+@dataclass(frozen=True)
+class HandoffSettings:
+    """Fence/active threshold theta, the checked literals C and the retry bound."""
+
+    theta: float
+    check: tuple[str, ...]
+    max_retries: int
+
+
+# a number's valid range: (lowest, whether the lowest itself is allowed); every setting must be finite
+AT_LEAST_ZERO, ABOVE_ZERO = (0.0, True), (0.0, False)
+
+
+def check_number(where: str, name: str, value: Any, kind: type, bound: tuple[float, bool] | None) -> Any:
+    """``value`` as ``kind`` (int or float), or a ConfigError naming the setting and what is valid."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"[{where}] {name} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ConfigError(f"[{where}] {name} must be finite, got {value!r}")
+    if kind is int and value != int(value):
+        raise ConfigError(f"[{where}] {name} must be a whole number, got {value!r}")
+    value = kind(value)
+    if bound is not None:
+        lowest, inclusive = bound
+        if value < lowest or (value == lowest and not inclusive):
+            raise ConfigError(f"[{where}] {name} must be {'>=' if inclusive else '>'} {lowest:g}, got {value!r}")
+    return value
+
+
+def _valid_ent_coef(value: Any) -> bool:
+    """SAC's entropy coefficient: a number > 0, ``auto``, or ``auto_X`` tuned from X > 0."""
+    if isinstance(value, bool) or not isinstance(value, str | float | int):
+        return False
+    if isinstance(value, str):
+        if value == "auto":
+            return True
+        start = value.removeprefix("auto_")
+        try:
+            return value.startswith("auto_") and math.isfinite(float(start)) and float(start) > 0
+        except ValueError:
+            return False
+    return math.isfinite(value) and value > 0
+
+
+@dataclass(frozen=True)
+class SacSettings:
+    """stable-baselines3 SAC's hyper-parameters (``[residual.sac]``)."""
+
+    learning_rate: float = 3e-4
+    buffer_size: int = 100_000
+    learning_starts: int = 100  # env steps before the first gradient step (the policy acts from the first)
+    batch_size: int = 256
+    tau: float = 0.005
+    gamma: float = 0.98
+    train_freq: int = 1
+    gradient_steps: int = 1
+    # "auto_X": tuned from X toward SAC's target entropy once the actor trains (after critic_warmup)
+    ent_coef: str = "auto_0.05"
+    net_arch: tuple[int, ...] = (256, 256)
+
+    def __post_init__(self) -> None:
+        bounds = {"learning_rate": ABOVE_ZERO, "tau": ABOVE_ZERO, "gamma": AT_LEAST_ZERO}
+        for f in fields(self):
+            if f.name in ("ent_coef", "net_arch"):
+                continue
+            kind = int if f.type in ("int", int) else float
+            bound = bounds.get(f.name, AT_LEAST_ZERO if f.name == "learning_starts" else (1.0, True))
+            object.__setattr__(self, f.name, check_number("residual.sac", f.name, getattr(self, f.name), kind, bound))
+        if not 0.0 <= self.gamma <= 1.0 or not 0.0 < self.tau <= 1.0:
+            raise ConfigError(
+                f"[residual.sac] gamma must lie in [0, 1] and tau in (0, 1], got {self.gamma}, {self.tau}"
+            )
+        if not _valid_ent_coef(self.ent_coef):
+            raise ConfigError(
+                f"[residual.sac] ent_coef must be a number > 0, 'auto' or 'auto_X' with X > 0, got {self.ent_coef!r}"
+            )
+        if self.buffer_size < self.batch_size:
+            raise ConfigError(
+                f"[residual.sac] buffer_size {self.buffer_size} is smaller than batch_size {self.batch_size}; "
+                "the replay buffer must hold at least one batch"
+            )
+        arch = tuple(self.net_arch) if isinstance(self.net_arch, list | tuple) else None
+        if not arch or any(isinstance(w, bool) or not isinstance(w, int) or w < 1 for w in arch):
+            raise ConfigError(f"[residual.sac] net_arch must be a list of layer widths >= 1, got {self.net_arch!r}")
+        object.__setattr__(self, "net_arch", arch)
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """The keyword arguments of ``stable_baselines3.SAC``."""
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "net_arch"}
+        # Adam over a list of tensors at once: on the CPU torch otherwise loops over them one by one;
+        # the same numbers either way
+        policy = {"net_arch": list(self.net_arch), "optimizer_kwargs": {"foreach": True}}
+        return {**values, "policy_kwargs": policy}
+
+
+# the largest count each setting may take: beyond it a run would not end in any budget this machine has
+_MOST = {
+    "episode_steps": 10_000,
+    "handoff_pool": 10_000,
+    "eval_episodes": 10_000,
+    "eval_every": 10_000_000,
+    "checkpoint_every": 10_000_000,
+}
+
+
+@dataclass(frozen=True)
+class ResidualSettings:
+    """The residual learning problem and its learner; the defaults are the shipped configuration."""
+
+    episode_steps: int = 50  # the residual's step budget (2.5 s at 20 Hz)
+    perturbation: float = 0.02  # +-2 cm uniform in x and y at the handoff
+    relabel_goals: int = 4  # hindsight goals per real transition (HER "future"); 0 turns relabelling off
+    base: str = "restore"  # the base controller the learned residual is added to; "none": the reward alone
+    residual_scale: float = 0.1  # the residual's reach: 0.1 = 1 cm of TCP target per step, 0.1 of the gripper
+    initial_std: float = 0.3  # the residual's spread before the squashing at the start (its mean starts at 0)
+    critic_warmup: int = 2000  # gradient steps on the critic alone before the actor moves
+    residual_penalty: float = 10.0  # the actor's loss + this x the mean squared residual of its mean action
+    handoff_pool: int = 32  # valid handoffs snapshotted from training seeds
+    handoff_height: float = 0.05  # TCP above the object centre, upright and open, when the residual takes over
+    eval_episodes: int = 20  # periodic evaluation during training (training handoffs, fixed offsets)
+    eval_every: int = 2500
+    checkpoint_every: int = 5000
+    # the curriculum on the handoff perturbation: training starts at this radius and widens it by
+    # curriculum_step each time curriculum_success of the last CURRICULUM_EPISODES training episodes
+    # at the current radius succeed, up to ``perturbation``; equal to ``perturbation``: no curriculum
+    curriculum_start: float = 0.02
+    curriculum_step: float = 0.0025
+    curriculum_success: float = 0.8
+    sac: SacSettings = field(default_factory=SacSettings)
+
+    def __post_init__(self) -> None:
+        positive = {"episode_steps", "handoff_pool", "eval_episodes", "eval_every", "checkpoint_every"}
+        for name in positive:
+            value = getattr(self, name)
+            if isinstance(value, int | float) and not isinstance(value, bool) and value > _MOST[name]:
+                raise ConfigError(f"[residual] {name} must be at most {_MOST[name]:,}, got {value!r}")
+        above_zero = {"residual_scale", "initial_std"}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "base":
+                if not isinstance(value, str):
+                    raise ConfigError(f"[residual] base must be the name of a base controller, got {value!r}")
+                continue
+            if f.name == "sac":
+                if not isinstance(value, SacSettings):
+                    raise ConfigError(f"[residual] sac must be a [residual.sac] table, got {value!r}")
+                continue
+            kind = int if f.type in ("int", int) else float
+            bound = (1.0, True) if f.name in positive else ABOVE_ZERO if f.name in above_zero else AT_LEAST_ZERO
+            object.__setattr__(self, f.name, check_number("residual", f.name, value, kind, bound))
+        if self.residual_scale > 2.0:
+            raise ConfigError(
+                f"[residual] residual_scale must lie in (0, 2] (actions are clipped to [-1, 1]), got {self.residual_scale}"
+            )
+        if self.perturbation > 0.2:
+            raise ConfigError(
+                f"[residual] perturbation is a radius in metres on the table, at most 0.2, got {self.perturbation}"
+            )
+        if self.curriculum_start > self.perturbation:
+            raise ConfigError(
+                f"[residual] curriculum_start {self.curriculum_start} is beyond perturbation {self.perturbation}: "
+                "the curriculum widens toward the evaluation's perturbation, it must start at or inside it"
+            )
+        if self.curriculum_start < self.perturbation and (self.curriculum_step <= 0 or self.curriculum_success > 1):
+            raise ConfigError(
+                f"[residual] the curriculum never reaches perturbation {self.perturbation} from curriculum_start "
+                f"{self.curriculum_start}: curriculum_step must be > 0 (got {self.curriculum_step}) and "
+                f"curriculum_success at most 1 (got {self.curriculum_success})"
+            )
