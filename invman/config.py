@@ -18,6 +18,7 @@ from invman.overrides import TABLES, merge_overlay, read_toml
 from invman.settings import (
     ABOVE_ZERO,
     AT_LEAST_ZERO,
+    FORWARD_SETTINGS,
     HandoffSettings,
     PrimitiveSettings,
     ResidualSettings,
@@ -64,7 +65,7 @@ class TaskConfig:
     extraction_theta: float
     handoff: HandoffSettings
     primitives: PrimitiveSettings
-    forward: Mapping[str, Mapping[str, float]]
+    forward: Mapping[str, Any]  # [forward.SKILL]: a settings class of FORWARD_SETTINGS, or a task's own table
     residual: ResidualSettings = field(default_factory=ResidualSettings)
 
     @property
@@ -82,6 +83,10 @@ class TaskConfig:
     def primitives_pddl(self) -> Path:
         """The hand-written primitive schemas beside task.toml."""
         return self.directory / "primitives.pddl"
+
+    def forward_settings(self, skill: str) -> Any:
+        """``[forward.SKILL]`` of one of invman's own skills, its defaults where the task sets none."""
+        return self.forward.get(skill) or FORWARD_SETTINGS[skill]()
 
     def skill(self, name: str) -> tuple[SkillParameter, ...]:
         """Return a skill's parameters; unknown names list the valid ones."""
@@ -250,6 +255,24 @@ def _forward_skills(value: Any, skills: Mapping[str, Any]) -> tuple[str, ...]:
     return tuple(names)
 
 
+def _forward(raw: Any) -> dict[str, Any]:
+    """``[forward.SKILL]`` tables: invman's own skills' typed (unknown keys refused), a task's own as given
+    (numbers checked), every one a table."""
+    if not isinstance(raw, Mapping):
+        raise ConfigError(f"[forward] must be a table of [forward.SKILL] tables, got {raw!r}")
+    forward: dict[str, Any] = {}
+    for skill, table in raw.items():
+        if not isinstance(table, Mapping):
+            raise ConfigError(f"[forward.{skill}] must be a table, got {table!r}")
+        if skill in FORWARD_SETTINGS:
+            forward[skill] = _dataclass_from(FORWARD_SETTINGS[skill], table, f"forward.{skill}")
+        else:
+            forward[skill] = {
+                key: check_number(f"forward.{skill}", key, value, float, None) for key, value in table.items()
+            }
+    return forward
+
+
 def _closest(name: str, valid: Sequence[str]) -> str:
     """``valid`` as a message, the names closest to ``name`` first."""
     near = difflib.get_close_matches(name, list(valid), n=3, cutoff=0.5)
@@ -288,11 +311,6 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
         extraction_theta=check_number("extraction", "theta", _section(raw, "extraction")["theta"], float, ABOVE_ZERO),
         handoff=handoff,
         primitives=_dataclass_from(PrimitiveSettings, _section(raw, "primitives"), "primitives"),
-        forward=MappingProxyType(
-            {
-                skill: {key: check_number(f"forward.{skill}", key, value, float, None) for key, value in table.items()}
-                for skill, table in raw.get("forward", {}).items()
-            }
-        ),
+        forward=MappingProxyType(_forward(raw.get("forward", {}))),
         residual=_dataclass_from(ResidualSettings, residual, "residual"),
     )

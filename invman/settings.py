@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
-from typing import Any
+from typing import Any, ClassVar
 
 from invman.errors import ConfigError
 
@@ -195,3 +195,45 @@ class ResidualSettings:
                 f"{self.curriculum_start}: curriculum_step must be > 0 (got {self.curriculum_step}) and "
                 f"curriculum_success at most 1 (got {self.curriculum_success})"
             )
+
+
+class _ForwardSettings:
+    """A ``[forward.SKILL]`` table of invman's own skill: every number > 0."""
+
+    SKILL: ClassVar[str]
+
+    def __post_init__(self) -> None:
+        for f in fields(self):  # type: ignore[arg-type]
+            check_number(f"forward.{self.SKILL}", f.name, getattr(self, f.name), float, ABOVE_ZERO)
+
+
+@dataclass(frozen=True)
+class PushSettings(_ForwardSettings):
+    """``[forward.push]``: invman's push along the line from one pose to the other."""
+
+    SKILL: ClassVar[str] = "push"
+    stop_short: float = 0.05  # stop with the object this far short of the target pose's centre
+    contact_gap: float = 0.012  # the TCP this far behind the object's face while pushing
+    push_steps: int = 300  # step limit of the push
+
+
+@dataclass(frozen=True)
+class PullSettings(_ForwardSettings):
+    """``[forward.pull]``: the mirror of push."""
+
+    SKILL: ClassVar[str] = "pull"
+    stop_short: float = 0.05
+    contact_gap: float = 0.012  # the TCP this far beyond the object's far face while pulling
+    pull_steps: int = 300
+
+
+@dataclass(frozen=True)
+class PlaceBesideSettings(_ForwardSettings):
+    """``[forward.place_beside]``."""
+
+    SKILL: ClassVar[str] = "place_beside"
+    spacing: float = 0.058  # centre to centre: two cubes turned 45 degrees still do not touch
+
+
+# the typed [forward.SKILL] tables of invman's own skills (a task's own skill reads its table as given)
+FORWARD_SETTINGS: dict[str, type] = {"push": PushSettings, "pull": PullSettings, "place_beside": PlaceBesideSettings}

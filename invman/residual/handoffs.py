@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import signal
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, is_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -212,7 +212,9 @@ def cache_key(config: TaskConfig, kind: str) -> dict[str, Any]:
         "handoff": [config.handoff.theta, list(config.handoff.check), config.handoff.max_retries],
         "predicates": {k: dict(v) for k, v in config.predicate_config.items()},
         "primitives": repr(config.primitives),
-        "forward": {k: dict(v) for k, v in config.forward.items()},
+        "forward": {
+            k: asdict(v) if is_dataclass(v) and not isinstance(v, type) else dict(v) for k, v in config.forward.items()
+        },
         # how a snapshot's I(o) is ground: a pool made before it waived anything is remade
         "grounding": "per episode: not-a waived where a held at the start",
     }

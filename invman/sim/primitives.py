@@ -190,7 +190,7 @@ class Primitives:
         (in steps of 30 degrees) with no third object within that spacing."""
         start = self.arm.steps
         args = (obj, source, base, base_pose)
-        spacing = float(self.world.config.forward.get("place_beside", {}).get("spacing", 0.058))
+        spacing = self.world.config.forward_settings("place_beside").spacing
         at = self.world.position(base)
         away = (self.world.position(obj) - at)[:2]
         heading = float(np.arctan2(away[1], away[0]))
@@ -287,10 +287,8 @@ class Primitives:
         """
         start = self.arm.steps
         s = self.world.config.primitives
-        settings = self.world.config.forward.get(skill, {})
-        stop_short = float(settings.get("stop_short", 0.05))
-        gap = float(settings.get("contact_gap", 0.012))
-        steps = int(settings.get(f"{skill}_steps", 300))
+        settings = self.world.config.forward_settings(skill)
+        stop_short, gap, steps = settings.stop_short, settings.contact_gap, getattr(settings, f"{skill}_steps")
         half = float(self._size(obj)[0]) / 2
         d = _slide_direction(self.world.position(source), self.world.position(goal))
         cube = self.world.position(obj)
