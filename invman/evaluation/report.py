@@ -166,7 +166,14 @@ def _table1(evals: dict[str, list[dict[str, Any]]], paper: bool) -> list[str]:
 
 
 def _table2(evals: dict[str, list[dict[str, Any]]], paper: bool = True) -> list[str]:
-    lines = ["", "## Table 2 — reward ablations, each trained like ours", "", *TABLE2_HEADER]
+    lines = [
+        "",
+        "## Table 2 — reward ablations, each trained as the residual over the restore base",
+        "",
+        "(The paper's column is its SAC alone's: over a base the reward's shape moves tenths of a millimetre.)",
+        "",
+        *TABLE2_HEADER,
+    ]
     for label in ABLATION_ROWS:
         if label in evals:
             lines.append(_ablation_row(label, evals[label], paper=paper))
