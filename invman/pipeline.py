@@ -24,11 +24,13 @@ from invman.demos import load_demos, save_demos
 from invman.extraction import Extraction, extract_operator
 from invman.inverse import Handoff, episode_target, inverse_target, restored_placements, split_handoff
 from invman.pddl.emit import emit, inverse_task, load_bindings
+from invman.pddl.reader import read_operators
 from invman.pddl.task import PlanningTask
 from invman.planners.base import Planner, PlanResult, PlanStatus
 from invman.sim.executor import ExecutedStep, execute_plan
 from invman.sim.forward import record_demos, run_forward
 from invman.sim.primitives import Primitives
+from invman.sim.skills import check_primitives
 from invman.sim.world import World
 from invman.structs import InverseTarget
 
@@ -152,6 +154,8 @@ def run_prefix(
 
     ``target`` is the task's I(o); each try grounds it at its own start (``episode_target``).
     """
+    # every action a plan may name has a primitive, before any episode (the sim side reads no PDDL)
+    check_primitives(config, world.skills, [op.name for op in read_operators(config.primitives_pddl).operators])
     retries = 0
     while True:
         episode_seed = (seed + retries * RETRY_SEED_STRIDE) % 2**32  # ManiSkill's seeds are 32-bit

@@ -93,5 +93,6 @@ def test_skills_and_primitives_without_implementation_fail_at_load_time(mytask, 
     toml.write_text(toml.read_text().replace('[skills.fly]\nparameters = [["o", "block", "cube"]]\n\n', ""))
     primitives = mytask / "primitives.pddl"
     primitives.write_text(primitives.read_text().replace("(:action place", "(:action teleport"))
-    assert main(["--domains", str(mytask.parent), "ground", "--task", "mypush", "--seed", "0"]) == 2
+    # the actions come from the symbolic side (the simulator reads no PDDL): refused before any episode
+    assert main(["--domains", str(mytask.parent), "run", "--task", "mypush", "--seed", "0"]) == 2
     assert "action 'teleport' has no primitive" in capsys.readouterr().err

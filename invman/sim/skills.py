@@ -18,8 +18,7 @@ that task's alone, so in a sweep one task's never run for another, and none may 
 from __future__ import annotations
 
 import importlib.util
-import re
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from pathlib import Path
 from typing import Any
 
@@ -99,7 +98,7 @@ def _import_skills(path: Path) -> dict[str, Skill]:
 
 def task_skills(config: TaskConfig) -> dict[str, Skill]:
     """invman's skills and the task folder's own (its skills.py, imported once a process), checked: every
-    skill of task.toml and every action of primitives.pddl has an implementation."""
+    skill of task.toml has an implementation (the primitives' actions: ``check_primitives``)."""
     path = (config.directory / "skills.py").resolve()
     if path.is_file() and path not in _TASK_SKILLS:
         _TASK_SKILLS[path] = _import_skills(path)
@@ -110,12 +109,16 @@ def task_skills(config: TaskConfig) -> dict[str, Skill]:
             f"{config.directory / 'task.toml'}: [skills.{missing[0]}] has no implementation; registered skills are "
             f"{sorted(skills)} (register more in {path} with @invman.sim.skills.skill)"
         )
-    unimplemented = sorted(set(_action_names(config.primitives_pddl)) - set(skills))
+    return skills
+
+
+def check_primitives(config: TaskConfig, skills: dict[str, Skill], actions: Collection[str]) -> None:
+    """Refuse a primitives.pddl action (``actions``, read by the symbolic side) that no skill implements."""
+    unimplemented = sorted(set(actions) - set(skills))
     if unimplemented:
         raise ConfigError(
             f"{config.primitives_pddl}: action {unimplemented[0]!r} has no primitive; registered are {sorted(skills)}"
         )
-    return skills
 
 
 def run_named(skills: dict[str, Skill], name: str, primitives: Any, args: tuple[str, ...]) -> Any:
@@ -131,11 +134,3 @@ def run_named(skills: dict[str, Skill], name: str, primitives: Any, args: tuple[
         raise
     except Exception as exc:  # the task's own code
         raise ConfigError(f"skill {name!r} of the task's skills.py raised {type(exc).__name__}: {exc}") from exc
-
-
-def _action_names(path: Path) -> list[str]:
-    """The ``(:action NAME`` of a primitives file (a scan: the simulator side does not parse PDDL)."""
-    if not path.is_file():
-        raise ConfigError(f"{path}: the task's primitives.pddl is missing; write the primitive schemas there")
-    text = re.sub(r";[^\n]*", " ", path.read_text(encoding="utf-8"))
-    return [name.lower() for name in re.findall(r"\(\s*:action\s+([^\s()]+)", text, re.IGNORECASE)]
