@@ -20,7 +20,7 @@ from invman.overrides import setting_overlay
 from invman.pipeline import cache_dir, forward_operator, target_for
 from invman.residual.base_controller import ResidualActions
 from invman.residual.env import ResidualEnv
-from invman.residual.handoffs import HandoffSnapshot, cache_key, training_pool
+from invman.residual.handoffs import HandoffSnapshot, cache_key, training_handoffs, training_pool
 from invman.sim.world import World
 
 
@@ -65,7 +65,8 @@ def make_residual_env(
     """
     overlay = setting_overlay(list(overrides)) if not isinstance(overrides, Mapping) else dict(overrides)
     config = load_task(task, domains=domains, overlay=overlay)
-    cache = Path(handoffs) if handoffs is not None else pool_cache(config)
-    if handoffs is None:
-        cache.parent.mkdir(parents=True, exist_ok=True)
+    if handoffs is not None:  # a given pool is an input: read, never remade over
+        return residual_env(config, training_handoffs(config, Path(handoffs), progress), reward)
+    cache = pool_cache(config)
+    cache.parent.mkdir(parents=True, exist_ok=True)
     return residual_env(config, training_pool(config, "handoff", cache, progress), reward)

@@ -90,17 +90,8 @@ def load_model(settings: ResidualSettings, acting_env: ResidualActions, folder: 
     """The learner saved in checkpoint ``folder``, with its replay buffer."""
     from invman.residual.learner import ResidualSAC
 
-    env = acting_env.residual_env
+    # its task and reward were checked against the call's before the pool (``_check_resumable``)
     model = ResidualSAC.load(folder / "model.zip", env=acting_env, device="cpu")
-    for what, recorded, given in (
-        ("task", getattr(model, "task", None), env.config.name),
-        ("reward", getattr(model, "reward", None), env.reward_name),
-    ):
-        if recorded is not None and recorded != given:
-            raise PolicyError(
-                f"--resume: the checkpoint in {folder} trains {what} {recorded!r}, this call gives {given!r}; "
-                f"resume with --{'task' if what == 'task' else 'reward'} {recorded}"
-            )
     if (model.base, model.residual_scale) != (settings.base, settings.residual_scale):
         raise PolicyError(
             f"--resume: the checkpoint in {folder} acts over base {model.base!r} with residual_scale "
