@@ -2,8 +2,9 @@
 
 Residual policy learning (Silver et al. 2018, Johannink et al. 2019): the action sent to the arm is
 ``clip(base(obs) + residual_scale * pi(obs))``; SAC learns ``pi`` on the derived reward and nothing
-clones a script. SAC from scratch does not find the restoration within the budget: exploring near the
-object knocks it away (results/NOTES.md), hence a base. The residual acts where the base closes the
+clones a script. With a base the residual's reach is small (0.1) and the arm
+starts from a controller that already restores; without one (``none``) SAC learns the whole action
+from the reward, with its own levers (results/NOTES.md, "SAC from the reward alone learns"). The residual acts where the base closes the
 hand (grasping, carrying); where it opens it (approaching, letting go, backing off) the base acts
 alone: a few millimetres of residual there change where the fingers meet or leave the object
 (results/NOTES.md, "the residual where the hand is closed").
@@ -11,7 +12,7 @@ alone: a few millimetres of residual there change where the fingers meet or leav
 The base ``restore`` serves any task whose I(o) restores an ``at_pose(object, pose)`` literal: a
 function of the observation alone, it grasps the object where it is (``achieved_goal``), carries it to
 the goal pose (``desired_goal``) and lets go, in the unchanged 4-D ``pd_ee_delta_pos`` action. ``none``
-is no base: SAC from the reward alone (then ``residual_scale`` 1 gives it the whole action box).
+is no base: SAC from the reward alone (``residual_scale`` is then the TCP's reach of one step).
 """
 
 from __future__ import annotations

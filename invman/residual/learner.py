@@ -1,9 +1,11 @@
-"""The learner: SAC on the residual, starting from the base controller alone.
+"""The learner: SAC on the residual, starting from the base controller alone (or, with no base, from
+holding the handoff still with the fingers open).
 
 Four changes to stable-baselines3's SAC, each because the residual starts from a base that already
 restores the object and random residuals only undo that:
-- the actor's mean starts at 0 (its last layer zeroed) and its spread at ``initial_std``: the first
-  policy is the base plus small noise, not the base plus a random function;
+- the actor's mean starts at the hold-still action (its last layer zeroed; with no base the gripper's
+  entry open, the handoff's gripper_open() fence) and its spread at ``initial_std``: the first policy
+  is the base plus noise, not the base plus a random function;
 - the policy acts from the first step (SAC's uniform warm-up actions are residuals of the full box);
 - for the first ``critic_warmup`` gradient steps only the critic trains (the entropy coefficient
   held): an actor step on an untrained critic moves the residual away from 0, and the base with it
@@ -14,8 +16,8 @@ squared residual of the policy's mean action. Near the goal the reward (Eq. 4) c
 step and millimetre, below the critic's noise: without the term the residual drifts there and the
 policy ends farther from the goal than its base (results/NOTES.md); with it the residual moves only
 where the critic's gain outweighs it. Nothing clones a script.
-``base`` and ``residual_scale`` are saved with the model, so a policy file says how it acts
-(``policy.acting``).
+``base``, ``residual_scale``, ``task``, ``reward`` and the observation shapes are saved with the model,
+so a policy file says how it acts and for what (``policy.RECORD``, ``policy.acting``).
 """
 
 from __future__ import annotations
