@@ -29,6 +29,7 @@ FORCE_AFTER_S = 2.0
 def _handler(signum: int, frame: Any) -> None:
     _requested.append(signum)
     if len(_requested) > 1:
+        _requested.clear()  # honoured by this raise
         _cancel_force()
         raise KeyboardInterrupt
     timer = threading.Timer(FORCE_AFTER_S, _thread.interrupt_main, args=(signum,))
