@@ -12,7 +12,6 @@ r_max] / (1 - gamma). The share of samples outside it is the divergence.
 from __future__ import annotations
 
 import argparse
-import pickle
 from pathlib import Path
 
 import numpy as np
@@ -20,27 +19,41 @@ import numpy as np
 
 def critic_values(run: Path, samples: int, seed: int) -> dict[str, float]:
     """Q of the stored actions on ``samples`` replay transitions, and the range the rewards allow."""
+    import gymnasium as gym
     import torch as th
+    from stable_baselines3.sac.policies import MultiInputPolicy
 
+    from invman.residual.buffer_file import read_buffer
     from invman.residual.learner import ResidualSAC
+    from invman.residual.policy import stored_data, unpickled_free
 
     checkpoint = run / "checkpoint"
-    if not (checkpoint / "model.zip").is_file() or not (checkpoint / "replay_buffer.pkl").is_file():
-        raise SystemExit(f"error: {run} has no checkpoint/model.zip and replay_buffer.pkl; give a training run folder")
-    # the HER buffer class needs an env to be built; the stored buffer is read on its own below
-    model = ResidualSAC.load(
-        checkpoint / "model.zip", device="cpu", custom_objects={"replay_buffer_class": None, "replay_buffer_kwargs": {}}
+    if not (checkpoint / "model.zip").is_file() or not (checkpoint / "replay_buffer.npz").is_file():
+        raise SystemExit(f"error: {run} has no checkpoint/model.zip and replay_buffer.npz; give a training run folder")
+    arrays, meta = read_buffer(checkpoint / "replay_buffer.npz")
+    keys = sorted(name.split("/", 1)[1] for name in arrays if name.startswith("observations/"))
+    space = gym.spaces.Dict(
+        {k: gym.spaces.Box(-np.inf, np.inf, arrays[f"observations/{k}"].shape[2:], np.float32) for k in keys}
     )
-    with open(checkpoint / "replay_buffer.pkl", "rb") as handle:
-        buffer = pickle.load(handle)
-    stored = buffer.buffer_size if buffer.full else buffer.pos
+    # nothing of the file is unpickled: its spaces are the buffer's, its policy class SAC's own
+    known = {
+        "policy_class": MultiInputPolicy,
+        "observation_space": space,
+        "action_space": gym.spaces.Box(-1.0, 1.0, (4,), np.float32),
+        "replay_buffer_class": None,
+        "replay_buffer_kwargs": {},
+        "buffer_size": 1,
+    }
+    path = checkpoint / "model.zip"
+    model = ResidualSAC.load(path, device="cpu", custom_objects=unpickled_free(stored_data(path), known))
+    stored = len(arrays["rewards"]) if meta["full"] else meta["pos"]
     index = np.random.default_rng(seed).integers(0, stored, samples)
-    observations = {k: th.as_tensor(v[index, 0]) for k, v in buffer.observations.items()}
-    actions = th.as_tensor(buffer.actions[index, 0])
+    observations = {k: th.as_tensor(arrays[f"observations/{k}"][index, 0]) for k in keys}
+    actions = th.as_tensor(arrays["actions"][index, 0])
     with th.no_grad():
         q = model.min_q(observations, actions).numpy()
         _, log_prob = model.actor.action_log_prob(observations)
-    rewards = buffer.rewards[:stored, 0]
+    rewards = arrays["rewards"][:stored, 0]
     alpha = float(model.ent_coef_now())
     low = (rewards.min() - alpha * max(0.0, float(log_prob.max()))) / (1 - model.gamma)
     high = rewards.max() / (1 - model.gamma)

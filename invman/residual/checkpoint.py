@@ -18,11 +18,13 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from invman.errors import PolicyError
+from invman.residual.buffer_file import load_buffer, save_buffer
 
 T = TypeVar("T")
 STATE = "state.json"
 MANIFEST = "manifest.json"  # each file's size when it was written
-FILES = ("model.zip", "replay_buffer.pkl", STATE)
+BUFFER = "replay_buffer.npz"  # arrays and infos, no pickle (``buffer_file``)
+FILES = ("model.zip", BUFFER, STATE)
 
 
 def _siblings(directory: Path) -> tuple[Path, Path]:
@@ -35,7 +37,7 @@ def save_checkpoint(model: Any, directory: Path, state: dict[str, Any]) -> None:
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     model.save(tmp / "model.zip")
-    model.save_replay_buffer(tmp / "replay_buffer.pkl")
+    save_buffer(model.replay_buffer, tmp / BUFFER)
     sizes = {f.name: f.stat().st_size for f in tmp.iterdir()}
     (tmp / MANIFEST).write_text(json.dumps(sizes))  # what a truncated file is told by
     (tmp / STATE).write_text(json.dumps(state))  # last: a folder with state.json is complete
@@ -83,6 +85,18 @@ def _damage(folder: Path) -> str | None:
     return None
 
 
+def load_checkpoint_model(cls: Any, folder: Path, env: Any, known: dict[str, Any]) -> Any:
+    """The model of checkpoint ``folder`` (SB3 class ``cls``) and its replay buffer, unpickling nothing:
+    ``known`` stands for the pickled entries that matter (``policy.unpickled_free``), the weights are
+    read with ``weights_only`` and the buffer from its arrays."""
+    from invman.residual.policy import stored_data, unpickled_free
+
+    path = folder / "model.zip"
+    model = cls.load(path, env=env, device="cpu", custom_objects=unpickled_free(stored_data(path), known))
+    load_buffer(model.replay_buffer, folder / BUFFER)
+    return model
+
+
 def has_checkpoint(directory: Path) -> bool:
     """Whether any checkpoint folder of ``directory`` exists (whole or not)."""
     return any(folder.exists() for folder in (directory, *_siblings(directory)))
@@ -100,7 +114,7 @@ def resume(directory: Path, load: Callable[[Path], T]) -> tuple[T, Resumable]:
         if why is None:
             try:
                 loaded = load(folder)
-            except Exception as exc:  # SB3 and pickle raise many kinds on a damaged file
+            except Exception as exc:  # SB3 and torch raise many kinds on a damaged file
                 why = f"{folder} does not load ({type(exc).__name__}: {exc})"
             else:
                 return loaded, Resumable(folder, json.loads((folder / STATE).read_text()), tuple(skipped))

@@ -29,7 +29,7 @@ def _space_shapes(space: Any) -> Any:
     return tuple(space.shape)
 
 
-def _stored_data(path: Path) -> dict[str, Any]:
+def stored_data(path: Path) -> dict[str, Any]:
     """The ``data`` entry of an SB3 zip, read as JSON (nothing in it is unpickled here)."""
     try:
         with zipfile.ZipFile(path) as archive:
@@ -43,14 +43,22 @@ def _stored_data(path: Path) -> dict[str, Any]:
     return data
 
 
-def _replacements(data: dict[str, Any], observation_space: gym.Space, action_shape: tuple[int, ...]) -> dict[str, Any]:
-    """An object of invman's own for every pickled entry of ``data``, so that loading unpickles nothing.
+def unpickled_free(data: dict[str, Any], known: dict[str, Any]) -> dict[str, Any]:
+    """``custom_objects`` for SB3's load that leave nothing of ``data`` to unpickle: ``known`` (invman's
+    own objects for the entries that matter) and None for every other pickled entry.
 
     SB3 cloudpickles what JSON cannot hold (the spaces, the policy class, schedules, the last
-    observation) and unpickles it on load unless ``custom_objects`` names it; a pickle can run any
-    code. A policy needs only its weights, read with ``weights_only``, and the spaces, which are the
-    env's: every pickled entry is replaced, the few that matter by what invman knows, the rest by None.
+    observation) and unpickles it on load unless ``custom_objects`` names it; a pickle can run any code.
     """
+    pickled = {key for key, value in data.items() if isinstance(value, dict) and ":serialized:" in value}
+    if isinstance(data.get("policy_kwargs"), dict) and ":serialized:" in data["policy_kwargs"]:
+        raise PolicyError("its policy_kwargs are pickled (a class or function in them); invman writes them as JSON")
+    return {**{key: None for key in pickled}, **known}
+
+
+def _replacements(data: dict[str, Any], observation_space: gym.Space, action_shape: tuple[int, ...]) -> dict[str, Any]:
+    """What a policy needs of its pickled entries: its weights are read with ``weights_only``, its spaces
+    are the env's; it acts and is not trained further, so no schedule or replay buffer."""
     from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
     from stable_baselines3.sac.policies import MultiInputPolicy
 
@@ -65,10 +73,7 @@ def _replacements(data: dict[str, Any], observation_space: gym.Space, action_sha
         "replay_buffer_kwargs": {},
         "buffer_size": 1,
     }
-    pickled = {key for key, value in data.items() if isinstance(value, dict) and ":serialized:" in value}
-    if isinstance(data.get("policy_kwargs"), dict) and ":serialized:" in data["policy_kwargs"]:
-        raise PolicyError("its policy_kwargs are pickled (a class or function in them); invman writes them as JSON")
-    return {**{key: None for key in pickled}, **known}
+    return unpickled_free(data, known)
 
 
 def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> Any:
@@ -84,7 +89,7 @@ def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> 
         what = "is a folder" if path.is_dir() else "does not exist"
         raise PolicyError(f"policy file {str(path)!r} {what}; give a policy.zip that invman train wrote")
     observation_space = observation_space_for(config, target)
-    data = _stored_data(path)
+    data = stored_data(path)
     try:
         replacements = _replacements(data, observation_space, (4,))
     except PolicyError as exc:

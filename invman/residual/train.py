@@ -3,7 +3,7 @@
 Run folder layout:
   handoffs.pt          the training handoff snapshots (made once; post_forward.pt for rl_only); a copy
                        in a new run folder is used as is, and trains as the run that made it would
-  checkpoint/          model.zip + replay_buffer.pkl + state.json (``checkpoint.py``)
+  checkpoint/          model.zip + replay_buffer.npz + state.json (``checkpoint.py``; nothing pickled)
   tb/                  TensorBoard logs
   curve.json           periodic evaluation: steps, success rate, mean distance
   policy.zip           the final policy (no replay buffer)
@@ -29,7 +29,7 @@ from invman.atomic import check_folder, run_lock, write_bytes_via, write_json
 from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.residual.base_controller import ResidualActions, base_controller, left_to_the_residual
-from invman.residual.checkpoint import has_checkpoint, resume, save_checkpoint
+from invman.residual.checkpoint import has_checkpoint, load_checkpoint_model, resume, save_checkpoint
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import training_pool
 from invman.residual.make import residual_env
@@ -91,15 +91,28 @@ def load_model(settings: ResidualSettings, acting_env: ResidualActions, folder: 
     from invman.residual.learner import ResidualSAC
 
     # its task and reward were checked against the call's before the pool (``_check_resumable``)
-    model = ResidualSAC.load(folder / "model.zip", env=acting_env, device="cpu")
+    model = load_checkpoint_model(ResidualSAC, folder, acting_env, _learner_objects(settings, acting_env))
     if (model.base, model.residual_scale) != (settings.base, settings.residual_scale):
         raise PolicyError(
             f"--resume: the checkpoint in {folder} acts over base {model.base!r} with residual_scale "
             f"{model.residual_scale}, the settings give {settings.base!r} and {settings.residual_scale}; "
             "resume with the settings it was started with"
         )
-    model.load_replay_buffer(folder / "replay_buffer.pkl")
     return model
+
+
+def _learner_objects(settings: ResidualSettings, env: ResidualActions) -> dict[str, Any]:
+    """What a resumed learner takes of its own instead of its file's pickled entries."""
+    from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
+    from stable_baselines3.sac.policies import MultiInputPolicy
+
+    return {
+        "policy_class": MultiInputPolicy,
+        "observation_space": env.observation_space,
+        "action_space": env.action_space,
+        "train_freq": TrainFreq(settings.sac.train_freq, TrainFrequencyUnit.STEP),
+        **replay_buffer(settings.relabel_goals),
+    }
 
 
 class TrainingLoop(BaseCallback):
@@ -331,12 +344,12 @@ def train(
 
 def _check_resumable(out_dir: Path, task: str, reward: str) -> None:
     """Refuse to resume a run of another task or reward, read from the checkpoint's own record."""
-    from invman.residual.policy import _stored_data
+    from invman.residual.policy import stored_data
 
     for folder in ("checkpoint", "checkpoint.prev"):
         model = out_dir / folder / "model.zip"
         if model.is_file():
-            data = _stored_data(model)
+            data = stored_data(model)
             for what, given in (("task", task), ("reward", reward)):
                 if data.get(what) not in (None, given):
                     raise PolicyError(

@@ -12,7 +12,7 @@ import pytest
 from stable_baselines3 import SAC
 
 from invman.errors import ConfigError, PolicyError
-from invman.residual.checkpoint import has_checkpoint, resume, save_checkpoint
+from invman.residual.checkpoint import has_checkpoint, load_checkpoint_model, resume, save_checkpoint
 from invman.residual.handoffs import HandoffSnapshot
 from invman.structs import Literal
 
@@ -24,9 +24,17 @@ def _model() -> SAC:
 
 
 def _load(folder: Path) -> SAC:
-    model = SAC.load(folder / "model.zip", device="cpu")
-    model.load_replay_buffer(folder / "replay_buffer.pkl")
-    return model
+    from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
+    from stable_baselines3.sac.policies import MlpPolicy
+
+    env = gym.make("Pendulum-v1")
+    known = {
+        "policy_class": MlpPolicy,
+        "observation_space": env.observation_space,
+        "action_space": env.action_space,
+        "train_freq": TrainFreq(1, TrainFrequencyUnit.STEP),
+    }
+    return load_checkpoint_model(SAC, folder, env, known)
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +49,7 @@ def _two_checkpoints(model, tmp_path) -> Path:
     return target
 
 
-@pytest.mark.parametrize("damaged", ["model.zip", "state.json", "replay_buffer.pkl"])
+@pytest.mark.parametrize("damaged", ["model.zip", "state.json", "replay_buffer.npz"])
 def test_a_damaged_file_falls_back_to_the_previous_checkpoint(model, tmp_path, damaged):
     target = _two_checkpoints(model, tmp_path)
     path = target / damaged
@@ -152,10 +160,23 @@ def test_resume_of_another_tasks_run_is_refused_before_its_pool_is_touched(tmp_p
     (run / "checkpoint").mkdir(parents=True)
     with zipfile.ZipFile(run / "checkpoint" / "model.zip", "w") as archive:
         archive.writestr("data", json.dumps({"task": "pullcube", "reward": "ours"}))
-    for name in ("replay_buffer.pkl", "state.json"):
+    for name in ("replay_buffer.npz", "state.json"):
         (run / "checkpoint" / name).write_text("{}")
     (run / "handoffs.pt").write_bytes(b"pullcube's pool")
     argv = ["train", "--task", "pushcube", "--steps", "10", "--seed", "0", "--out", run, "--resume"]
     refused(argv, "trains task 'pullcube'")
     refused([*argv, "--reward", "two_sided"], "trains task 'pullcube'")
     assert (run / "handoffs.pt").read_bytes() == b"pullcube's pool"
+
+
+def test_a_checkpoint_reloads_its_buffer_whole_and_unpickles_nothing(model, tmp_path):
+    target = _two_checkpoints(model, tmp_path)
+    loaded, _ = resume(target, _load)
+    size = model.replay_buffer.size()
+    assert loaded.replay_buffer.size() == size > 0
+    for name in ("observations", "actions", "rewards", "dones"):
+        assert (getattr(loaded.replay_buffer, name)[:size] == getattr(model.replay_buffer, name)[:size]).all()
+    import zipfile
+
+    with zipfile.ZipFile(target / "replay_buffer.npz") as archive:
+        assert sorted(archive.namelist()) == ["arrays.npz", "meta.json"]
