@@ -183,9 +183,30 @@ def _run_table(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _policies_act_as_set(args: argparse.Namespace, policies: list[str]) -> None:
+    """A policy acts as its file records (base, scale); a --set or overlay that asks for another base or
+    scale is refused naming both, rather than silently overruled."""
+    from invman.errors import PolicyError
+    from invman.residual.policy import stored_data
+
+    asked = _overlay(args).get("residual", {})
+    for path in policies:
+        if not Path(path).is_file():
+            continue  # named by the loader
+        record = stored_data(Path(path))
+        for key in ("base", "residual_scale"):
+            if key in asked and key in record and asked[key] != record[key]:
+                raise PolicyError(
+                    f"policy {path} acts with {key} {record[key]!r}, the settings ask for {asked[key]!r}; "
+                    f"drop the --set (a policy acts as it was trained) or give a policy trained so"
+                )
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from invman.api import run_episode
 
+    if args.policy:
+        _policies_act_as_set(args, [args.policy])
     summary = run_episode(_task(args), args.seed, args.planner, args.policy, args.perturbation, args.out, args.video)
     _print(summary, args.json, _run_table(summary))
     return 0
@@ -226,6 +247,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
     config = _task(args)
     seeds = parse_seeds(args.seeds)
     planner = get_planner(args.planner)  # the name looked up once, here at the edge
+    if args.policy:
+        _policies_act_as_set(args, [args.policy])
     if args.out:
         check_writable(args.out)
     workers = _workers(args)
@@ -286,6 +309,7 @@ def cmd_select(args: argparse.Namespace) -> int:
     from invman.atomic import check_not_an_input, check_writable
     from invman.residual.selection import copy_best, validate
 
+    _policies_act_as_set(args, args.policies)
     if args.copy_to:
         check_not_an_input(args.copy_to, *args.policies, args.handoffs, what="--copy-to")
         check_writable(args.copy_to)
