@@ -21,6 +21,7 @@ def critic_values(run: Path, samples: int, seed: int) -> dict[str, float]:
     """Q of the stored actions on ``samples`` replay transitions, and the range the rewards allow."""
     import gymnasium as gym
     import torch as th
+    from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
     from stable_baselines3.sac.policies import MultiInputPolicy
 
     from invman.residual.buffer_file import read_buffer
@@ -40,6 +41,7 @@ def critic_values(run: Path, samples: int, seed: int) -> dict[str, float]:
         "policy_class": MultiInputPolicy,
         "observation_space": space,
         "action_space": gym.spaces.Box(-1.0, 1.0, (4,), np.float32),
+        "train_freq": TrainFreq(1, TrainFrequencyUnit.STEP),  # read, not trained: any frequency
         "replay_buffer_class": None,
         "replay_buffer_kwargs": {},
         "buffer_size": 1,

@@ -54,7 +54,9 @@ class ResidualSAC(SAC):
         # the policy file's record of itself (``policy.RECORD``), saved as plain JSON in its data
         self.task = task
         self.reward = reward
-        spaces = getattr(self.observation_space, "spaces", {"observation": self.observation_space})
+        # a model SB3 loads is made without an env (its spaces and this record come from the file after)
+        space = getattr(self, "observation_space", None)
+        spaces = getattr(space, "spaces", {"observation": space} if space is not None else {})
         self.observation_shapes = {key: list(box.shape) for key, box in spaces.items()}
         self.base = base
         self.residual_scale = residual_scale
