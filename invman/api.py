@@ -18,7 +18,7 @@ from invman.config import TaskConfig
 from invman.config import load_task as _load_task
 from invman.demos import Demo
 from invman.extraction import Extraction
-from invman.overrides import merge_overlay, setting_overlay
+from invman.overrides import as_overlay, merge_overlay
 from invman.planners.base import PlanResult
 
 
@@ -33,8 +33,7 @@ def load_task(
     ``overrides``: ``--set`` assignments (``["base=none", "predicates.at_pose.tau=0.02"]``) or a nested
     mapping, laid over ``overlay`` (a ``--config-overlay`` file's tables), laid over task.toml.
     """
-    assigned = setting_overlay(list(overrides)) if not isinstance(overrides, Mapping) else dict(overrides)
-    return _load_task(task, domains=domains, overlay=merge_overlay(dict(overlay or {}), assigned))
+    return _load_task(task, domains=domains, overlay=merge_overlay(dict(overlay or {}), as_overlay(overrides)))
 
 
 def record_demos(

@@ -96,3 +96,8 @@ def read_overlay(path: str | Path) -> dict[str, Any]:
     if not path.is_file():
         raise ConfigError(f"--config-overlay {str(path)!r} is not a file; give a TOML file of settings")
     return read_toml(path)
+
+
+def as_overlay(overrides: Sequence[str] | Mapping[str, Any]) -> dict[str, Any]:
+    """``--set`` assignments (``["base=none"]``) or an already nested mapping, as a nested overlay."""
+    return dict(overrides) if isinstance(overrides, Mapping) else setting_overlay(list(overrides))

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from invman.atomic import check_not_an_input, check_writable
+from invman.errors import ConfigError
 from invman.sim.world import World
 
 FPS = 20  # ManiSkill's control rate: the video plays in real time
@@ -24,8 +25,6 @@ def check_video_path(path: str | Path) -> Path:
     """Refuse, before any simulation, a video path that cannot be written or is not an .mp4."""
     path = Path(path)
     if path.suffix.lower() != ".mp4":
-        from invman.errors import ConfigError
-
         raise ConfigError(f"--video {str(path)!r}: the video is written as MP4; give a path ending in .mp4")
     check_not_an_input(path, what="--video")
     return check_writable(path)

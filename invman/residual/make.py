@@ -16,7 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from invman.config import TaskConfig, load_task
-from invman.overrides import setting_overlay
+from invman.inverse import InverseTarget
+from invman.overrides import as_overlay
 from invman.pipeline import cache_dir, forward_operator, target_for
 from invman.residual.base_controller import ResidualActions
 from invman.residual.env import ResidualEnv
@@ -32,11 +33,15 @@ class OwnWorldResidualActions(ResidualActions):
         self.residual_env.world.close()
 
 
-def residual_env(config: TaskConfig, handoffs: list[HandoffSnapshot], reward: str = "ours") -> ResidualActions:
-    """A residual env of ``config`` over a pool of handoffs, in a world of its own, acting on the residual."""
+def residual_env(
+    config: TaskConfig, handoffs: list[HandoffSnapshot], reward: str = "ours", target: InverseTarget | None = None
+) -> ResidualActions:
+    """A residual env of ``config`` over a pool of handoffs, in a world of its own, acting on the residual;
+    ``target`` (I(o)) is derived from the task's demos when not given."""
+    target = target or target_for(config, forward_operator(config))
     world = World(config)
     try:
-        env = ResidualEnv(config, world, handoffs, target_for(config, forward_operator(config)), reward=reward)
+        env = ResidualEnv(config, world, handoffs, target, reward=reward)
     except BaseException:
         world.close()
         raise
@@ -63,8 +68,7 @@ def make_residual_env(
     mapping of an overlay. ``handoffs``: a pool file (``invman train``'s ``handoffs.pt``); by default
     the training pool is made once (about 20 s) and kept in the user's cache.
     """
-    overlay = setting_overlay(list(overrides)) if not isinstance(overrides, Mapping) else dict(overrides)
-    config = load_task(task, domains=domains, overlay=overlay)
+    config = load_task(task, domains=domains, overlay=as_overlay(overrides))
     if handoffs is not None:  # a given pool is an input: read, never remade over
         return residual_env(config, training_handoffs(config, Path(handoffs), progress), reward)
     cache = pool_cache(config)

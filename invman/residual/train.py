@@ -28,6 +28,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from invman.atomic import check_folder, run_lock, write_bytes_via, write_json
 from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
+from invman.pipeline import forward_operator, target_for
 from invman.residual.base_controller import ResidualActions, base_controller, left_to_the_residual
 from invman.residual.checkpoint import has_checkpoint, load_checkpoint_model, resume, save_checkpoint
 from invman.residual.env import ResidualEnv
@@ -383,8 +384,9 @@ def _train_here(
     handoffs_s = time.monotonic() - started
     with contextlib.ExitStack() as envs:
         # what SAC acts in, made as gymnasium.make makes it, and the periodic evaluation's own world
-        acting_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward)))
-        eval_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward))).residual_env
+        target = target_for(config, forward_operator(config))  # I(o), derived once for both envs
+        acting_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward, target)))
+        eval_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward, target))).residual_env
         _check_something_is_active(eval_env)
         for literal, count in left_to_the_residual(config.residual.base, eval_env).items():
             print(
