@@ -6,7 +6,8 @@ Every margin is in metres. Thresholds are not defaults in code: each task's ``ta
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from grounding.errors import GroundingError
@@ -103,6 +104,85 @@ REPERTOIRE: dict[str, tuple[tuple[str, ...], MarginFn, tuple[str, ...]]] = {
 
 COMMON_PARAMS = ("temperature", "scale", "tolerance")
 
+# what a user states rather than what demos show: at_pose's tau is the success tolerance itself
+REQUIREMENTS: dict[str, tuple[str, ...]] = {"at_pose": ("tau",)}
+
+
+def gripper_width(state: SceneArrays, args: tuple[str, ...]) -> Array:
+    """The distance between the fingers."""
+    return state.gripper_width
+
+
+def tcp_distance(state: SceneArrays, args: tuple[str, ...]) -> Array:
+    """The TCP's distance to the object's centre."""
+    return norm(state.tcp_position - state.position(args[0]))
+
+
+def xy_offset(state: SceneArrays, args: tuple[str, ...]) -> Array:
+    """The distance between two centres in the table's plane."""
+    return norm((state.position(args[0]) - state.position(args[1]))[..., :2])
+
+
+def stacked_gap(state: SceneArrays, args: tuple[str, ...]) -> Array:
+    """How far the first object's bottom is from the second's top, up or down."""
+    top, bottom = args
+    gap = state.position(top)[..., 2] - state.position(bottom)[..., 2]
+    gap = gap - (state.sizes[top][..., 2] + state.sizes[bottom][..., 2]) / 2
+    return (gap * gap) ** 0.5
+
+
+def height_offset(state: SceneArrays, args: tuple[str, ...]) -> Array:
+    """How far two centres are apart in height."""
+    dz = state.position(args[0])[..., 2] - state.position(args[1])[..., 2]
+    return (dz * dz) ** 0.5
+
+
+@dataclass(frozen=True)
+class Bound:
+    """One threshold of a predicate as ``invman fit`` sees it: the quantity it bounds and on which side
+    the predicate holds. Every margin of the repertoire but at_pose's and clear's is the least of its
+    bounds' ``threshold - feature`` (``holds_below``) or ``feature - threshold`` (a test checks this).
+
+    ``contact``: the quantity is a distance whose perfect value is 0 (a resting contact, a grasp), so
+    an object within the fit's slack of 0 passes it. ``reach``: the predicate says the hand can act on
+    the object, which no demo shows ending; with no counter-example its bound takes in every distance
+    the demos show instead of the distances where it was seen holding.
+    """
+
+    feature: Callable[[SceneArrays, tuple[str, ...]], Array]
+    holds_below: bool
+    contact: bool = False
+    reach: bool = False
+
+
+BOUNDS: dict[str, dict[str, Bound]] = {
+    "gripper_open": {"w_min": Bound(gripper_width, holds_below=False)},
+    "tcp_near": {"delta": Bound(tcp_distance, holds_below=True, contact=True, reach=True)},
+    "holding": {
+        "radius": Bound(tcp_distance, holds_below=True, contact=True),
+        "w_lo": Bound(gripper_width, holds_below=False),
+        "w_hi": Bound(gripper_width, holds_below=True),
+    },
+    "on": {
+        "tau_xy": Bound(xy_offset, holds_below=True, contact=True),
+        "tau_z": Bound(stacked_gap, holds_below=True, contact=True),
+    },
+    "next_to": {
+        "d_max": Bound(xy_offset, holds_below=True, contact=True),
+        "tau_z": Bound(height_offset, holds_below=True, contact=True),
+    },
+}
+
+# clear(o) is "no on(x, o)": its thresholds are on's, fitted on on's examples
+FITTED_AS: dict[str, str] = {"clear": "on"}
+
+
+def check_predicate_tables(config: Mapping[str, Mapping[str, Any]]) -> None:
+    """Check ``[predicates.*]`` tables that may leave thresholds out (``invman fit`` supplies them):
+    known predicates, known keys, numbers where numbers belong."""
+    for name, values in config.items():
+        _checked_table(name, values)
+
 
 def build_repertoire(config: Mapping[str, Mapping[str, Any]]) -> dict[str, SoftPredicate]:
     """Return the predicates named in ``config`` (name -> thresholds), checked and typed.
@@ -112,31 +192,41 @@ def build_repertoire(config: Mapping[str, Mapping[str, Any]]) -> dict[str, SoftP
     """
     predicates: dict[str, SoftPredicate] = {}
     for name, values in config.items():
-        if name not in REPERTOIRE:
-            raise GroundingError(f"unknown predicate {name!r}; the repertoire has {sorted(REPERTOIRE)}")
-        default_types, margin_fn, own_params = REPERTOIRE[name]
+        types, params = _checked_table(name, values)
+        _, margin_fn, own_params = REPERTOIRE[name]
         missing = [p for p in (*COMMON_PARAMS, *own_params) if p not in values]
         if missing:
             raise GroundingError(f"predicate {name} misses threshold(s) {missing}")
-        unknown = sorted(set(values) - {*COMMON_PARAMS, *own_params, "types"})
-        if unknown:
-            raise GroundingError(
-                f"predicate {name} has unknown setting(s) {unknown}; valid are {sorted({*COMMON_PARAMS, *own_params, 'types'})}"
-            )
-        types = tuple(str(t) for t in values.get("types", default_types))
-        if len(types) != len(default_types):
-            raise GroundingError(f"predicate {name} takes {len(default_types)} argument(s), types lists {list(types)}")
-        params = {p: _threshold(name, p, values[p]) for p in own_params}
         predicates[name] = SoftPredicate(
             name=name,
             param_types=types,
             margin_fn=margin_fn,
-            params=params,
-            temperature=_threshold(name, "temperature", values["temperature"]),
-            scale=_threshold(name, "scale", values["scale"]),
-            tolerance=_threshold(name, "tolerance", values["tolerance"]),
+            params={p: params[p] for p in own_params},
+            temperature=params["temperature"],
+            scale=params["scale"],
+            tolerance=params["tolerance"],
         )
     return predicates
+
+
+def _checked_table(name: str, values: Any) -> tuple[tuple[str, ...], dict[str, float]]:
+    """A predicate's table: its argument types and the numbers it gives (not necessarily all)."""
+    if name not in REPERTOIRE:
+        raise GroundingError(f"unknown predicate {name!r}; the repertoire has {sorted(REPERTOIRE)}")
+    if not isinstance(values, Mapping):
+        raise GroundingError(f"[predicates.{name}] must be a table of thresholds, got {values!r}")
+    default_types, _, own_params = REPERTOIRE[name]
+    valid = {*COMMON_PARAMS, *own_params, "types"}
+    unknown = sorted(set(values) - valid)
+    if unknown:
+        raise GroundingError(f"predicate {name} has unknown setting(s) {unknown}; valid are {sorted(valid)}")
+    raw_types = values.get("types", default_types)
+    if isinstance(raw_types, str) or not isinstance(raw_types, list | tuple):
+        raise GroundingError(f"predicate {name}: types must be a list of type names, got {raw_types!r}")
+    types = tuple(str(t) for t in raw_types)
+    if len(types) != len(default_types):
+        raise GroundingError(f"predicate {name} takes {len(default_types)} argument(s), types lists {list(types)}")
+    return types, {key: _threshold(name, key, value) for key, value in values.items() if key != "types"}
 
 
 def _threshold(predicate: str, key: str, value: Any) -> float:

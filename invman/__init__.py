@@ -15,10 +15,10 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
-__all__ = ["emit", "evaluate", "extract", "load_task", "make_env", "plan", "record_demos", "run_episode"]
+__all__ = ["emit", "evaluate", "extract", "fit", "load_task", "make_env", "plan", "record_demos", "run_episode"]
 
 if TYPE_CHECKING:
-    from invman.api import emit, evaluate, extract, load_task, make_env, plan, record_demos, run_episode
+    from invman.api import emit, evaluate, extract, fit, load_task, make_env, plan, record_demos, run_episode
 
 
 def __getattr__(name: str) -> Any:

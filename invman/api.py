@@ -18,8 +18,11 @@ from invman.config import TaskConfig
 from invman.config import load_task as _load_task
 from invman.demos import Demo
 from invman.extraction import Extraction
+from invman.fitting import PredicateFits
 from invman.overrides import as_overlay, merge_overlay
 from invman.planners.base import PlanResult
+
+_REPERTOIRE_ORDER = ("at_pose", "on", "next_to", "clear", "gripper_open", "tcp_near", "holding")
 
 
 def load_task(
@@ -46,6 +49,62 @@ def record_demos(
     if skill is not None:
         task.skill(skill)
     return record(task, n, seed, skill=skill, progress=progress)
+
+
+def fit(
+    task: TaskConfig,
+    demos: str | Path | None = None,
+    primitive_demos: str | Path | None = None,
+    min_examples: int | None = None,
+    progress: bool = False,
+) -> PredicateFits:
+    """Every predicate parameter of ``task`` that is not the user's requirement, fitted from the forward
+    demos (default: the task's committed or recorded ones) and the primitives' own demos (default:
+    recorded once, the task's non-forward skills run one after the other, like the forward demos).
+
+    The predicates fitted are those the task's primitives.pddl declares, its [predicates] tables name
+    and its handoff check uses. ``invman.fitting`` says where the labels and numbers come from."""
+    from invman.demos import load_demos, save_demos
+    from invman.fitting import FIT_MIN_EXAMPLES, FitError, fit_predicates
+    from invman.pddl.reader import read_operators
+    from invman.pipeline import DEMO_SEEDS, recorded_demos_path
+    from invman.sim.forward import record_demos as record
+
+    forward_file = Path(demos) if demos is not None else recorded_demos_path(task)
+    if demos is None and not forward_file.is_file():
+        save_demos(forward_file, task.name, record(task, DEMO_SEEDS[1], DEMO_SEEDS[0], progress=progress))
+    recorded_for, forward = load_demos(forward_file)
+    chain = tuple(name for name in task.skills if name not in task.forward_skills)
+    recorded: list[Demo] = []
+    given = [recorded_for] if demos is not None else []
+    if primitive_demos is not None:
+        primitives_for, recorded = load_demos(primitive_demos)
+        given.append(primitives_for)
+    for recorded_for in given:  # a file the caller names must be this task's (a task folder's own are)
+        if recorded_for not in ("", task.name):
+            raise FitError(f"the demos given record task {recorded_for!r}, not {task.name!r}; give demos of {task.name}")
+    if primitive_demos is None and chain:
+        primitive_file = recorded_demos_path(task, "primitive_demos.json")
+        if not primitive_file.is_file():
+            save_demos(
+                primitive_file, task.name, record(task, DEMO_SEEDS[1], DEMO_SEEDS[0], chain=chain, progress=progress)
+            )
+        _, recorded = load_demos(primitive_file)
+    domain = read_operators(task.primitives_pddl)
+    declared = {name for name, _ in domain.predicates} | set(task.predicate_config)
+    declared |= {c.strip().removeprefix("not ").strip().partition("(")[0] for c in task.handoff.check}
+    names = [name for name in _REPERTOIRE_ORDER if name in declared]
+    fits = fit_predicates(
+        names,
+        [*forward, *recorded],
+        task.forward_skills,
+        {op.name: op for op in domain.operators},
+        task.predicate_config,
+        FIT_MIN_EXAMPLES if min_examples is None else min_examples,
+    )
+    return PredicateFits(
+        task.name, fits, {k: dict(v) for k, v in task.predicate_config.items()}, len(forward), len(recorded)
+    )
 
 
 def extract(task: TaskConfig, demos: str | Path | None = None, skill: str | None = None) -> Extraction:

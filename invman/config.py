@@ -13,6 +13,7 @@ from typing import Any
 
 from grounding import GroundingError, SoftPredicate, build_repertoire
 from grounding.maniskill import ObjectBinding
+from grounding.repertoire import REPERTOIRE, check_predicate_tables
 from invman.errors import ConfigError
 from invman.overrides import TABLES, merge_overlay, read_toml
 from invman.settings import (
@@ -76,8 +77,23 @@ class TaskConfig:
 
     @property
     def predicates(self) -> dict[str, SoftPredicate]:
-        """The task's soft predicates, built from its thresholds."""
-        return build_repertoire(self.predicate_config)
+        """The task's soft predicates, built from its thresholds; a task folder may leave them out, and
+        then they come from ``invman fit``'s overlay."""
+        hint = (
+            f"fit them from the demos: invman fit --task {self.name} --out fitted.toml, then pass "
+            "--config-overlay fitted.toml (or write them into [predicates.*] of task.toml)"
+        )
+        try:
+            predicates = build_repertoire(self.predicate_config)
+        except GroundingError as exc:
+            raise ConfigError(f"task {self.name}: {exc}; {hint}") from None
+        for check in self.handoff.check:
+            name = check.strip().removeprefix("not ").strip().partition("(")[0]
+            if name not in predicates:
+                raise ConfigError(
+                    f"task {self.name}: [handoff] check {check!r} uses {name}, which has no thresholds; {hint}"
+                )
+        return predicates
 
     @property
     def primitives_pddl(self) -> Path:
@@ -159,18 +175,19 @@ def _skill_parameters(name: str, table: Any) -> tuple[SkillParameter, ...]:
     return tuple(SkillParameter(str(n), str(t), str(b)) for n, t, b in parameters)
 
 
-def _check_literal(text: str, repertoire: Mapping[str, SoftPredicate], names: set[str]) -> None:
+def _check_literal(text: str, names: set[str]) -> None:
     """A handoff check such as ``not at_pose(cube,goal)``: a known predicate over the task's objects and poses."""
     body = text.strip().removeprefix("not ").strip()
     predicate, _, rest = body.partition("(")
     args = [a.strip() for a in rest.rstrip(")").split(",") if a.strip()]
-    if predicate not in repertoire or not rest.endswith(")"):
+    if predicate not in REPERTOIRE or not rest.endswith(")"):
         raise ConfigError(
-            f"[handoff] check {text!r}: expected a literal such as at_pose(cube,src) over {sorted(repertoire)}"
+            f"[handoff] check {text!r}: expected a literal such as at_pose(cube,src) over {sorted(REPERTOIRE)}"
         )
-    if len(args) != repertoire[predicate].arity or not set(args) <= names:
+    arity = len(REPERTOIRE[predicate][0])
+    if len(args) != arity or not set(args) <= names:
         raise ConfigError(
-            f"[handoff] check {text!r}: {predicate} takes {repertoire[predicate].arity} of the task's objects and poses {sorted(names)}"
+            f"[handoff] check {text!r}: {predicate} takes {arity} of the task's objects and poses {sorted(names)}"
         )
 
 
@@ -227,14 +244,14 @@ def _poses(raw: Mapping[str, Any]) -> tuple[PoseSpec, ...]:
     return poses
 
 
-def _handoff(raw: Mapping[str, Any], repertoire: Mapping[str, SoftPredicate], names: set[str]) -> HandoffSettings:
+def _handoff(raw: Mapping[str, Any], names: set[str]) -> HandoffSettings:
     for where in ("extraction", "handoff"):
         theta = _section(raw, where).get("theta")
         if isinstance(theta, int | float) and not isinstance(theta, bool) and not theta < 1.0:
             raise ConfigError(f"[{where}] theta is a score threshold in (0, 1), got {theta!r}")
     handoff = _section(raw, "handoff")
     for check in handoff.get("check", ()):
-        _check_literal(str(check), repertoire, names)
+        _check_literal(str(check), names)
     return HandoffSettings(
         theta=check_number("handoff", "theta", handoff["theta"], float, ABOVE_ZERO),
         check=tuple(str(c) for c in handoff.get("check", ())),
@@ -289,8 +306,9 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
     objects, poses = _objects(raw), _poses(raw)
     skills = {name: _skill_parameters(name, s) for name, s in _section(raw, "skills").items()}
     predicate_config = {k: dict(v) for k, v in _section(raw, "predicates").items()}
-    repertoire = build_repertoire(predicate_config)  # fail early on unknown predicates or missing thresholds
-    handoff = _handoff(raw, repertoire, {o.name for o in objects} | {p.name for p in poses})
+    # fail early on unknown predicates or keys; thresholds left out are invman fit's (TaskConfig.predicates)
+    check_predicate_tables(predicate_config)
+    handoff = _handoff(raw, {o.name for o in objects} | {p.name for p in poses})
     residual = raw.get("residual", {})
     if not isinstance(residual, Mapping):
         raise ConfigError(f"[residual] must be a table, got {residual!r}")

@@ -48,17 +48,18 @@ def cache_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "invman"
 
 
-def recorded_demos_path(config: TaskConfig) -> Path:
-    """The task's demos: the committed ones, or where invman records them (a user cache, never the task folder).
+def recorded_demos_path(config: TaskConfig, name: str = "demos.json") -> Path:
+    """The task's demos (``name``: demos.json, or primitive_demos.json for ``invman fit``): the committed
+    ones in generated/, or where invman records them (a user cache, never the task folder).
 
     Recording into the cache keeps an installed package read-only; the cache key is the task folder's
     path, so two tasks of the same name never share demos.
     """
-    committed = demos_path(config)
+    committed = demos_path(config).with_name(name)
     if committed.is_file():
         return committed
     key = hashlib.sha256(str(config.directory.resolve()).encode()).hexdigest()[:12]
-    return cache_dir() / f"{config.name}-{key}" / "demos.json"
+    return cache_dir() / f"{config.name}-{key}" / name
 
 
 def forward_operator(config: TaskConfig, demos_file: str | Path | None = None) -> Extraction:

@@ -96,3 +96,32 @@ def test_skills_and_primitives_without_implementation_fail_at_load_time(mytask, 
     # the actions come from the symbolic side (the simulator reads no PDDL): refused before any episode
     assert main(["--domains", str(mytask.parent), "run", "--task", "mypush", "--seed", "0"]) == 2
     assert "action 'teleport' has no primitive" in capsys.readouterr().err
+
+
+@pytest.mark.sim
+def test_a_task_folder_without_predicate_numbers_is_fitted_and_runs(mytask, tmp_path, capsys, monkeypatch):
+    """Only at_pose's tau given: demos, fit, extract, emit, plan and run, the fit's overlay passed on."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    toml = mytask / "task.toml"
+    head, _, rest = toml.read_text().partition("[predicates.at_pose]")
+    toml.write_text(head + "[predicates.at_pose]\ntau = 0.01\n\n" + rest[rest.index("[extraction]") :])
+    domains = ["--domains", str(mytask.parent)]
+    demos, overlay = tmp_path / "demos.json", tmp_path / "fitted.toml"
+    assert main([*domains, "demos", "--task", "mypush", "-n", "3", "--seed", "10000", "--out", str(demos)]) == 0
+    assert main([*domains, "extract", str(demos)]) == 2  # no thresholds yet: refused, naming invman fit
+    assert "invman fit --task mypush" in capsys.readouterr().err
+    assert main([*domains, "fit", "--task", "mypush", "--demos", str(demos), "--out", str(overlay)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    fitted = ["--config-overlay", str(overlay)]
+    assert main([*domains, "extract", str(demos), "--task", "mypush", *fitted, "--json"]) == 0
+    operator = json.loads(capsys.readouterr().out)
+    assert operator["pre"] == ["at_pose(?o,?from)", "gripper_open()", "tcp_near(?o)"]
+    assert operator["add"] == ["at_pose(?o,?to)"] and operator["del"] == ["at_pose(?o,?from)"]
+    out = tmp_path / "pddl"
+    assert main([*domains, "emit", "--task", "mypush", *fitted, "--demos", str(demos), "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["plan", str(out / "domain.pddl"), str(out / "problem.pddl"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["plan"] == ["(pick cube goal_)", "(place cube src)"]
+    assert main([*domains, "run", "--task", "mypush", *fitted, "--seed", "3", "--json"]) == 0
+    run = json.loads(capsys.readouterr().out)
+    assert run["valid"] and run["success"]

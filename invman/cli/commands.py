@@ -111,6 +111,34 @@ def cmd_extract(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_fit(args: argparse.Namespace) -> int:
+    from invman.api import fit
+    from invman.atomic import check_not_an_input, check_writable, write_text
+
+    if args.out:  # refused before any demo is recorded
+        check_writable(
+            check_not_an_input(args.out, args.demos, args.primitive_demos, args.config_overlay, what="--out")
+        )
+    report = fit(_task(args), args.demos, args.primitive_demos, args.min_examples, progress=not args.json)
+    counts = [
+        [name, str(f.positives), str(f.negatives), ", ".join(f"{n} by {why}" for why, n in f.sources.items()) or "-"]
+        for name, f in report.fits.items()
+    ]
+    table = "\n\n".join(
+        [
+            _aligned(report.rows(), ["predicate", "parameter", "fitted", "hand-set", "evidence"]),
+            _aligned(counts, ["predicate", "holds", "does not", "labelled"]),
+        ]
+    )
+    if args.out:
+        write_text(args.out, report.overlay())
+        table += f"\n\nwrote {args.out}: pass it as --config-overlay {args.out}"
+    elif not args.json:
+        table += "\n\n" + report.overlay()
+    _print(report.to_dict(), args.json, table)
+    return 0
+
+
 def cmd_emit(args: argparse.Namespace) -> int:
     from invman.api import emit
 

@@ -131,6 +131,19 @@ def _symbolic_commands(sub: Any) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_extract)
 
+    p = sub.add_parser("fit", help="predicate thresholds, temperatures, scales, tolerances fitted from demos")
+    _add_task_options(p)
+    p.add_argument("--demos", help="forward demos (default: the task's committed or recorded ones)")
+    p.add_argument("--primitive-demos", help="the primitives' demos (default: recorded once, like the forward demos)")
+    p.add_argument(
+        "--min-examples",
+        type=_count("--min-examples", 10_000),
+        help="examples where a predicate holds, at least (default 3)",
+    )
+    p.add_argument("--out", help="write the overlay here (for --config-overlay); default: print it")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=commands.cmd_fit)
+
     p = sub.add_parser("emit", help="write domain.pddl, problem.pddl and bindings.json")
     _add_task_options(p)
     p.add_argument("--demos", help="default: the task's generated/demos.json")

@@ -29,6 +29,7 @@ from invman.evaluation.figures import (
     seed_curves_png,
     success_by_perturbation_png,
 )
+from invman.evaluation.fit_report import fitted_section
 from invman.evaluation.training_logs import training_diagnostics
 
 # the paper's numbers, as data beside this module (its RL row is SAC from the reward alone)
@@ -417,6 +418,7 @@ def write_report(run: str | Path) -> Path:
         # the paper's ablations are PushCube's; another task's appear where they were trained
         *(_table2(evals, paper) if paper or any(label in evals for label in ABLATION_ROWS if label != "ours") else []),
         *_paired(run / "figures", evals),
+        *fitted_section(run),
         *_tasks(run),
     ]
     training, curves = _training_runs(run)

@@ -36,13 +36,23 @@ def run_forward(primitives: Primitives, config: TaskConfig) -> PrimitiveResult:
     return PrimitiveResult(config.forward_skill, args, ok, sum(r.steps for r in results), reason)
 
 
-def record_demos(config: TaskConfig, n: int, seed: int, skill: str | None = None, progress: bool = True) -> list[Demo]:
-    """Run the forward execution (or ``skill`` alone) from ``n`` resets (seeds seed .. seed+n-1) and
-    record each skill's demo: a sequence gives one demo per step and seed, each starting where the
-    step before ended."""
+def record_demos(
+    config: TaskConfig,
+    n: int,
+    seed: int,
+    skill: str | None = None,
+    progress: bool = True,
+    chain: tuple[str, ...] | None = None,
+) -> list[Demo]:
+    """Run the forward execution (or ``skill`` alone, or the skills of ``chain`` one after the other)
+    from ``n`` resets (seeds seed .. seed+n-1) and record each skill's demo: a sequence gives one demo
+    per step and seed, each starting where the step before ended.
+
+    A chain's demos are the primitives' own (``invman fit``): each is judged by whether the primitive
+    itself succeeded, not by the env's task success, which a pick followed by a place never reaches."""
     if n < 1:
         raise ConfigError(f"-n must be >= 1, got {n}")
-    skills = (skill,) if skill else config.forward_skills
+    skills = chain if chain else (skill,) if skill else config.forward_skills
     for name in skills:
         config.skill(name)
     world = World(config)
@@ -52,6 +62,7 @@ def record_demos(config: TaskConfig, n: int, seed: int, skill: str | None = None
             start = world.reset(episode_seed)
             primitives = Primitives(world)
             for index, name in enumerate(skills):
+                primitives.unjudged = False
                 result = run_skill(primitives, config, name)
                 end = world.scene()
                 last = index == len(skills) - 1
@@ -63,7 +74,9 @@ def record_demos(config: TaskConfig, n: int, seed: int, skill: str | None = None
                         end=end,
                         seed=episode_seed,
                         # the env's own success flag judges the whole execution, so only its last step
-                        success=result.success and (world.success() if last else True),
+                        success=None
+                        if primitives.unjudged  # no thresholds yet (invman fit records these)
+                        else result.success and (world.success() if last and not chain else True),
                     )
                 )
                 start = end

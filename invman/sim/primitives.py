@@ -50,10 +50,20 @@ class Primitives:
         # The wrist pitch at grasp time: the object is level in the hand only at this pitch, so it is
         # carried and released at it (released at another pitch it lands tilted).
         self._grasp_pitch = 0.0
+        self.unjudged = False  # set by holds() where the task's predicates have no thresholds yet
 
     def holds(self, atom: str) -> bool:
-        """Whether a ground atom holds (margin > 0) now."""
-        return score_atom(self.world.scene(), self.world.config.predicates, atom).margin > 0
+        """Whether a ground atom holds (margin > 0) now.
+
+        A task folder that leaves its thresholds to ``invman fit`` cannot judge its primitives before the
+        fit, and the fit needs their demos first: there every atom counts as holding, the motions run as
+        scripted, and ``unjudged`` tells the recorder that no success was measured."""
+        try:
+            predicates = self.world.config.predicates
+        except ConfigError:
+            self.unjudged = True
+            return True
+        return score_atom(self.world.scene(), predicates, atom).margin > 0
 
     def _result(self, name: str, args: tuple[str, ...], start: int, success: bool, reason: str) -> PrimitiveResult:
         return PrimitiveResult(name, args, success, self.arm.steps - start, reason)

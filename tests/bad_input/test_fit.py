@@ -1,0 +1,52 @@
+"""invman fit on bad input: refused before any demo is recorded, naming the value; nothing overwritten."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from invman.cli import main
+
+
+def test_out_onto_its_own_demos_is_refused(tmp_path, capsys):
+    demos = tmp_path / "demos.json"
+    from invman.config import load_task
+
+    demos.write_text((load_task("pushcube").directory / "generated" / "demos.json").read_text())
+    before = demos.read_text()
+    assert main(["fit", "--task", "pushcube", "--demos", str(demos), "--out", str(demos)]) == 2
+    assert "is the input" in capsys.readouterr().err
+    assert demos.read_text() == before
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "x", "1e9"])
+def test_min_examples_must_be_a_count(value, capsys):
+    assert main(["fit", "--task", "pushcube", "--min-examples", value]) == 2
+    assert "--min-examples" in capsys.readouterr().err
+
+
+def test_demos_of_another_task_are_refused(capsys):
+    from invman.config import load_task
+
+    other = load_task("stackcube").directory / "generated" / "demos.json"
+    assert main(["fit", "--task", "pushcube", "--demos", str(other)]) == 2
+    assert "record task 'stackcube', not 'pushcube'" in capsys.readouterr().err
+
+
+def test_a_minimum_above_the_demos_is_refused_naming_the_predicate(capsys):
+    assert main(["fit", "--task", "pushcube", "--min-examples", "50"]) == 2
+    err = capsys.readouterr().err
+    assert "predicate gripper_open" in err and "at least 50" in err
+
+
+def test_an_out_folder_is_refused(tmp_path, capsys):
+    assert main(["fit", "--task", "pushcube", "--out", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err
+
+
+def test_json_shape(capsys):
+    assert main(["fit", "--task", "pushcube", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data["predicates"]) == {"at_pose", "gripper_open", "tcp_near", "holding"}
+    assert {"parameter", "value", "hand_set", "rule"} <= set(data["predicates"]["holding"]["parameters"][0])
