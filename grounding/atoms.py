@@ -6,10 +6,13 @@ import itertools
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from grounding.errors import GroundingError
-from grounding.predicates import SceneArrays, SoftPredicate
-from grounding.scene import SceneGraph
+
+if TYPE_CHECKING:  # numpy comes with them; parsing and writing atoms (invman plan) needs neither
+    from grounding.predicates import SoftPredicate
+    from grounding.scene import SceneGraph
 
 _ATOM = re.compile(r"^\s*([A-Za-z_][\w-]*)\s*\(\s*([^()]*)\)\s*$")
 
@@ -51,6 +54,8 @@ def ground_arguments(predicate: SoftPredicate, scene: SceneGraph) -> list[tuple[
 
 def ground_atoms(scene: SceneGraph, predicates: Mapping[str, SoftPredicate]) -> list[ScoredAtom]:
     """Score every ground atom of every predicate over the scene's typed objects."""
+    from grounding.predicates import SceneArrays
+
     arrays = SceneArrays.from_scene(scene)
     atoms = []
     for predicate in predicates.values():
@@ -66,6 +71,8 @@ def score_atom(scene: SceneGraph, predicates: Mapping[str, SoftPredicate], atom:
     if name not in predicates:
         raise GroundingError(f"unknown predicate {name!r}; known are {sorted(predicates)}")
     predicate = predicates[name]
+    from grounding.predicates import SceneArrays
+
     arrays = SceneArrays.from_scene(scene)
     margin = float(predicate.margin(arrays, args))
     return ScoredAtom(name, args, float(predicate.score(arrays, args)), margin)

@@ -10,17 +10,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from invman.config import TaskConfig
-from invman.config import load_task as _load_task
-from invman.demos import Demo
-from invman.extraction import Extraction
-from invman.fitting import PredicateFits
-from invman.overrides import as_overlay, merge_overlay
-from invman.planners.base import PlanResult
+if TYPE_CHECKING:  # imported where used: ``invman plan`` loads neither numpy nor the task layers
+    from invman.config import TaskConfig
+    from invman.demos import Demo
+    from invman.extraction import Extraction
+    from invman.fitting import PredicateFits
+    from invman.planners.base import PlanResult
 
 _REPERTOIRE_ORDER = ("at_pose", "on", "next_to", "clear", "gripper_open", "tcp_near", "holding")
 
@@ -36,7 +33,10 @@ def load_task(
     ``overrides``: ``--set`` assignments (``["base=none", "predicates.at_pose.tau=0.02"]``) or a nested
     mapping, laid over ``overlay`` (a ``--config-overlay`` file's tables), laid over task.toml.
     """
-    return _load_task(task, domains=domains, overlay=merge_overlay(dict(overlay or {}), as_overlay(overrides)))
+    from invman.config import load_task as load
+    from invman.overrides import as_overlay, merge_overlay
+
+    return load(task, domains=domains, overlay=merge_overlay(dict(overlay or {}), as_overlay(overrides)))
 
 
 def record_demos(
@@ -65,7 +65,7 @@ def fit(
     The predicates fitted are those the task's primitives.pddl declares, its [predicates] tables name
     and its handoff check uses. ``invman.fitting`` says where the labels and numbers come from."""
     from invman.demos import load_demos, save_demos
-    from invman.fitting import FIT_MIN_EXAMPLES, FitError, fit_predicates
+    from invman.fitting import FIT_MIN_EXAMPLES, FitError, PredicateFits, fit_predicates
     from invman.pddl.reader import read_operators
     from invman.pipeline import DEMO_SEEDS, recorded_demos_path
     from invman.sim.forward import record_demos as record
@@ -82,7 +82,9 @@ def fit(
         given.append(primitives_for)
     for recorded_for in given:  # a file the caller names must be this task's (a task folder's own are)
         if recorded_for not in ("", task.name):
-            raise FitError(f"the demos given record task {recorded_for!r}, not {task.name!r}; give demos of {task.name}")
+            raise FitError(
+                f"the demos given record task {recorded_for!r}, not {task.name!r}; give demos of {task.name}"
+            )
     if primitive_demos is None and chain:
         primitive_file = recorded_demos_path(task, "primitive_demos.json")
         if not primitive_file.is_file():
@@ -203,6 +205,8 @@ def run_episode(
 
 def _refine(config: TaskConfig, world: Any, target: Any, model: Any, seed: int, radius: float) -> dict[str, Any]:
     """Perturb the handoff by the episode's offset, run the residual policy, report the end."""
+    import numpy as np
+
     from invman.evaluation.methods import episode_offset
     from invman.residual.env import episode_from_here
     from invman.residual.policy import acting, rollout

@@ -80,6 +80,15 @@ def _count(what: str, highest: int = MAX_EPISODES) -> Any:
     return _checked(parse_count, what, 1, highest)
 
 
+def _reward(value: str) -> str:
+    """A reward variant's name, checked where given: the parser of every command loads no numpy."""
+    from invman.residual.reward import REWARDS
+
+    if value not in REWARDS:
+        raise argparse.ArgumentTypeError(f"unknown reward {value!r}; valid are {', '.join(sorted(REWARDS))}")
+    return value
+
+
 def _add_task_options(p: argparse.ArgumentParser, required: bool = True) -> None:
     p.add_argument("--task", required=required, help="a task name (see invman tasks) or a task folder")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a task.toml setting (repeatable)")
@@ -179,7 +188,6 @@ def _episode_commands(sub: Any) -> None:
     """run, train, eval, select: episodes in the simulator."""
     from invman.evaluation.method_names import METHOD_NAMES
     from invman.planners.registry import NAME_FORMS
-    from invman.residual.reward import REWARDS
 
     p = sub.add_parser("run", help="one plan-then-refine episode")
     _add_task_options(p)
@@ -202,7 +210,12 @@ def _episode_commands(sub: Any) -> None:
     p.add_argument("--steps", type=_count("--steps", 10**8), required=True)
     p.add_argument("--seed", type=SEED, required=True)
     p.add_argument("--out", required=True)
-    p.add_argument("--reward", default="ours", choices=sorted(REWARDS))
+    p.add_argument(
+        "--reward",
+        default="ours",
+        type=_reward,
+        help="a variant of REWARDS in invman/residual/reward.py: ours (default), two_sided, unbounded, or one added there",
+    )
     p.add_argument("--resume", action="store_true")
     p.add_argument("--no-prefix", action="store_true", help="rl_only baseline: start from the post-forward state")
     p.add_argument("--json", action="store_true")

@@ -18,6 +18,8 @@ from invman.pddl.task import PlanningTask
 from invman.pddl.unified_planning_import import defer_configspace
 from invman.pddl.writer import to_up_problem, write_pddl
 from invman.planners.grounded import GroundTask, ground, simulate, unreachable_goals
+from invman.planners.replay import NAME as REPLAY
+from invman.planners.replay import replay, replays
 from invman.structs import Literal
 
 
@@ -107,7 +109,7 @@ class Planner:
     ``features`` are the PDDL features the planner takes (``invman.pddl.reader`` names them); files
     with others are refused up front, naming the feature and the planners that take it. Within
     invman's fragment the task is read and grounded once, its unreachable goals split off, the plan
-    simulated on the same ground task and checked by unified-planning's validator. Outside it, the
+    simulated on the same ground task and checked a second time (``second_check``). Outside it, the
     files go to the planner unchanged and unified-planning's validator checks the plan.
     """
 
@@ -118,6 +120,11 @@ class Planner:
     # the planners that take what this one lacks, for its refusal; the registry, which knows every
     # planner, gives each planner it makes this (a planner made by hand names none)
     alternatives: Callable[[frozenset[str]], list[str]] | None = None
+    # the plan's second check, by code the planner does not share (invman's simulation on its ground
+    # task is the first): "replay" (pyperplan's parser and grounder, ``replay.py``; unified-planning's
+    # validator where pyperplan cannot read the task), "up" (unified-planning's validator), or None
+    # where invman's simulation is already independent of the planner
+    second_check: str | None = "replay"
 
     def available(self) -> tuple[bool, str]:
         """Whether the planner can run here, and why not."""
@@ -164,12 +171,19 @@ class Planner:
         plan = [normalise_step(s) for s in plan]
         if not ground_reduced.satisfied(simulate(ground_reduced, plan)):
             raise PlannerError(f"plan {plan} from {self.name} does not reach the goal")
-        if has_either(reduced):  # unified-planning models no either types: validate the compiled task
-            compiled = compile_either(reduced)
-            validate_with_up(compiled, [compiled_step(reduced, compiled, step) for step in plan])
+        check = self.second_check if self.second_check != "replay" or replays(features) else "up"
+        if check == "replay":
+            replay(reduced, plan)
+            validated_by: tuple[str, ...] = ("invman", REPLAY)
+        elif check == "up":
+            if has_either(reduced):  # unified-planning models no either types: validate the compiled task
+                compiled = compile_either(reduced)
+                validate_with_up(compiled, [compiled_step(reduced, compiled, step) for step in plan])
+            else:
+                validate_with_up(reduced, plan)
+            validated_by = ("invman", "up:sequential_plan_validator")
         else:
-            validate_with_up(reduced, plan)
-        validated_by = ("invman", "up:sequential_plan_validator")
+            validated_by = ("invman",)
         return PlanResult(self.name, PlanStatus.SOLVED, tuple(plan), tuple(unreachable), elapsed, validated_by)
 
     def _solve_outside(self, domain: Path, problem: Path, deadline: float, started: float) -> PlanResult:

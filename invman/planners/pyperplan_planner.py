@@ -37,6 +37,7 @@ class PyperplanPlanner(Planner):
 
     needs_files = True
     supports_negations = False  # pyperplan rejects negative preconditions and goals: they are compiled
+    second_check = None  # invman's own simulation shares no code with pyperplan; a replay by it would
     features = frozenset({"strips", "typing", "negative-preconditions", "constants", "either-types"})
 
     def __init__(self, search: str = "bfs", heuristic: str = "hff") -> None:

@@ -38,6 +38,7 @@ class UpPlanner(Planner):
     """
 
     supports_negations = False  # compiled first: several engines (Fast Downward) blow up on them
+    second_check = "up"  # unified-planning is loaded for the engine anyway
     features = FRAGMENT | BEYOND
 
     def __init__(self, engine: str) -> None:

@@ -96,9 +96,10 @@ def test_every_planner_takes_stackpyramids_top_cube_off_first(planner):
     assert names.index(["lift_off_pair", "cubec"]) < names.index(["pick_beside", "cubea"])
 
 
-def test_stackpyramid_in_the_wrong_order_is_rejected_by_both_validators():
+def test_stackpyramid_in_the_wrong_order_is_rejected_by_every_validator():
     from invman.errors import PlannerError
     from invman.planners.base import validate_with_up
+    from invman.planners.replay import replay
 
     directory = load_task("stackpyramid").directory / "generated"
     task = read_task(directory / "domain.pddl", directory / "problem.pddl")
@@ -113,9 +114,16 @@ def test_stackpyramid_in_the_wrong_order_is_rejected_by_both_validators():
         simulate(ground(task), wrong)
     with pytest.raises(PlannerError, match="fails validation"):
         validate_with_up(task, wrong)
+    with pytest.raises(PlannerError, match=r"replay: step 1 \(pick_beside cubea cubeb\) needs .*clear cubea"):
+        replay(task, wrong)
     right = [wrong[2], wrong[3], wrong[0], wrong[1]]
     assert ground(task).satisfied(simulate(ground(task), right))
     validate_with_up(task, right)
+    replay(task, right)
+    with pytest.raises(PlannerError, match="replay: the goal .* is not reached"):
+        replay(task, right[:2])
+    with pytest.raises(PlannerError, match="is no action of the task"):
+        replay(task, ["(fly cubea)"])
 
 
 def test_a_waived_literal_is_no_goal_of_the_episodes_problem(pushcube):

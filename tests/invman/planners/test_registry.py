@@ -164,7 +164,9 @@ def test_files_go_to_a_planner_unchanged_when_it_can_read_them(tmp_path):
 def test_bfs_takes_equality_constants_and_names_shared_with_types(probe):
     result = get_planner("bfs").solve(FEATURES / f"{probe}-domain.pddl", FEATURES / f"{probe}-problem.pddl")
     assert result.status is PlanStatus.SOLVED
-    assert result.validated_by == ("invman", "up:sequential_plan_validator")
+    # pyperplan reads no equality: unified-planning's validator is the second check there
+    second = "up:sequential_plan_validator" if probe == "equality" else "pyperplan:replay"
+    assert result.validated_by == ("invman", second)
 
 
 def test_the_timeout_covers_grounding():

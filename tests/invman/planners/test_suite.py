@@ -32,7 +32,9 @@ QUICK = [
 def test_optimal_planners_find_shortest_valid_plans(planner, domain, task, optimal):
     result = get_planner(planner).solve(IPC / domain / "domain.pddl", IPC / domain / f"{task}.pddl", timeout_s=60)
     assert result.status is PlanStatus.SOLVED and len(result.plan) == optimal
-    assert result.validated_by == ("invman", "up:sequential_plan_validator")
+    # a second check by code the planner does not share: pyperplan's replay of bfs's plans; invman's
+    # own simulation is already independent of pyperplan
+    assert result.validated_by == (("invman", "pyperplan:replay") if planner == "bfs" else ("invman",))
 
 
 @pytest.mark.skipif(not get_planner("up:fast-downward").available()[0], reason="up-fast-downward not installed")

@@ -1,0 +1,61 @@
+"""A plan checked by code that shares nothing with invman's grounding: pyperplan's own PDDL parser and
+grounder replay it step by step on the task written out.
+
+It is the second check of every plan of a planner that is not pyperplan (invman's own simulation on
+its ground task is the first), where the task is within pyperplan's language (typed STRIPS, constants,
+either types; negations compiled away first, since the compiled task has the same plans). It costs a
+few milliseconds to import where unified-planning's validator costs ~0.4 s, which is most of a short
+``invman plan`` call (results/NOTES.md, "A front end that starts fast").
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+from pathlib import Path
+
+from invman.errors import PlannerError
+from invman.pddl.negation import compile_negations
+from invman.pddl.task import PlanningTask
+from invman.pddl.writer import write_pddl
+
+NAME = "pyperplan:replay"
+LANGUAGE = frozenset({"strips", "typing", "constants", "either-types", "negative-preconditions"})
+
+
+def replays(features: frozenset[str]) -> bool:
+    """Whether pyperplan reads a task of these features (after compiling its negations)."""
+    return features <= LANGUAGE
+
+
+def replay(task: PlanningTask, plan: list[str]) -> None:
+    """Replay ``plan`` with pyperplan on ``task``; raise PlannerError naming the first step that fails."""
+    from pyperplan.grounding import ground
+    from pyperplan.pddl.parser import Parser
+
+    compiled = compile_negations(task) if task.has_negations else task
+    logging.getLogger("root").disabled = True  # pyperplan logs its grounding at INFO on the root logger
+    try:
+        with tempfile.TemporaryDirectory(prefix="invman-replay-") as folder:
+            domain_file, problem_file = write_pddl(compiled, Path(folder))
+            parser = Parser(str(domain_file), str(problem_file))
+            problem = parser.parse_problem(parser.parse_domain())
+            grounded = ground(problem, remove_statics_from_initial_state=False, remove_irrelevant_operators=False)
+    finally:
+        logging.getLogger("root").disabled = False
+    operators = {op.name: op for op in grounded.operators}
+    state = grounded.initial_state
+    for index, step in enumerate(plan):
+        operator = operators.get(step)
+        if operator is None:
+            raise PlannerError(
+                f"plan {plan} fails pyperplan's replay: step {index + 1} {step} is no action of the task"
+            )
+        if not operator.applicable(state):
+            missing = sorted(operator.preconditions - state)
+            raise PlannerError(f"plan {plan} fails pyperplan's replay: step {index + 1} {step} needs {missing}")
+        state = operator.apply(state)
+    if not grounded.goal_reached(state):
+        raise PlannerError(
+            f"plan {plan} fails pyperplan's replay: the goal {sorted(grounded.goals - state)} is not reached"
+        )
