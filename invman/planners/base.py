@@ -17,6 +17,7 @@ from invman.pddl.reader import FRAGMENT, read_files, read_task
 from invman.pddl.task import PlanningTask
 from invman.pddl.unified_planning_import import defer_configspace
 from invman.pddl.writer import to_up_problem, write_pddl
+from invman.planners.deadline import before
 from invman.planners.grounded import GroundTask, ground, simulate, unreachable_goals
 from invman.planners.replay import NAME as REPLAY
 from invman.planners.replay import replay, replays
@@ -172,18 +173,18 @@ class Planner:
         if not ground_reduced.satisfied(simulate(ground_reduced, plan)):
             raise PlannerError(f"plan {plan} from {self.name} does not reach the goal")
         check = self.second_check if self.second_check != "replay" or replays(features) else "up"
-        if check == "replay":
-            replay(reduced, plan)
-            validated_by: tuple[str, ...] = ("invman", REPLAY)
-        elif check == "up":
-            if has_either(reduced):  # unified-planning models no either types: validate the compiled task
-                compiled = compile_either(reduced)
-                validate_with_up(compiled, [compiled_step(reduced, compiled, step) for step in plan])
-            else:
-                validate_with_up(reduced, plan)
-            validated_by = ("invman", "up:sequential_plan_validator")
-        else:
-            validated_by = ("invman",)
+        validated_by: tuple[str, ...] = ("invman",)
+        with before(deadline, "validating the plan"):
+            if check == "replay":
+                replay(reduced, plan)
+                validated_by = ("invman", REPLAY)
+            elif check == "up":
+                if has_either(reduced):  # unified-planning models no either types: validate the compiled task
+                    compiled = compile_either(reduced)
+                    validate_with_up(compiled, [compiled_step(reduced, compiled, step) for step in plan])
+                else:
+                    validate_with_up(reduced, plan)
+                validated_by = ("invman", "up:sequential_plan_validator")
         return PlanResult(self.name, PlanStatus.SOLVED, tuple(plan), tuple(unreachable), elapsed, validated_by)
 
     def _solve_outside(self, domain: Path, problem: Path, deadline: float, started: float) -> PlanResult:
@@ -192,7 +193,8 @@ class Planner:
         if plan is None:
             return PlanResult(self.name, PlanStatus.UNSOLVABLE, (), (), elapsed)
         plan = [normalise_step(s) for s in plan]
-        _up_validate(up_problem if up_problem is not None else read_up_problem(domain, problem), plan)
+        with before(deadline, "validating the plan"):
+            _up_validate(up_problem if up_problem is not None else read_up_problem(domain, problem), plan)
         return PlanResult(self.name, PlanStatus.SOLVED, tuple(plan), (), elapsed, ("up:sequential_plan_validator",))
 
 

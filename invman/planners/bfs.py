@@ -10,8 +10,15 @@ from invman.errors import PlannerError
 from invman.planners.grounded import GroundTask
 
 
+MAX_FACTS = 50_000_000  # facts held over all stored states, ~2 GB: beyond it the machine would swap
+
+
 def breadth_first_search(task: GroundTask, timeout_s: float = 60.0, max_states: int = 2_000_000) -> list[str] | None:
-    """Return a shortest plan as step strings, or None when the goal cannot be reached."""
+    """Return a shortest plan as step strings, or None when the goal cannot be reached.
+
+    The clock is read inside an expansion too: with 20 000 objects one state has 20 000 successors of
+    20 000 facts each, and a check per expanded state let one expansion run minutes past ``timeout_s``.
+    """
     start = time.monotonic()
     if task.satisfied(task.init):
         return []
@@ -21,7 +28,15 @@ def breadth_first_search(task: GroundTask, timeout_s: float = 60.0, max_states: 
     while frontier:
         state = frontier.popleft()
         expanded += 1
-        for action in task.actions:
+        for index, action in enumerate(task.actions):
+            if index % 256 == 255:
+                if time.monotonic() - start > timeout_s:
+                    raise PlannerError(f"bfs timed out after {timeout_s:.0f} s ({len(parents)} states)")
+                if len(parents) * len(state) > MAX_FACTS:
+                    raise PlannerError(
+                        f"bfs gave up after {len(parents)} states of {len(state)} facts ({MAX_FACTS} facts held "
+                        "at most); try pyperplan:gbf or up:fast-downward"
+                    )
             if not action.applicable(state):
                 continue
             successor = action.apply(state)
