@@ -9,7 +9,6 @@ from invman import interrupt
 from invman.errors import PlannerError
 from invman.planners.grounded import GroundTask
 
-
 MAX_FACTS = 50_000_000  # facts held over all stored states, ~2 GB: beyond it the machine would swap
 
 
