@@ -168,13 +168,16 @@ def run_episode(
     perturbation: float | None = None,
     workdir: str | Path | None = None,
     video: str | Path | None = None,
+    strip: str | Path | None = None,
 ) -> dict[str, Any]:
     """One episode: the forward skill, emit, plan, execute, hand off (the ``invman run --json`` shape);
     with a ``policy``, the handoff perturbed (``perturbation`` in m, default the task's) and refined;
-    with ``video`` (an .mp4 path), every control step rendered and captioned with its phase."""
+    with ``video`` (an .mp4 path), every control step rendered and captioned with its phase, and with
+    ``strip`` (a .png path, with a video only) the last frame of each phase in one row."""
     from contextlib import nullcontext
 
     from invman.atomic import check_folder
+    from invman.errors import ConfigError
     from invman.evaluation.video import EpisodeVideo, check_video_path
     from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
     from invman.planners.registry import get_planner
@@ -187,11 +190,15 @@ def run_episode(
     extraction = forward_operator(task)
     target = target_for(task, extraction)
     model = load_policy(policy, task, target) if policy is not None else None  # checked before any simulation
+    if strip is not None and video is None:
+        raise ConfigError(f"--strip {str(strip)!r} is drawn from the video's frames; give --video FILE.mp4 too")
     if video is not None:
         check_video_path(video)
+    if strip is not None:
+        check_video_path(strip, ".png", "--strip")
     world = World(task, render=video is not None)
     try:
-        with EpisodeVideo(world, video) if video is not None else nullcontext():
+        with EpisodeVideo(world, video, strip) if video is not None else nullcontext():
             prefix = run_prefix(task, world, seed, chosen, extraction, target, workdir=workdir)
             summary = prefix_summary(world, prefix, target)
             summary["handoff_distance_mm"] = summary["final_distance_mm"]

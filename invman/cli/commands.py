@@ -235,7 +235,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     if args.policy:
         _policies_act_as_set(args, [args.policy])
-    summary = run_episode(_task(args), args.seed, args.planner, args.policy, args.perturbation, args.out, args.video)
+    summary = run_episode(
+        _task(args), args.seed, args.planner, args.policy, args.perturbation, args.out, args.video, args.strip
+    )
     _print(summary, args.json, _run_table(summary))
     return 0
 

@@ -197,6 +197,7 @@ def _episode_commands(sub: Any) -> None:
     p.add_argument("--policy", help="residual policy (.zip) to run after the plan")
     p.add_argument("--perturbation", type=PERTURBATION, help="handoff perturbation radius in m, [0, 0.2]")
     p.add_argument("--video", metavar="FILE.mp4", help="record every step, captioned with its phase (software render)")
+    p.add_argument("--strip", metavar="FILE.png", help="with --video: the last frame of each phase in one row")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_run)
 

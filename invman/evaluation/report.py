@@ -11,6 +11,7 @@ seed is the same forward run, plan and perturbation for both.
 from __future__ import annotations
 
 import json
+import os
 import platform
 from collections import Counter, defaultdict
 from pathlib import Path
@@ -367,6 +368,20 @@ def _figures(figures: Path, evals: dict[str, list[dict[str, Any]]], curves: dict
     return lines
 
 
+def _episode(run: Path, env_id: str) -> list[str]:
+    """One episode phase by phase (``invman run --video ... --strip figures/episode_strip.png``), with its
+    video where the repository keeps one (``media/<task>.mp4``; results/ tracks no videos)."""
+    if not (run / "figures" / "episode_strip.png").is_file():
+        return []
+    task = env_id.split("-")[0].lower()
+    video = Path(__file__).resolve().parents[2] / "media" / f"{task}.mp4"
+    command = f"invman run --task {task} --seed 0 --policy domains/{task}/policy.zip --video media/{task}.mp4 --strip {run}/figures/episode_strip.png"
+    lines = ["", "## One episode", "", "![the last frame of each phase](figures/episode_strip.png)", ""]
+    if video.is_file():
+        lines.append(f"The whole episode, captioned: [{video.name}]({os.path.relpath(video, run.resolve())}). ")
+    return [*lines, f"`{command}`"]
+
+
 TASK_ROWS = ("prefix", "reward_alone", "ours", "replan", "scripted")
 
 
@@ -426,6 +441,7 @@ def write_report(run: str | Path) -> Path:
         *training,
         *_reward_alone(run / "figures", evals, curves, meta),
         *_figures(run / "figures", evals, curves),
+        *_episode(run, str(meta.get("task", "PushCube-v1"))),
     ]
     commands = meta.get("commands", [])
     if commands:

@@ -17,8 +17,8 @@ def test_the_steps_of_a_world_become_captioned_frames(tmp_path, pushcube):
     world = World(pushcube, render=True)
     try:
         world.reset(0)
-        path = tmp_path / "episode.mp4"
-        with EpisodeVideo(world, path) as video:
+        path, strip = tmp_path / "episode.mp4", tmp_path / "strip.png"
+        with EpisodeVideo(world, path, strip) as video:
             world.narrate("phase one")
             for _ in range(3):
                 world.step(np.array([0.0, 0.0, 0.0, 1.0], dtype=np.float32))
@@ -29,6 +29,9 @@ def test_the_steps_of_a_world_become_captioned_frames(tmp_path, pushcube):
         assert len(frames) == 4 and frames[0].shape[-1] == 3
         band = frames[0][:10].astype(float)  # the caption's dark band over the scene
         assert band.mean() < 60 and frames[0][200:300].astype(float).mean() > 60
+        tiles = iio.imread(strip)  # one tile a phase: the last frame of each, a third of the size
+        assert tiles.shape[0] == len(range(0, frames[0].shape[0], 3))
+        assert tiles.shape[1] == 2 * (len(range(0, frames[0].shape[1], 3)) + 4)
     finally:
         world.close()
 
@@ -44,6 +47,9 @@ def test_a_video_that_cannot_be_written_is_refused_before_the_simulator_starts(c
     (tmp_path / "file").write_text("x")
     refused_cli(["run", "--task", "pushcube", "--seed", "0", "--video", tmp_path / "file" / "v.mp4"], "is a file")
     refused_cli(["run", "--task", "pushcube", "--seed", "0", "--video", tmp_path / "v.avi"], "ending in .mp4")
+    run = ["run", "--task", "pushcube", "--seed", "0"]
+    refused_cli([*run, "--strip", tmp_path / "s.png"], "give --video FILE.mp4 too")
+    refused_cli([*run, "--video", tmp_path / "v.mp4", "--strip", tmp_path / "s.jpg"], "ending in .png")
 
 
 @pytest.mark.sim
