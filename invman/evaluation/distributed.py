@@ -11,7 +11,9 @@ wall times aside. One progress bar counts the episodes of all workers.
 from __future__ import annotations
 
 import os
+import signal
 import socket
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -65,6 +67,18 @@ def start_ray(workers: int | None, address: str | None) -> Any:
     ray = require_ray()
     if ray.is_initialized():
         return ray
+    # ray.init makes SIGTERM a sys.exit in the driver; invman's handler (invman.interrupt) is put back,
+    # so that SIGTERM stops the running jobs as Ctrl-C does: trainings save a checkpoint, the exit is 130
+    on_sigterm = signal.getsignal(signal.SIGTERM) if threading.current_thread() is threading.main_thread() else None
+    try:
+        _init(ray, workers, address)
+    finally:
+        if on_sigterm is not None:
+            signal.signal(signal.SIGTERM, on_sigterm)
+    return ray
+
+
+def _init(ray: Any, workers: int | None, address: str | None) -> None:
     if address:
         _check_reachable(address)
         ray.init(address=address, log_to_driver=False)
@@ -77,7 +91,6 @@ def start_ray(workers: int | None, address: str | None) -> Any:
             log_to_driver=False,
             _system_config={"worker_niceness": 0},
         )
-    return ray
 
 
 def _worker_class(ray: Any) -> Any:

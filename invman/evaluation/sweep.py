@@ -339,6 +339,9 @@ def _merged_meta(path: Path, env_id: str, spec: Spec, commands: list[str], start
     return meta
 
 
+STOP_WAIT_S = 60.0  # how long interrupted jobs get to save their checkpoints
+
+
 def _run_on_ray(
     spec: Spec,
     trainings: list[Job],
@@ -349,13 +352,42 @@ def _run_on_ray(
     log: Callable[[str], None],
 ) -> None:
     """The jobs as Ray tasks of one CPU each; an evaluation waits for its training."""
-    from invman.evaluation.distributed import DistributedError, start_ray
+    from invman.evaluation.distributed import start_ray
 
     ray = start_ray(workers, address)
     remote = ray.remote(num_cpus=1, max_retries=1)(run_job)
     by_training = {(j.task, j.label, j.seed): remote.remote(spec, j) for j in trainings}
     waiting = {ref: job for ref, job in ((r, j) for j, r in zip(trainings, by_training.values(), strict=True))}
-    queued = list(evaluations)
+    try:
+        _drain(ray, remote, spec, waiting, by_training, list(evaluations), bar, log)
+    except KeyboardInterrupt:
+        _stop(ray, waiting, log)
+        raise
+
+
+def _stop(ray: Any, waiting: dict[Any, Job], log: Callable[[str], None]) -> None:
+    """Ctrl-C or SIGTERM: the running jobs get a KeyboardInterrupt of their own (a training saves its
+    checkpoint there, as in one process), are waited for, and Ray is shut down."""
+    for ref in waiting:
+        ray.cancel(ref, force=False)
+    done, left = ray.wait(list(waiting), num_returns=len(waiting), timeout=STOP_WAIT_S)
+    log(f"sweep interrupted: {len(done)} running job(s) stopped{f', {len(left)} did not stop in time' if left else ''}")
+    ray.shutdown()
+
+
+def _drain(
+    ray: Any,
+    remote: Any,
+    spec: Spec,
+    waiting: dict[Any, Job],
+    by_training: dict[Any, Any],
+    queued: list[Job],
+    bar: Any,
+    log: Callable[[str], None],
+) -> None:
+    """Submit each evaluation once its training is done; log each job as it ends."""
+    from invman.evaluation.distributed import DistributedError
+
     while waiting or queued:
         ready_evals = [
             j for j in queued if (j.task, j.label, j.seed) not in by_training or _finished(ray, by_training, j)
@@ -365,7 +397,11 @@ def _run_on_ray(
             waiting[remote.remote(spec, job)] = job
         if not waiting:
             continue
-        (ref,), _ = ray.wait(list(waiting), num_returns=1)
+        ready, _ = ray.wait(list(waiting), num_returns=1, timeout=1.0)  # a second at a time: a safe point
+        interrupt.check()
+        if not ready:
+            continue
+        (ref,) = ready
         job = waiting.pop(ref)
         try:
             log(ray.get(ref))

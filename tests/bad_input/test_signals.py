@@ -61,3 +61,28 @@ def test_train_stops_on_a_signal_saves_its_checkpoint_and_resumes(tmp_path):
     done = subprocess.run([INVMAN, *argv[:4], str(stopped + 50), *argv[5:], "--resume"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-800:]
     assert json.loads((out / "train.json").read_text())["steps"] == stopped + 50
+
+
+@pytest.mark.sim
+def test_a_sweep_over_ray_workers_stops_on_sigterm_and_its_trainings_save_checkpoints(tmp_path):
+    """ray.init makes SIGTERM a sys.exit in the driver (rc 1 or 134, Ray's C++ dump, no checkpoint);
+    invman's handler is put back and the running jobs get a KeyboardInterrupt of their own."""
+    run = tmp_path / "run"
+    spec = tmp_path / "spec.toml"
+    spec.write_text(
+        f'run = "{run}"\ntasks = ["pushcube"]\nsteps = 20000\ntrain_seeds = "0:1"\neval_seeds = "0:2"\nuntrained = []\n'
+        '[trained.ours]\nset = ["handoff_pool=2", "critic_warmup=50", "eval_episodes=1"]\n'
+    )
+    process = subprocess.Popen(
+        [INVMAN, "sweep", str(spec), "--workers", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
+    deadline = time.monotonic() + 240
+    while not (run / "train" / "ours-seed0" / "curve.json").is_file() and time.monotonic() < deadline:
+        time.sleep(0.5)  # the training has begun in its Ray worker
+    time.sleep(3.0)
+    os.kill(process.pid, signal.SIGTERM)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130 and "invman sweep: interrupted" in err, (process.returncode, err[-800:])
+    assert "Traceback" not in err and "*** SIG" not in err, err[-800:]
+    stopped = json.loads((run / "train" / "ours-seed0" / "checkpoint" / "state.json").read_text())["steps"]
+    assert 0 < stopped < 20000
