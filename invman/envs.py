@@ -1,7 +1,8 @@
 """Gymnasium ids for every task's residual env: ``invman/<Task>-Residual-v0`` and ``invman/Residual-v0``.
 
-Gymnasium 1.x no longer loads plugins from entry points, so an id is found by naming this module in
-it (gymnasium imports it first): ``gymnasium.make("invman.envs:invman/PushCube-Residual-v0")``, or
+Gymnasium < 1.0 registers the ids itself on import, from the ``gymnasium.envs`` entry point
+(pyproject.toml); 1.x loads no plugins, so there an id is found by naming this module in it
+(gymnasium imports it first): ``gymnasium.make("invman.envs:invman/PushCube-Residual-v0")``, or
 ``import invman.envs`` once and then ``gymnasium.make("invman/PushCube-Residual-v0")``. The ids cover
 the shipped tasks and those on ``$INVMAN_DOMAINS``; ``invman/Residual-v0`` takes ``task=`` (a name
 or a folder). Every id takes ``reward=``, ``overrides=`` (``--set`` assignments), ``domains=`` and

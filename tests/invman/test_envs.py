@@ -67,3 +67,14 @@ def test_the_readmes_sb3_example_trains(monkeypatch):
     exec(compile(code, "README.md", "exec"), namespace)
     model = namespace["model"]
     assert model.num_timesteps == 300 and model.replay_buffer.size() > 0
+
+
+def test_the_ids_are_declared_as_a_gymnasium_plugin():
+    """gymnasium < 1.0 calls the ``gymnasium.envs`` entry points on import; the one declared registers."""
+    from importlib.metadata import entry_points
+
+    (plugin,) = [e for e in entry_points(group="gymnasium.envs") if e.name == "invman"]
+    plugin.load()()
+    import gymnasium as gym
+
+    assert "invman/PushCube-Residual-v0" in gym.registry
