@@ -435,6 +435,12 @@ def _fit_requirement(
     # its positives are the objects at their own reference poses (a pose taken from an object's start),
     # which sit the whole requirement inside it; states near the boundary are what the residual fixes
     closest = max(margins)
+    if not closest > 0:
+        raise FitError(
+            f"predicate {name}: no object is at any pose in the demos (the largest margin is {closest:.4g} m), "
+            f"so nothing shows how its score should fall off; a pose taken from an object's reset position "
+            f"(from_object in [poses.*]) gives one"
+        )
     parameters = [ParameterFit(p, float(stated[p]), "requirement") for p in required]  # type: ignore[arg-type]
     return PredicateFit(name, (*parameters, *common_parameters(closest)), 0, 0, closest, {})
 

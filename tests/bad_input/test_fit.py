@@ -50,3 +50,51 @@ def test_json_shape(capsys):
     data = json.loads(capsys.readouterr().out)
     assert set(data["predicates"]) == {"at_pose", "gripper_open", "tcp_near", "holding"}
     assert {"parameter", "value", "hand_set", "rule"} <= set(data["predicates"]["holding"]["parameters"][0])
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from grounding import ObjectState, RobotState, SceneGraph  # noqa: E402
+from invman.demos import Demo  # noqa: E402
+from invman.fitting import FitError, fit_predicates  # noqa: E402
+from invman.structs import Atom, Operator  # noqa: E402
+
+_PICK = Operator(
+    "pick",
+    (("?o", "block"), ("?p", "pose")),
+    pre=frozenset({Atom("gripper_open")}),
+    add=frozenset({Atom("holding", ("?o",)), Atom("tcp_near", ("?o",))}),
+    delete=frozenset({Atom("gripper_open")}),
+)
+_coordinate = st.floats(-0.5, 0.5, allow_nan=False)
+_state = st.tuples(
+    st.tuples(_coordinate, _coordinate, st.floats(0.0, 0.5)),
+    st.tuples(_coordinate, _coordinate, st.floats(0.0, 0.5)),
+    st.floats(0.0, 0.1),
+)
+
+
+def _scene(cube, tcp, width):
+    return SceneGraph(
+        (ObjectState("cube", "block", cube, size=(0.04, 0.04, 0.04)), ObjectState("src", "pose", (0.0, 0.0, 0.02))),
+        RobotState(tcp, gripper_width=width),
+    )
+
+
+@settings(max_examples=150, deadline=None)
+@given(pairs=st.lists(st.tuples(_state, _state), min_size=1, max_size=6))
+def test_any_demos_fit_or_are_refused_by_name(pairs):
+    """Whatever the demos show, the fit returns finite positive numbers or one FitError naming a predicate."""
+    demos = [Demo("pick", {"o": "cube", "p": "src"}, _scene(*a), _scene(*b), i, True) for i, (a, b) in enumerate(pairs)]
+    try:
+        fits = fit_predicates(
+            ["at_pose", "gripper_open", "tcp_near", "holding"], demos, (), {"pick": _PICK}, {"at_pose": {"tau": 0.01}}
+        )
+    except FitError as exc:
+        assert "predicate " in str(exc)
+        return
+    for fit in fits.values():
+        for value in fit.table().values():
+            assert value == value and 0 <= value < float("inf")
+        assert fit.table().get("temperature", 1) > 0
