@@ -12,7 +12,13 @@ import numpy as np
 
 from invman.errors import ConfigError
 
-METHODS = ("prefix", "ours")
+# (row, the hand-set evaluation, the fitted one): where the fitted numbers change the observation, a
+# policy trained with them (ours-fitted-retrained.json) is the fair row beside the shipped one's
+ROWS = (
+    ("prefix", "prefix-hand_set", "prefix-fitted"),
+    ("ours (the shipped policy)", "ours-hand_set", "ours-fitted"),
+    ("ours (a policy trained with the fitted numbers)", "ours-hand_set", "ours-fitted-retrained"),
+)
 
 
 def _read(path: Path, what: str) -> dict[str, Any]:
@@ -56,8 +62,8 @@ def _paired(folder: Path) -> list[str]:
         "| method | hand-set: mm, success @ 1 cm | fitted: mm, success @ 1 cm | fitted − hand-set, paired (mm) | episodes whose success differs |",
         "|---|---|---|---|---|",
     ]
-    for method in METHODS:
-        paths = [folder / f"{method}-{which}.json" for which in ("hand_set", "fitted")]
+    for method, *names in ROWS:
+        paths = [folder / f"{name}.json" for name in names]
         if not all(p.is_file() for p in paths):
             continue
         hand, fitted = (_episodes(_read(p, "an evaluation"), p) for p in paths)
@@ -94,7 +100,10 @@ def fitted_section(run: Path) -> list[str]:
         *_parameters(fit),
         "",
         "The same held-out seeds with each (`invman eval ... --config-overlay domains/"
-        f"{task}/fitted.toml`; ours: the shipped `policy.zip`, trained with the hand-set numbers):",
+        f"{task}/fitted.toml`). The shipped `policy.zip` was trained with the hand-set numbers, and the "
+        "fence literals' terms of its observation move with the fitted ones; where they move enough to "
+        "matter, a policy trained with the fitted numbers has its row (`invman train ... --config-overlay`, "
+        "fit/train/).",
         "",
         *_paired(folder),
     ]
