@@ -76,6 +76,25 @@ class TaskConfig:
         return SEQUENCE_JOIN.join(self.forward_skills)
 
     @property
+    def settings_digest(self) -> str:
+        """A short digest of what shapes the residual's observation and reward: the predicates' numbers,
+        the handoff's check and the residual's settings (a policy records the one it was trained with)."""
+        import dataclasses
+        import hashlib
+        import json
+
+        text = json.dumps(
+            {
+                "predicates": {k: dict(v) for k, v in self.predicate_config.items()},
+                "handoff": dataclasses.asdict(self.handoff),
+                "residual": dataclasses.asdict(self.residual),
+            },
+            sort_keys=True,
+            default=str,
+        )
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
     def predicates(self) -> dict[str, SoftPredicate]:
         """The task's soft predicates, built from its thresholds; a task folder may leave them out, and
         then they come from ``invman fit``'s overlay."""

@@ -48,12 +48,14 @@ class ResidualSAC(SAC):
         residual_penalty: float = _SHIPPED.residual_penalty,
         task: str | None = None,
         reward: str | None = None,
+        settings_digest: str | None = None,
         **kwargs: Any,
     ) -> None:
         super().__init__(*args, **kwargs)
         # the policy file's record of itself (``policy.RECORD``), saved as plain JSON in its data
         self.task = task
         self.reward = reward
+        self.settings_digest = settings_digest
         # a model SB3 loads is made without an env (its spaces and this record come from the file after)
         space = getattr(self, "observation_space", None)
         spaces = getattr(space, "spaces", {"observation": space} if space is not None else {})

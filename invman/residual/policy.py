@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -18,7 +19,7 @@ from invman.residual.observation import observation_space_for
 from invman.structs import InverseTarget
 
 # what a policy file says of itself (ResidualSAC's attributes, saved in its data as plain JSON)
-RECORD = ("task", "reward", "base", "residual_scale", "observation_shapes")
+RECORD = ("task", "reward", "base", "residual_scale", "observation_shapes", "settings_digest")
 
 
 def _space_shapes(space: Any) -> Any:
@@ -80,7 +81,8 @@ def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> 
     """Load a SAC policy for ``config``'s residual env of ``target``, unpickling nothing, and check it fits.
 
     The file's own record (``RECORD``: task, reward, base, scale, observation shapes) must agree with
-    the task it is used for; the weights are read with ``torch.load(weights_only=True)``.
+    the task it is used for; a settings digest that differs is said on stderr. The weights are read
+    with ``torch.load(weights_only=True)``.
     """
     from stable_baselines3 import SAC
 
@@ -106,6 +108,15 @@ def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> 
     if missing:
         raise PolicyError(
             f"policy {path} does not record its {' and '.join(missing)}: it is not a policy.zip invman train wrote"
+        )
+    digest = recorded.get("settings_digest")
+    if digest not in (None, config.settings_digest):
+        # not refused: the same policy under other predicate numbers is a question users ask (invman fit's
+        # paired evaluation); it is said, since the fence literals' terms of the observation move with them
+        print(
+            f"invman: policy {path} was trained with other predicate, handoff or residual settings (digest "
+            f"{digest}, these {config.settings_digest}): its observation's literal terms may differ",
+            file=sys.stderr,
         )
     base = data["base"]
     if base not in BASE_CONTROLLERS:

@@ -82,6 +82,7 @@ def build_model(settings: ResidualSettings, env: ResidualActions, seed: int, out
         residual_penalty=settings.residual_penalty,
         task=env.residual_env.config.name,
         reward=env.residual_env.reward_name,
+        settings_digest=env.residual_env.config.settings_digest,
         **sac_arguments(settings),
         **replay_buffer(settings.relabel_goals),
     )

@@ -116,3 +116,17 @@ def test_settings_that_ask_a_policy_to_act_otherwise_are_refused_naming_both(ref
     shipped = pushcube.directory / "policy.zip"
     refused(["run", "--task", "pushcube", "--seed", "0", "--policy", shipped, "--set", "residual_scale=0.5"], "0.1")
     refused(["select", "--task", "pushcube", "--policies", shipped, "--set", "base=none"], "acts with base 'restore'")
+
+
+def test_a_policy_trained_with_other_settings_loads_and_says_so(setup, tmp_path, capsys):
+    config, target = setup
+    other = _rewritten(
+        config.directory / "policy.zip", tmp_path / "d.zip", lambda d: {**d, "settings_digest": "0" * 16}
+    )
+    load_policy(other, config, target)
+    assert f"digest {'0' * 16}, these {config.settings_digest}" in capsys.readouterr().err
+    same = _rewritten(
+        config.directory / "policy.zip", tmp_path / "s.zip", lambda d: {**d, "settings_digest": config.settings_digest}
+    )
+    load_policy(same, config, target)
+    assert capsys.readouterr().err == ""

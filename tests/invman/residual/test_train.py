@@ -57,6 +57,11 @@ def test_training_checkpoints_and_resumes(pushcube, tmp_path):
     phases = first["phases"]  # 100 steps before learning starts, then 100 critic-only updates
     assert phases["critic_warmup"]["steps"] == 201 and phases["sac"]["steps"] == 49
     assert phases["handoffs_s"] > 0 and phases["periodic_evaluation_s"] > 0
+    from invman.residual.policy import stored_data
+
+    record = stored_data(out / "policy.zip")  # what the file says of itself, read as JSON
+    assert record["task"] == "pushcube" and record["settings_digest"] == config.settings_digest
+    assert config.settings_digest != pushcube.settings_digest  # the smaller pool is another setting
     again = train(config, 350, 0, out, progress=False, resume_run=True)
     assert again["steps"] == 350
     assert [c["steps"] for c in json.loads((out / "curve.json").read_text())] == [0, 100, 200, 250, 300, 350]
