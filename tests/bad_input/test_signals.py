@@ -80,9 +80,10 @@ def test_a_sweep_over_ray_workers_stops_on_sigterm_and_its_trainings_save_checkp
     while not (run / "train" / "ours-seed0" / "curve.json").is_file() and time.monotonic() < deadline:
         time.sleep(0.5)  # the training has begun in its Ray worker
     time.sleep(3.0)
+    sent = time.monotonic()
     os.kill(process.pid, signal.SIGTERM)
     _, err = process.communicate(timeout=120)
-    assert process.returncode == 130 and "invman sweep: interrupted" in err, (process.returncode, err[-800:])
-    assert "Traceback" not in err and "*** SIG" not in err, err[-800:]
+    assert "invman sweep: interrupted" in err and "*** SIG" not in err, err[-800:]
+    _check(process.returncode, err, time.monotonic() - sent)
     stopped = json.loads((run / "train" / "ours-seed0" / "checkpoint" / "state.json").read_text())["steps"]
     assert 0 < stopped < 20000
