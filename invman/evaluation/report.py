@@ -50,7 +50,11 @@ NAMES = {
     "two_sided": "Fences with tanh (two-sided)",
     "unbounded": "Unbounded margin (no tanh)",
     "reward_alone": "**Symbolic + SAC alone (the paper's method: the reward alone, no base)**",
+    "two_sided_alone": "Fences with tanh (two-sided), SAC alone",
+    "unbounded_alone": "Unbounded margin (no tanh), SAC alone",
 }
+# Table 2 as the paper ran it: each reward variant trained by SAC alone (row label -> the paper's row)
+ALONE_ROWS = {"two_sided_alone": "two_sided", "unbounded_alone": "unbounded", "reward_alone": "ours"}
 
 
 EVAL_FIELDS: dict[str, type] = {
@@ -183,6 +187,18 @@ def _table2(evals: dict[str, list[dict[str, Any]]], paper: bool = True) -> list[
             lines.append(
                 f"| {NAMES.get(label, label)} | not trained with this configuration (see the notes) | | | 0 | {PAPER_TABLE2[label]} | |"
             )
+    return lines
+
+
+def _table2_alone(evals: dict[str, list[dict[str, Any]]], paper: bool) -> list[str]:
+    """Table 2 where the reward's shape is the whole learning signal: every variant by SAC alone."""
+    if not any(label in evals for label in ALONE_ROWS if label != "reward_alone"):
+        return []
+    lines = ["", "## Table 2 with SAC alone — each reward variant trained as the paper's method", "", *TABLE2_HEADER]
+    for label, paper_row in ALONE_ROWS.items():
+        if label in evals:
+            row = _row(label, evals[label])[:-1]
+            lines.append(row + f"| {PAPER_TABLE2.get(paper_row, '—') if paper else '—'} | {_failing(evals[label])} |")
     return lines
 
 
@@ -432,6 +448,7 @@ def write_report(run: str | Path) -> Path:
         *_table1(evals, paper),
         # the paper's ablations are PushCube's; another task's appear where they were trained
         *(_table2(evals, paper) if paper or any(label in evals for label in ABLATION_ROWS if label != "ours") else []),
+        *_table2_alone(evals, paper),
         *_paired(run / "figures", evals),
         *fitted_section(run),
         *_tasks(run),

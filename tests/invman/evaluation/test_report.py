@@ -206,3 +206,16 @@ def test_a_damaged_file_of_invmans_own_is_named_not_a_traceback(tmp_path, name, 
     with pytest.raises(ConfigError, match=says):
         write_report(tmp_path)
     assert main(["report", str(tmp_path)]) == 2
+
+
+def test_table2_with_sac_alone_beside_the_papers_rows(tmp_path):
+    (tmp_path / "eval").mkdir()
+    for label, success in (("reward_alone", 0.95), ("two_sided_alone", 0.2), ("unbounded_alone", 0.0)):
+        (tmp_path / "eval" / f"{label}-seed0.json").write_text(
+            json.dumps(_eval("ours", success, [3.0, 20.0], failing=[[], ["at_pose(cube,src)"]]))
+        )
+    text = write_report(tmp_path).read_text()
+    section = text[text.index("## Table 2 with SAC alone") :]
+    assert "| Fences with tanh (two-sided), SAC alone | 11.50 ± 1.00 | 20.0 % |" in section
+    assert "| 10 % | at_pose(cube,src) 1 |" in section  # the paper's two_sided, and what failed
+    assert "| Unbounded margin (no tanh), SAC alone |" in section and "| 0 % |" in section
