@@ -48,7 +48,12 @@ class ScoredAtom:
 
 def ground_arguments(predicate: SoftPredicate, scene: SceneGraph) -> list[tuple[str, ...]]:
     """Every tuple of distinct scene objects whose types match the predicate's parameters."""
-    pools = [[o.name for o in scene.of_type(t)] for t in predicate.param_types]
+    return typed_arguments(predicate.param_types, scene)
+
+
+def typed_arguments(types: tuple[str, ...], scene: SceneGraph) -> list[tuple[str, ...]]:
+    """Every tuple of distinct scene objects of these types, in scene order."""
+    pools = [[o.name for o in scene.of_type(t)] for t in types]
     return [args for args in itertools.product(*pools) if len(set(args)) == len(args)]
 
 

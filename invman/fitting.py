@@ -34,7 +34,6 @@ to the boundary is within the demos' own spread).
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
@@ -42,10 +41,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from grounding.atoms import atom_str
+from grounding.atoms import atom_str, typed_arguments
 from grounding.predicates import SceneArrays
 from grounding.repertoire import BOUNDS, FITTED_AS, REPERTOIRE, REQUIREMENTS, Bound, build_repertoire
-from grounding.scene import POSE_TYPE, SceneGraph
+from grounding.scene import POSE_TYPE
 from invman.demos import Demo
 from invman.errors import InvmanError
 from invman.structs import Operator
@@ -204,16 +203,10 @@ def examples_of(name: str, demos: Sequence[Demo], types: tuple[str, ...], bounds
     for index, demo in enumerate(demos):
         for phase, scene in (("start", demo.start), ("end", demo.end)):
             arrays = SceneArrays.from_scene(scene)
-            for args in _arguments(types, scene):
+            for args in typed_arguments(types, scene):
                 features = {p: float(b.feature(arrays, args)) for p, b in bounds.items()}
                 examples.append(Example(atom_str(name, args), index, phase, features))
     return examples
-
-
-def _arguments(types: tuple[str, ...], scene: SceneGraph) -> list[tuple[str, ...]]:
-    """Every tuple of distinct scene objects of these types."""
-    pools = [[o.name for o in scene.of_type(t)] for t in types]
-    return [args for args in itertools.product(*pools) if len(set(args)) == len(args)]
 
 
 def fit_bounds(
@@ -428,7 +421,7 @@ def _fit_requirement(
     for demo in demos:
         for scene in (demo.start, demo.end):
             arrays = SceneArrays.from_scene(scene)
-            for args in _arguments(types, scene):
+            for args in typed_arguments(types, scene):
                 margins.append(float(probe.margin(arrays, args)))
     if len(margins) < FIT_MIN_EXAMPLES:
         raise FitError(f"predicate {name}: {len(margins)} ground atom(s) in the demos; a fit needs {FIT_MIN_EXAMPLES}")

@@ -58,15 +58,8 @@ from hypothesis import strategies as st  # noqa: E402
 from grounding import ObjectState, RobotState, SceneGraph  # noqa: E402
 from invman.demos import Demo  # noqa: E402
 from invman.fitting import FitError, fit_predicates  # noqa: E402
-from invman.structs import Atom, Operator  # noqa: E402
+from tests.invman.test_fitting import PICK  # noqa: E402
 
-_PICK = Operator(
-    "pick",
-    (("?o", "block"), ("?p", "pose")),
-    pre=frozenset({Atom("gripper_open")}),
-    add=frozenset({Atom("holding", ("?o",)), Atom("tcp_near", ("?o",))}),
-    delete=frozenset({Atom("gripper_open")}),
-)
 _coordinate = st.floats(-0.5, 0.5, allow_nan=False)
 _state = st.tuples(
     st.tuples(_coordinate, _coordinate, st.floats(0.0, 0.5)),
@@ -89,7 +82,7 @@ def test_any_demos_fit_or_are_refused_by_name(pairs):
     demos = [Demo("pick", {"o": "cube", "p": "src"}, _scene(*a), _scene(*b), i, True) for i, (a, b) in enumerate(pairs)]
     try:
         fits = fit_predicates(
-            ["at_pose", "gripper_open", "tcp_near", "holding"], demos, (), {"pick": _PICK}, {"at_pose": {"tau": 0.01}}
+            ["at_pose", "gripper_open", "tcp_near", "holding"], demos, (), {"pick": PICK}, {"at_pose": {"tau": 0.01}}
         )
     except FitError as exc:
         assert "predicate " in str(exc)
