@@ -370,7 +370,7 @@ def _stop(ray: Any, waiting: dict[Any, Job], log: Callable[[str], None]) -> None
     checkpoint there, as in one process), are waited for, and Ray is shut down."""
     for ref in waiting:
         ray.cancel(ref, force=False)
-    done, left = ray.wait(list(waiting), num_returns=len(waiting), timeout=STOP_WAIT_S)
+    done, left = ray.wait(list(waiting), num_returns=len(waiting), timeout=STOP_WAIT_S) if waiting else ([], [])
     log(f"sweep interrupted: {len(done)} running job(s) stopped{f', {len(left)} did not stop in time' if left else ''}")
     ray.shutdown()
 
