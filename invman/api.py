@@ -19,8 +19,6 @@ if TYPE_CHECKING:  # imported where used: ``invman plan`` loads neither numpy no
     from invman.fitting import PredicateFits
     from invman.planners.base import PlanResult
 
-_REPERTOIRE_ORDER = ("at_pose", "on", "next_to", "clear", "gripper_open", "tcp_near", "holding")
-
 
 def load_task(
     task: str | Path,
@@ -64,6 +62,7 @@ def fit(
 
     The predicates fitted are those the task's primitives.pddl declares, its [predicates] tables name
     and its handoff check uses. ``invman.fitting`` says where the labels and numbers come from."""
+    from grounding.repertoire import REPERTOIRE
     from invman.demos import load_demos, save_demos
     from invman.fitting import FIT_MIN_EXAMPLES, FitError, PredicateFits, fit_predicates
     from invman.pddl.reader import read_operators
@@ -94,8 +93,8 @@ def fit(
         _, recorded = load_demos(primitive_file)
     domain = read_operators(task.primitives_pddl)
     declared = {name for name, _ in domain.predicates} | set(task.predicate_config)
-    declared |= {c.strip().removeprefix("not ").strip().partition("(")[0] for c in task.handoff.check}
-    names = [name for name in _REPERTOIRE_ORDER if name in declared]
+    declared |= set(task.handoff.checked_predicates)
+    names = [name for name in REPERTOIRE if name in declared]
     fits = fit_predicates(
         names,
         [*forward, *recorded],

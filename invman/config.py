@@ -98,21 +98,23 @@ class TaskConfig:
     def predicates(self) -> dict[str, SoftPredicate]:
         """The task's soft predicates, built from its thresholds; a task folder may leave them out, and
         then they come from ``invman fit``'s overlay."""
-        hint = (
-            f"fit them from the demos: invman fit --task {self.name} --out fitted.toml, then pass "
-            "--config-overlay fitted.toml (or write them into [predicates.*] of task.toml)"
-        )
         try:
             predicates = build_repertoire(self.predicate_config)
         except GroundingError as exc:
-            raise ConfigError(f"task {self.name}: {exc}; {hint}") from None
-        for check in self.handoff.check:
-            name = check.strip().removeprefix("not ").strip().partition("(")[0]
+            raise ConfigError(f"task {self.name}: {exc}; {self._fit_hint}") from None
+        for check, name in zip(self.handoff.check, self.handoff.checked_predicates, strict=True):
             if name not in predicates:
                 raise ConfigError(
-                    f"task {self.name}: [handoff] check {check!r} uses {name}, which has no thresholds; {hint}"
+                    f"task {self.name}: [handoff] check {check!r} uses {name}, which has no thresholds; {self._fit_hint}"
                 )
         return predicates
+
+    @property
+    def _fit_hint(self) -> str:
+        return (
+            f"fit them from the demos: invman fit --task {self.name} --out fitted.toml, then pass "
+            "--config-overlay fitted.toml (or write them into [predicates.*] of task.toml)"
+        )
 
     @property
     def primitives_pddl(self) -> Path:

@@ -43,7 +43,7 @@ import numpy as np
 
 from grounding.atoms import atom_str, typed_arguments
 from grounding.predicates import SceneArrays
-from grounding.repertoire import BOUNDS, FITTED_AS, REPERTOIRE, REQUIREMENTS, Bound, build_repertoire
+from grounding.repertoire import BOUNDS, COMMON_PARAMS, FITTED_AS, REPERTOIRE, REQUIREMENTS, Bound, build_repertoire
 from grounding.scene import POSE_TYPE
 from invman.demos import Demo
 from invman.errors import InvmanError
@@ -345,7 +345,7 @@ def fit_predicates(
             parameters = [ParameterFit(p.parameter, p.value, f"as {source}") for p in own]
             fits[name] = PredicateFit(
                 name,
-                (*parameters, *_common_as(fits[source])),
+                (*parameters, *(p for p in fits[source].parameters if p.parameter in COMMON_PARAMS)),
                 fits[source].positives,
                 fits[source].negatives,
                 fits[source].closest_margin,
@@ -373,14 +373,6 @@ def fit_predicates(
             dict(sources),
         )
     return {name: fits[name] for name in names}
-
-
-def _common_as(fit: PredicateFit) -> list[ParameterFit]:
-    return [
-        ParameterFit(p.parameter, p.value, p.rule)
-        for p in fit.parameters
-        if p.parameter in ("temperature", "scale", "tolerance")
-    ]
 
 
 def _closest_margin(

@@ -34,6 +34,11 @@ class HandoffSettings:
     check: tuple[str, ...]
     max_retries: int
 
+    @property
+    def checked_predicates(self) -> list[str]:
+        """The predicate each checked literal names (``not at_pose(cube,goal)`` -> ``at_pose``)."""
+        return [text.strip().removeprefix("not ").strip().partition("(")[0] for text in self.check]
+
 
 # a number's valid range: (lowest, whether the lowest itself is allowed); every setting must be finite
 AT_LEAST_ZERO, ABOVE_ZERO = (0.0, True), (0.0, False)

@@ -4,13 +4,13 @@ numbers, and the same held-out episodes run with each (``RUN/fit/``: the fit's `
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from invman.errors import ConfigError
+from invman.evaluation.run_files import read_json
 
 # (row, the hand-set evaluation, the fitted one): where the fitted numbers change the observation, a
 # policy trained with them (ours-fitted-retrained.json) is the fair row beside the shipped one's
@@ -19,16 +19,6 @@ ROWS = (
     ("ours (the shipped policy)", "ours-hand_set", "ours-fitted"),
     ("ours (a policy trained with the fitted numbers)", "ours-hand_set", "ours-fitted-retrained"),
 )
-
-
-def _read(path: Path, what: str) -> dict[str, Any]:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ConfigError(f"{path} is not {what}: {exc}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path} is not {what}: expected a JSON object")
-    return data
 
 
 def _parameters(fit: dict[str, Any]) -> list[str]:
@@ -66,7 +56,7 @@ def _paired(folder: Path) -> list[str]:
         paths = [folder / f"{name}.json" for name in names]
         if not all(p.is_file() for p in paths):
             continue
-        hand, fitted = (_episodes(_read(p, "an evaluation"), p) for p in paths)
+        hand, fitted = (_episodes(read_json(p, dict, "an evaluation"), p) for p in paths)
         seeds = sorted(set(hand) & set(fitted))
         if not seeds:
             continue
@@ -86,7 +76,7 @@ def fitted_section(run: Path) -> list[str]:
     fit_path = folder / "fit.json"
     if not fit_path.is_file():
         return []
-    fit = _read(fit_path, "invman fit --json output")
+    fit = read_json(fit_path, dict, "invman fit --json output")
     task = fit.get("task", "the task")
     return [
         "",

@@ -31,6 +31,7 @@ from invman.evaluation.figures import (
     success_by_perturbation_png,
 )
 from invman.evaluation.fit_report import fitted_section
+from invman.evaluation.run_files import read_json
 from invman.evaluation.training_logs import training_diagnostics
 
 # the paper's numbers, as data beside this module (its RL row is SAC from the reward alone)
@@ -69,17 +70,6 @@ EPISODE_FIELDS: dict[str, type] = {
 }  # what every table reads; seed and success where a figure needs them
 
 
-def _read_json(path: Path, shape: type, what: str) -> Any:
-    """A JSON file invman wrote, checked for its shape: a damaged or foreign file is named, not a traceback."""
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path} is not {what} (not JSON: {exc}); write it again with invman") from exc
-    if not isinstance(data, shape):
-        raise ConfigError(f"{path} is not {what}: a {type(data).__name__} where a {shape.__name__} belongs")
-    return data
-
-
 def _fields(path: Path, data: dict[str, Any], fields: dict[str, type], what: str) -> None:
     for name, kind in fields.items():
         value = data.get(name)
@@ -91,7 +81,7 @@ def _fields(path: Path, data: dict[str, Any], fields: dict[str, type], what: str
 def _load_evals(run: Path) -> dict[str, list[dict[str, Any]]]:
     grouped: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for path in sorted((run / "eval").glob("*.json")):
-        data = _read_json(path, dict, "an evaluation (invman eval --out)")
+        data = read_json(path, dict, "an evaluation (invman eval --out)")
         _fields(path, data, EVAL_FIELDS, "an evaluation (invman eval --out)")
         episodes = data.get("episodes", [])
         if not isinstance(episodes, list) or not all(isinstance(e, dict) for e in episodes):
@@ -288,12 +278,12 @@ def _training_runs(run: Path) -> tuple[list[str], dict[str, Any]]:
     curves = {}
     trains = []
     for train_json in sorted((run / "train").glob("*/train.json")):
-        summary = _read_json(train_json, dict, "a training's summary (invman train)")
+        summary = read_json(train_json, dict, "a training's summary (invman train)")
         _fields(train_json, summary, {"steps": int, "wall_s": float}, "a training's summary (invman train)")
         trains.append((train_json.parent.name, summary))
         curve_path = train_json.parent / "curve.json"
         if curve_path.is_file():
-            curve = _read_json(curve_path, list, "a learning curve (invman train)")
+            curve = read_json(curve_path, list, "a learning curve (invman train)")
             for point in curve:
                 if not isinstance(point, dict):
                     raise ConfigError(f"{curve_path} is not a learning curve: {point!r} is no table")
@@ -408,7 +398,7 @@ def _tasks(run: Path) -> list[str]:
     for folder in sorted(p for p in run.iterdir() if (p / "eval").is_dir()):
         evals = _load_evals(folder)
         meta_path = folder / "meta.json"
-        meta = _read_json(meta_path, dict, "a run's meta.json") if meta_path.is_file() else {}
+        meta = read_json(meta_path, dict, "a run's meta.json") if meta_path.is_file() else {}
         lines += [
             "",
             f"### {meta.get('task', folder.name)} ([report]({folder.name}/REPORT.md))",
@@ -435,7 +425,7 @@ def write_report(run: str | Path) -> Path:
         )
     evals = _load_evals(run)
     meta_path = run / "meta.json"
-    meta = _read_json(meta_path, dict, "a run's meta.json") if meta_path.is_file() else {}
+    meta = read_json(meta_path, dict, "a run's meta.json") if meta_path.is_file() else {}
     # the paper's numbers are PushCube's: other tasks' tables have no paper columns to compare with
     paper = meta.get("task", "PushCube-v1") in ("PushCube-v1", "pushcube")
     lines = [

@@ -29,13 +29,7 @@ def breadth_first_search(task: GroundTask, timeout_s: float = 60.0, max_states: 
         expanded += 1
         for index, action in enumerate(task.actions):
             if index % 256 == 255:
-                if time.monotonic() - start > timeout_s:
-                    raise PlannerError(f"bfs timed out after {timeout_s:.0f} s ({len(parents)} states)")
-                if len(parents) * len(state) > MAX_FACTS:
-                    raise PlannerError(
-                        f"bfs gave up after {len(parents)} states of {len(state)} facts ({MAX_FACTS} facts held "
-                        "at most); try pyperplan:gbf or up:fast-downward"
-                    )
+                _within_limits(start, timeout_s, len(parents), len(state))
             if not action.applicable(state):
                 continue
             successor = action.apply(state)
@@ -55,6 +49,16 @@ def breadth_first_search(task: GroundTask, timeout_s: float = 60.0, max_states: 
             interrupt.check()  # a safe point for Ctrl-C and SIGTERM in a long search
         if len(parents) > max_states:
             raise PlannerError(f"bfs gave up after {max_states} states; try pyperplan:gbf or up:fast-downward")
-        if time.monotonic() - start > timeout_s:
-            raise PlannerError(f"bfs timed out after {timeout_s:.0f} s ({len(parents)} states)")
+        _within_limits(start, timeout_s, len(parents), len(state))
     return None
+
+
+def _within_limits(start: float, timeout_s: float, states: int, facts: int) -> None:
+    """Raise when the search ran past its time or would hold more than MAX_FACTS facts."""
+    if time.monotonic() - start > timeout_s:
+        raise PlannerError(f"bfs timed out after {timeout_s:.0f} s ({states} states)")
+    if states * facts > MAX_FACTS:
+        raise PlannerError(
+            f"bfs gave up after {states} states of {facts} facts ({MAX_FACTS} facts held at most); "
+            "try pyperplan:gbf or up:fast-downward"
+        )
