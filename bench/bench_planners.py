@@ -78,6 +78,9 @@ def fixed_cost(domain: Path, problem: Path, repeat: int) -> None:
         for planner in ("bfs", "pyperplan"):
             wall = _median_wall([str(bin_dir / "invman"), "plan", *files, "--planner", planner], Path(tmp), repeat)
             print(f"  invman plan --planner {planner:9s} {wall:6.3f} s  ({wall / cli:4.1f} x the command line)")
+        for listing in ("planners", "tasks"):
+            wall = _median_wall([str(bin_dir / "invman"), listing], Path(tmp), repeat)
+            print(f"  invman {listing:26s} {wall:6.3f} s")
 
 
 def main() -> None:
@@ -88,9 +91,12 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=60.0)
     parser.add_argument("--repeat", type=int, default=1, help="median over this many calls")
     parser.add_argument("--repeat-fixed", type=int, default=5, help="fresh processes timed for the fixed cost")
+    parser.add_argument("--fixed-only", action="store_true", help="print the fixed cost and stop")
     args = parser.parse_args()
     gripper = ROOT / "tests/fixtures/ipc/gripper"
     fixed_cost(gripper / "domain.pddl", gripper / "task01.pddl", args.repeat_fixed)
+    if args.fixed_only:
+        return
     names = (
         args.planners.split(",")
         if args.planners

@@ -147,7 +147,7 @@ def check_problem(
         if seen.setdefault(name, kind) != kind:
             raise PddlError(f"{where}: object {name!r} is declared twice, as {seen[name]!r} and as {kind!r}")
     arities = {name: len(arg_types) for name, arg_types in predicates}
-    names = set(seen)  # once: a set a atom made the check quadratic in the objects
+    names = set(seen)  # once for every atom: a problem may declare tens of thousands of objects
     for part, atoms in (("initial atom", init), ("goal atom", goal)):
         for atom in sorted(atoms, key=str):
             check_atom(atom, arities, names, part, where, "a declared object or constant")

@@ -16,7 +16,7 @@ def breadth_first_search(task: GroundTask, timeout_s: float = 60.0, max_states: 
     """Return a shortest plan as step strings, or None when the goal cannot be reached.
 
     The clock is read inside an expansion too: with 20 000 objects one state has 20 000 successors of
-    20 000 facts each, and a check per expanded state let one expansion run minutes past ``timeout_s``.
+    20 000 facts each, so one expansion alone can take minutes.
     """
     start = time.monotonic()
     if task.satisfied(task.init):
