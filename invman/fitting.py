@@ -19,7 +19,9 @@ tolerance are fitted.
 
 How a threshold is placed. Bound by bound, greedily: of the bounds some remaining negative lies
 beyond, the one with the widest gap between the positives' edge and the next state beyond it (any
-state, labelled or not: ``_first_gap``) is set at that gap's middle, and the negatives it excludes
+state, labelled or not: ``_first_gap``) is set at that gap's middle, but no further than ``slack``
+beyond the positives (the demos say nothing of where in a wide gap the predicate stops holding; the
+middle of a gap many objects wide calls a cube "on" another beside it), and the negatives it excludes
 are explained; a bound no remaining negative lies beyond is one-sided and set ``slack`` (half the
 smallest object) beyond the positives, and a reach bound (tcp_near, ``repertoire.Bound``) as far again
 beyond every distance the demos show as those distances spread: three demos sample the workspace, not
@@ -79,7 +81,7 @@ class ParameterFit:
 
     parameter: str
     value: float
-    rule: str  # "separated", "one-sided", "one-sided (reach)", "requirement", "from margins", "as on"
+    rule: str  # "separated", "separated (slack)", "one-sided", "one-sided (reach)", "requirement", "from margins", "as on"
     positive_edge: float | None = None
     negative_edge: float | None = None
 
@@ -89,6 +91,11 @@ class ParameterFit:
             return (
                 f"past {self.positive_edge:.4f} (positives' edge), halfway to the next state "
                 f"(nearest negative {self.negative_edge:.4f})"
+            )
+        if self.rule == "separated (slack)":
+            return (
+                f"past {self.positive_edge:.4f} (positives' edge) by the slack (half the smallest object): the next "
+                f"state is farther (nearest negative {self.negative_edge:.4f})"
             )
         if self.rule == "one-sided (reach)":
             return f"no negative: the farthest seen ({self.positive_edge:.4f}) plus the spread of those seen"
@@ -234,13 +241,18 @@ def fit_bounds(
                 nearest = min(beyond) if bound.holds_below else max(beyond)
                 resolution = min(slack * RESOLUTION, abs(nearest - edge) / 2)
                 low, high = _first_gap(edge, [e.features[parameter] for e in examples], bound, resolution)
+                middle = (low + high) / 2
+                capped = edge + slack if bound.holds_below else edge - slack
+                rule, value = (
+                    ("separated (slack)", capped) if abs(capped - edge) < abs(middle - edge) else ("separated", middle)
+                )
                 if best is None or high - low > best[0]:
-                    best = (high - low, parameter, edge, nearest, (low + high) / 2)
+                    best = (high - low, parameter, edge, nearest, value, rule)
         if best is None:
             break
-        _, parameter, edge, nearest, value = best
+        _, parameter, edge, nearest, value, rule = best
         bound = todo.pop(parameter)
-        fitted.append(ParameterFit(parameter, value, "separated", edge, nearest))
+        fitted.append(ParameterFit(parameter, value, rule, edge, nearest))
         remaining = [e for e in remaining if not _beyond(e.features[parameter], value, bound)]
     for parameter, bound in todo.items():
         if bound.reach:

@@ -63,13 +63,22 @@ def test_schemas_label_their_own_demos_and_a_failed_primitive_labels_nothing():
     assert schema_labels(failed, {"pick": PICK}) == {}
 
 
-def test_gripper_open_splits_open_from_closed_halfway():
+def test_gripper_open_splits_open_from_closed_halfway_or_the_slack_past_open():
     demos = [d for seed in range(3) for d in pick_place(seed)]
     fits = fit_predicates(["gripper_open"], demos, (), {"pick": PICK, "place": PLACE}, {})
     (w_min,) = [p for p in fits["gripper_open"].parameters if p.parameter == "w_min"]
-    assert w_min.rule == "separated"
-    assert w_min.value == pytest.approx((0.08 + 0.037) / 2)
+    assert w_min.rule == "separated (slack)"  # halfway (5.85 cm) lies further from open than the slack
+    assert w_min.value == pytest.approx(0.08 - 0.02)
     assert fits["gripper_open"].positives == 6 and fits["gripper_open"].negatives == 3
+    near = [d for seed in range(3) for d in pick_place(seed, closed=0.07)]  # a gap narrower than the slack
+    (w_min,) = [
+        p
+        for p in fit_predicates(["gripper_open"], near, (), {"pick": PICK, "place": PLACE}, {})[
+            "gripper_open"
+        ].parameters
+        if p.parameter == "w_min"
+    ]
+    assert w_min.rule == "separated" and w_min.value == pytest.approx((0.08 + 0.07) / 2)
 
 
 def test_holding_bounds_one_sided_where_no_negative_lies_beyond():
