@@ -263,7 +263,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     print(
         json.dumps(summary, indent=2, allow_nan=False)
         if args.json
-        else f"trained {summary['steps']} steps in {summary['wall_s']} s -> {Path(args.out) / 'policy.zip'}"
+        else f"trained {summary['steps']} steps in {summary['wall_s']} s -> {Path(args.out) / 'policy.zip'} "
+        f"(the periodic evaluation at {summary['chosen_eval']['steps']} steps; the last: policy_last.zip)"
     )
     return 0
 

@@ -97,6 +97,15 @@ def load_checkpoint_model(cls: Any, folder: Path, env: Any, known: dict[str, Any
     return model
 
 
+def checkpoint_state(folder: Path) -> dict[str, Any] | None:
+    """The state a checkpoint folder recorded, or None where it has none that reads."""
+    try:
+        state = json.loads((folder / STATE).read_text())
+    except (OSError, ValueError):
+        return None
+    return state if isinstance(state, dict) else None
+
+
 def has_checkpoint(directory: Path) -> bool:
     """Whether any checkpoint folder of ``directory`` exists (whole or not)."""
     return any(folder.exists() for folder in (directory, *_siblings(directory)))

@@ -6,8 +6,14 @@ Run folder layout:
   checkpoint/          model.zip + replay_buffer.npz + state.json (``checkpoint.py``; nothing pickled)
   tb/                  TensorBoard logs
   curve.json           periodic evaluation: steps, success rate, mean distance
-  policy.zip           the final policy (no replay buffer)
-  train.json           summary: settings, overlay, steps, wall time, first steps reaching 90 % / 98 %
+  best/                the policy of the best periodic evaluation so far (``best/policy-<steps>.zip``)
+  policy.zip           the run's policy: the best periodic evaluation's (no replay buffer)
+  policy_last.zip      the policy at the last step
+  train.json           summary: settings, overlay, steps, wall time, first steps reaching 90 % / 98 %,
+                       the chosen evaluation point
+The run yields its best periodic policy, not its last, because SAC alone can fall from 95 % to 75 %
+in its last 10 000 steps (results/NOTES.md); the periodic evaluation's episodes are training handoffs
+with their own offsets, so the held-out seeds play no part in the choice.
 ``train`` returns the summary and the curve; figures are drawn by whoever reports them.
 """
 
@@ -15,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import sys
 import time
 from collections.abc import Mapping
@@ -36,6 +43,7 @@ from invman.residual.handoffs import training_pool
 from invman.residual.make import residual_env
 from invman.residual.policy import evaluate_policy_on
 from invman.residual.reward import REWARDS
+from invman.residual.selection import rank_key
 from invman.settings import ResidualSettings
 
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
@@ -216,6 +224,21 @@ class TrainingRun:
         if self.bar is not None:
             self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")
         write_json(self.out_dir / "curve.json", self.state["curve"])
+        best = self.state.get("best")
+        if best is None or rank_key(point) <= rank_key(best):  # a tie goes to the later, longer trained policy
+            self.keep_best(model, point)
+
+    def best_file(self, steps: int) -> Path:
+        """Where the policy of the periodic evaluation at ``steps`` is kept."""
+        return self.out_dir / "best" / f"policy-{steps}.zip"
+
+    def keep_best(self, model: Any, point: dict[str, Any]) -> None:
+        """Save ``model`` as the best policy so far, evaluated at ``point``.
+
+        Each best gets its own file: the state that names it reaches disk only with the next
+        checkpoint, and a resumed run must find the file its checkpoint names (``save`` prunes)."""
+        write_bytes_via(self.best_file(point["steps"]), lambda tmp: model.save(tmp))
+        self.state["best"] = point
 
     def after_step(self, model: Any, done: int, step_locals: Mapping[str, Any]) -> None:
         """Bookkeeping after each env step of the learner."""
@@ -256,6 +279,36 @@ class TrainingRun:
         """Checkpoint the run at ``done`` env steps."""
         self.state.update(steps=done, wall_s=time.monotonic() - self.started)
         save_checkpoint(model, self.checkpoint, self.state)
+        self._prune_best()
+
+    def _prune_best(self) -> None:
+        """Delete the best policies neither checkpoint names: bests come in step order, so every file
+        older than the previous checkpoint's best is named by neither."""
+        from invman.residual.checkpoint import checkpoint_state
+
+        previous = checkpoint_state(self.checkpoint.with_name(self.checkpoint.name + ".prev"))
+        oldest = ((previous or {}).get("best") or {}).get("steps")
+        if oldest is None:
+            return
+        for path in (self.out_dir / "best").glob("policy-*.zip"):
+            steps = path.stem.removeprefix("policy-")
+            if steps.isdigit() and int(steps) < oldest:
+                path.unlink(missing_ok=True)
+
+    def resume_best(self, model: Any) -> None:
+        """A resumed run's best policy: its checkpoint's, or, for a run older than the choice, the
+        checkpoint's own policy where the last curve point evaluated it (else the next point decides)."""
+        best = self.state.get("best")
+        if best is not None:
+            if not self.best_file(best["steps"]).is_file():
+                raise PolicyError(
+                    f"--resume: the checkpoint names {self.best_file(best['steps'])}, which is missing; "
+                    "restore it, or train into another --out"
+                )
+            return
+        curve = self.state["curve"]
+        if curve and curve[-1]["steps"] == int(self.state["steps"]):
+            self.keep_best(model, curve[-1])
 
 
 def learner_threads() -> int:
@@ -417,6 +470,7 @@ def _start(run: TrainingRun, seed: int, resume_run: bool) -> Any:
         model, found = resume(run.checkpoint, lambda folder: load_model(settings, env, folder))
         run.state = found.state
         run.resume_curriculum()
+        run.resume_best(model)
         for why in found.skipped:
             print(f"invman train: skipped a damaged checkpoint: {why}", file=sys.stderr)
         run.restart_clock()
@@ -452,10 +506,12 @@ def _finish(
     handoffs: int,
     overlay: Mapping[str, Any] | None,
 ) -> dict[str, Any]:
-    """Write the last checkpoint, policy.zip and train.json; return the summary."""
+    """Write the last checkpoint, policy_last.zip, policy.zip (the best) and train.json; return the summary."""
     done = int(model.num_timesteps)
     run.save(model, done)
-    write_bytes_via(run.out_dir / "policy.zip", lambda tmp: model.save(tmp))
+    write_bytes_via(run.out_dir / "policy_last.zip", lambda tmp: model.save(tmp))
+    best = run.state["best"]  # the evaluation at ``done`` has run, so a best exists
+    write_bytes_via(run.out_dir / "policy.zip", lambda tmp: shutil.copyfile(run.best_file(best["steps"]), tmp))
     curve = run.state["curve"]
     summary = {
         "task": run.config.name,
@@ -469,6 +525,7 @@ def _finish(
         "first_steps_90": _first_reaching(curve, 0.9),
         "first_steps_98": _first_reaching(curve, 0.98),
         "final_eval": curve[-1] if curve else None,
+        "chosen_eval": best,
         "residual": asdict(run.settings),
         "sac": sac_arguments(run.settings),
         "overlay": dict(overlay or {}),

@@ -62,10 +62,55 @@ def test_training_checkpoints_and_resumes(pushcube, tmp_path):
     record = stored_data(out / "policy.zip")  # what the file says of itself, read as JSON
     assert record["task"] == "pushcube" and record["settings_digest"] == config.settings_digest
     assert config.settings_digest != pushcube.settings_digest  # the smaller pool is another setting
+    _yields_its_best_periodic_policy(out, first)
     again = train(config, 350, 0, out, progress=False, resume_run=True)
     assert again["steps"] == 350
     assert [c["steps"] for c in json.loads((out / "curve.json").read_text())] == [0, 100, 200, 250, 300, 350]
     assert again["curve"] == json.loads((out / "curve.json").read_text())
+    _yields_its_best_periodic_policy(out, again)
+
+
+def _yields_its_best_periodic_policy(out, summary):
+    """policy.zip is the policy of the best curve point (ties: the later); older bests are pruned to
+    what the two checkpoints name; policy_last.zip holds the last step's."""
+    from invman.residual.selection import rank_key
+
+    curve = summary["curve"]
+    best = min(reversed(curve), key=rank_key)  # min keeps the first of equals: the latest of the reversed curve
+    assert summary["chosen_eval"] == best
+    assert _same_weights(out / "policy.zip", out / "best" / f"policy-{best['steps']}.zip")
+    kept = sorted(int(p.stem.removeprefix("policy-")) for p in (out / "best").glob("policy-*.zip"))
+    assert best["steps"] in kept and len(kept) <= 2
+    assert (out / "policy_last.zip").is_file()
+
+
+@pytest.mark.sim
+def test_a_run_from_before_the_choice_resumes_choosing_from_its_checkpoint(pushcube, tmp_path):
+    """A checkpoint that names no best (written before runs chose one): the checkpoint's own policy,
+    evaluated by the last curve point, is the first candidate, and nothing earlier is."""
+    import dataclasses
+    import shutil
+
+    from invman.residual.train import train
+
+    small = dataclasses.replace(
+        pushcube.residual, handoff_pool=2, critic_warmup=50, eval_episodes=1, eval_every=100, checkpoint_every=100
+    )
+    config = dataclasses.replace(pushcube, residual=small)
+    out = tmp_path / "run"
+    train(config, 200, 0, out, progress=False, threads=1)
+    shutil.rmtree(out / "best")
+    for folder in ("checkpoint", "checkpoint.prev"):
+        state = json.loads((out / folder / "state.json").read_text())
+        del state["best"]
+        (out / folder / "state.json").write_text(json.dumps(state))
+    again = train(config, 300, 0, out, progress=False, resume_run=True, threads=1)
+    assert again["chosen_eval"]["steps"] in (200, 300)
+    from invman.errors import PolicyError
+
+    with pytest.raises(PolicyError, match="missing"):  # a checkpoint naming a best whose file is gone
+        shutil.rmtree(out / "best")
+        train(config, 400, 0, out, progress=False, resume_run=True, threads=1)
 
 
 @pytest.mark.sim
@@ -135,7 +180,7 @@ def test_a_training_that_reads_its_pool_from_the_cache_is_the_one_that_made_it(p
     (tmp_path / "read").mkdir()
     shutil.copy(tmp_path / "made" / "handoffs.pt", tmp_path / "read" / "handoffs.pt")
     train(config, 150, 0, tmp_path / "read", progress=False, threads=1)
-    assert _same_weights(tmp_path / "made" / "policy.zip", tmp_path / "read" / "policy.zip")
+    assert _same_weights(tmp_path / "made" / "policy_last.zip", tmp_path / "read" / "policy_last.zip")
 
 
 @pytest.mark.sim
@@ -150,7 +195,7 @@ def test_the_periodic_evaluation_does_not_change_what_is_learned(pushcube, tmp_p
     shutil.copy(tmp_path / "rare" / "handoffs.pt", tmp_path / "often" / "handoffs.pt")
     often = train(_small(pushcube, eval_every=50), 150, 0, tmp_path / "often", progress=False, threads=1)
     assert [c["steps"] for c in often["curve"]] == [0, 50, 100, 150]
-    assert _same_weights(tmp_path / "rare" / "policy.zip", tmp_path / "often" / "policy.zip")
+    assert _same_weights(tmp_path / "rare" / "policy_last.zip", tmp_path / "often" / "policy_last.zip")
 
 
 def test_a_training_alone_takes_the_cores_it_may_use_unless_told(monkeypatch):
