@@ -53,9 +53,12 @@ NAMES = {
     "reward_alone": "**Symbolic + SAC alone (the paper's method: the reward alone, no base)**",
     "two_sided_alone": "Fences with tanh (two-sided), SAC alone",
     "unbounded_alone": "Unbounded margin (no tanh), SAC alone",
+    "reward_alone_100k": "**Symbolic + SAC alone (the paper's method), at the variants' budget**",
 }
-# Table 2 as the paper ran it: each reward variant trained by SAC alone (row label -> the paper's row)
-ALONE_ROWS = {"two_sided_alone": "two_sided", "unbounded_alone": "unbounded", "reward_alone": "ours"}
+# Table 2 as the paper ran it: each reward variant trained by SAC alone at one budget, ours at the
+# variants' (sweeps/pushcube.toml: 100 000 steps; reward_alone has the whole 200 000) (row label ->
+# the paper's row)
+ALONE_ROWS = {"two_sided_alone": "two_sided", "unbounded_alone": "unbounded", "reward_alone_100k": "ours"}
 
 
 EVAL_FIELDS: dict[str, type] = {
@@ -182,9 +185,14 @@ def _table2(evals: dict[str, list[dict[str, Any]]], paper: bool = True) -> list[
 
 def _table2_alone(evals: dict[str, list[dict[str, Any]]], paper: bool) -> list[str]:
     """Table 2 where the reward's shape is the whole learning signal: every variant by SAC alone."""
-    if not any(label in evals for label in ALONE_ROWS if label != "reward_alone"):
+    if not any(label in evals for label in ALONE_ROWS if ALONE_ROWS[label] != "ours"):
         return []
-    lines = ["", "## Table 2 with SAC alone — each reward variant trained as the paper's method", "", *TABLE2_HEADER]
+    lines = [
+        "",
+        "## Table 2 with SAC alone — each reward variant trained as the paper's method, at one budget",
+        "",
+        *TABLE2_HEADER,
+    ]
     for label, paper_row in ALONE_ROWS.items():
         if label in evals:
             row = _row(label, evals[label])[:-1]
@@ -273,9 +281,11 @@ def _signed_rank_p(differences: np.ndarray) -> str:
     return f"{float(wilcoxon(differences).pvalue):.2g}"
 
 
-def _training_runs(run: Path) -> tuple[list[str], dict[str, Any]]:
-    """The training-runs table and every run's learning curve."""
+def _training_runs(run: Path) -> tuple[list[str], dict[str, Any], dict[str, int]]:
+    """The training-runs table, every run's learning curve and the steps of the evaluation whose policy
+    each run yields (runs trained before they chose: none)."""
     curves = {}
+    chosen_steps: dict[str, int] = {}
     trains = []
     for train_json in sorted((run / "train").glob("*/train.json")):
         summary = read_json(train_json, dict, "a training's summary (invman train)")
@@ -290,17 +300,26 @@ def _training_runs(run: Path) -> tuple[list[str], dict[str, Any]]:
                 _fields(curve_path, point, {"steps": int, "success": float}, "a learning curve's point")
             curves[train_json.parent.name] = curve
     if not trains:
-        return [], curves
+        return [], curves, chosen_steps
     lines = [
         "",
         "## Training runs",
         "",
         "| run | steps | wall (s) | first 90 % (steps) | first 98 % (steps) | final periodic eval "
-        "| critic loss: last (max) | entropy coef.: last |",
-        "|---|---|---|---|---|---|---|---|",
+        "| policy.zip: the best periodic eval | critic loss: last (max) | entropy coef.: last |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in trains:
         final = s.get("final_eval") or {}
+        chosen = s.get("chosen_eval")
+        chosen_cell = (
+            f"{chosen.get('steps', '?')}: {100 * chosen.get('success', float('nan')):.0f} %, "
+            f"{chosen.get('distance_mm', float('nan')):.1f} mm"
+            if isinstance(chosen, dict)
+            else "the last (trained before runs chose)"
+        )
+        if isinstance(chosen, dict) and isinstance(chosen.get("steps"), int):
+            chosen_steps[name] = chosen["steps"]
         logged = training_diagnostics(run / "train" / name) or {}
         critic, alpha = logged.get("critic_loss"), logged.get("ent_coef")
         critic_cell = f"{critic['last']:.3g} ({critic['max']:.3g})" if critic else "not logged"
@@ -309,9 +328,9 @@ def _training_runs(run: Path) -> tuple[list[str], dict[str, Any]]:
             f"| {name} | {s['steps']} | {s['wall_s']} | {_first(curves.get(name, []), 0.9)} | "
             f"{_first(curves.get(name, []), 0.98)} | "
             f"{100 * final.get('success', float('nan')):.0f} %, {final.get('distance_mm', float('nan')):.1f} mm | "
-            f"{critic_cell} | {alpha_cell} |"
+            f"{chosen_cell} | {critic_cell} | {alpha_cell} |"
         )
-    return lines, curves
+    return lines, curves, chosen_steps
 
 
 def perturbation_mm(seed: int, radius: float, objects: int) -> float:
@@ -322,19 +341,24 @@ def perturbation_mm(seed: int, radius: float, objects: int) -> float:
 
 
 def _reward_alone(
-    figures: Path, evals: dict[str, list[dict[str, Any]]], curves: dict[str, Any], meta: dict[str, Any]
+    figures: Path,
+    evals: dict[str, list[dict[str, Any]]],
+    curves: dict[str, Any],
+    meta: dict[str, Any],
+    chosen: dict[str, int],
 ) -> list[str]:
     """SAC from the reward alone: its learning curves seed by seed and success by how far the cube moved."""
     runs = {name: curve for name, curve in curves.items() if method_of(name) == "reward_alone"}
     if not runs:
         return []
-    seed_curves_png(runs, figures / "reward_alone_curves.png")
+    seed_curves_png(runs, figures / "reward_alone_curves.png", {n: chosen[n] for n in runs if n in chosen})
     lines = [
         "",
         "## SAC alone: the learning",
         "",
         "Periodic evaluation (20 fixed episodes from the training handoffs at ±2 cm) of each seed, the "
-        "policy holding still at step 0 dashed; grey: the curriculum's training perturbation.",
+        "policy holding still at step 0 dashed; grey: the curriculum's training perturbation; a star: the "
+        "evaluation whose policy the run yields (its best).",
         "",
         "![SAC alone, learning curves per seed](figures/reward_alone_curves.png)",
     ]
@@ -443,10 +467,10 @@ def write_report(run: str | Path) -> Path:
         *fitted_section(run),
         *_tasks(run),
     ]
-    training, curves = _training_runs(run)
+    training, curves, chosen = _training_runs(run)
     lines += [
         *training,
-        *_reward_alone(run / "figures", evals, curves, meta),
+        *_reward_alone(run / "figures", evals, curves, meta, chosen),
         *_figures(run / "figures", evals, curves),
         *_episode(run, str(meta.get("task", "PushCube-v1"))),
     ]

@@ -144,7 +144,10 @@ def test_training_runs_show_what_tensorboard_logged(tmp_path):
     shutil.rmtree(train / "tb")  # not committed: the cached figures stand in
     assert "| 40 (900) | 0.05 |" in write_report(tmp_path).read_text()
     (train / "diagnostics.json").unlink()
-    assert "| not logged | not logged |" in write_report(tmp_path).read_text()
+    assert "| the last (trained before runs chose) | not logged | not logged |" in write_report(tmp_path).read_text()
+    chosen = {"steps": 75, "success": 0.95, "distance_mm": 2.25, "fence_violation_rate": 0.0}
+    (train / "train.json").write_text(json.dumps({"steps": 100, "wall_s": 5, "final_eval": {}, "chosen_eval": chosen}))
+    assert "| 75: 95 %, 2.2 mm | not logged |" in write_report(tmp_path).read_text()  # the policy the run yields
 
 
 def test_the_report_has_a_table_for_every_task_folder_under_the_run(tmp_path):
@@ -210,7 +213,8 @@ def test_a_damaged_file_of_invmans_own_is_named_not_a_traceback(tmp_path, name, 
 
 def test_table2_with_sac_alone_beside_the_papers_rows(tmp_path):
     (tmp_path / "eval").mkdir()
-    for label, success in (("reward_alone", 0.95), ("two_sided_alone", 0.2), ("unbounded_alone", 0.0)):
+    budgets = (("reward_alone", 1.0), ("reward_alone_100k", 0.95), ("two_sided_alone", 0.2), ("unbounded_alone", 0.0))
+    for label, success in budgets:
         (tmp_path / "eval" / f"{label}-seed0.json").write_text(
             json.dumps(_eval("ours", success, [3.0, 20.0], failing=[[], ["at_pose(cube,src)"]]))
         )
@@ -219,3 +223,5 @@ def test_table2_with_sac_alone_beside_the_papers_rows(tmp_path):
     assert "| Fences with tanh (two-sided), SAC alone | 11.50 ± 1.00 | 20.0 % |" in section
     assert "| 10 % | at_pose(cube,src) 1 |" in section  # the paper's two_sided, and what failed
     assert "| Unbounded margin (no tanh), SAC alone |" in section and "| 0 % |" in section
+    # ours at the variants' budget, not the longer run of Table 1
+    assert "at the variants' budget** | 11.50 ± 1.00 | 95.0 % |" in section and "| 100.0 % |" not in section
