@@ -9,8 +9,9 @@ from invman.planners.registry import get_planner
 from tests.conftest import FIXTURES
 
 IPC = FIXTURES / "ipc"
-# the problems breadth-first search solves in a few seconds here (elevators, freecell/task02 and
-# satellite/task02 take tens: bench/bench_planners.py runs them)
+# the problems breadth-first search solves in a few seconds of CPU here (elevators, freecell/task02 and
+# satellite/task02 take tens: bench/bench_planners.py runs them); the timeout is generous because a
+# loaded machine stretches the wall clock (logistics/task01: 8 s of CPU, 80 s beside three jobs)
 QUICK = [
     ("blocks", "task02", 10),
     ("depot", "task01", 10),
@@ -30,7 +31,7 @@ QUICK = [
 @pytest.mark.parametrize(("domain", "task", "optimal"), QUICK, ids=[f"{d}/{t}" for d, t, _ in QUICK])
 @pytest.mark.parametrize("planner", ["bfs", "pyperplan"])
 def test_optimal_planners_find_shortest_valid_plans(planner, domain, task, optimal):
-    result = get_planner(planner).solve(IPC / domain / "domain.pddl", IPC / domain / f"{task}.pddl", timeout_s=60)
+    result = get_planner(planner).solve(IPC / domain / "domain.pddl", IPC / domain / f"{task}.pddl", timeout_s=300)
     assert result.status is PlanStatus.SOLVED and len(result.plan) == optimal
     # a second check by code the planner does not share: pyperplan's replay of bfs's plans; invman's
     # own simulation is already independent of pyperplan
