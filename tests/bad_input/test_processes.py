@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from bench.bench_many_objects import write_problem
 from invman.cli import main
 from tests.conftest import PDDL
 
@@ -71,21 +72,6 @@ def test_help_documents_the_exit_codes(capsys):
     assert "2 bad input" in capsys.readouterr().out
 
 
-def _many_objects(folder, n: int):
-    domain, problem = folder / "domain.pddl", folder / "problem.pddl"
-    domain.write_text(
-        "(define (domain many) (:requirements :strips :typing) (:types obj)\n"
-        " (:predicates (free ?x - obj) (held ?x - obj))\n"
-        " (:action take :parameters (?x - obj) :precondition (free ?x) :effect (and (held ?x) (not (free ?x)))))\n"
-    )
-    objects = " ".join(f"o{i}" for i in range(n))
-    init = " ".join(f"(free o{i})" for i in range(n))
-    problem.write_text(
-        f"(define (problem p) (:domain many) (:objects {objects} - obj) (:init {init}) (:goal (and (held o1) (held o2))))\n"
-    )
-    return domain, problem
-
-
 def test_many_objects_are_read_in_linear_time_and_a_wide_expansion_keeps_the_timeout(tmp_path):
     """20 000 objects: reading was quadratic (13 s), and one bfs expansion (20 000 successors of 20 000
     facts) ran minutes past --timeout, since the clock was read once a state."""
@@ -94,7 +80,7 @@ def test_many_objects_are_read_in_linear_time_and_a_wide_expansion_keeps_the_tim
     from invman.errors import PlannerError
     from invman.planners.registry import get_planner
 
-    domain, problem = _many_objects(tmp_path, 20_000)
+    domain, problem = write_problem(tmp_path, 20_000)  # the problem bench_many_objects.py times
     started = time.monotonic()
     with pytest.raises(PlannerError, match="timed out|--timeout|gave up"):
         get_planner("bfs").solve(domain, problem, timeout_s=3)
