@@ -37,7 +37,13 @@ from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.pipeline import forward_operator, target_for
 from invman.residual.base_controller import ResidualActions, base_controller, left_to_the_residual
-from invman.residual.checkpoint import has_checkpoint, load_checkpoint_model, resume, save_checkpoint
+from invman.residual.checkpoint import (
+    checkpoint_state,
+    has_checkpoint,
+    load_checkpoint_model,
+    resume,
+    save_checkpoint,
+)
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import training_pool
 from invman.residual.make import residual_env
@@ -284,8 +290,6 @@ class TrainingRun:
     def _prune_best(self) -> None:
         """Delete the best policies neither checkpoint names: bests come in step order, so every file
         older than the previous checkpoint's best is named by neither."""
-        from invman.residual.checkpoint import checkpoint_state
-
         previous = checkpoint_state(self.checkpoint.with_name(self.checkpoint.name + ".prev"))
         oldest = ((previous or {}).get("best") or {}).get("steps")
         if oldest is None:
