@@ -7,6 +7,9 @@ entropy term at most alpha x max log pi, every discounted return lies in [r_min 
 r_max] / (1 - gamma). The share of samples outside it is the divergence.
 
     python analyses/critic_values.py results/train/ours-seed0 results/train/unbounded-seed0 ...
+
+With ``--write`` each run's figures also go to ``DIR/critic_values.json``, which the report reads:
+the checkpoint is not committed, the values are.
 """
 
 from __future__ import annotations
@@ -60,6 +63,8 @@ def critic_values(run: Path, samples: int, seed: int) -> dict[str, float]:
     low = (rewards.min() - alpha * max(0.0, float(log_prob.max()))) / (1 - model.gamma)
     high = rewards.max() / (1 - model.gamma)
     return {
+        "steps": int(model.num_timesteps),
+        "samples": samples,
         "reward_min": float(rewards.min()),
         "reward_max": float(rewards.max()),
         "alpha": alpha,
@@ -79,6 +84,7 @@ def main() -> None:
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--samples", type=int, default=5000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--write", action="store_true", help="also write DIR/critic_values.json for the report")
     args = parser.parse_args()
     print(
         "| run | reward per step | alpha | returns allowed | Q(s, a): min / 1 % / median / 99 % / max | outside |",
@@ -87,6 +93,10 @@ def main() -> None:
     )
     for run in args.runs:
         v = critic_values(run, args.samples, args.seed)
+        if args.write:
+            from invman.atomic import write_json
+
+            write_json(run / "critic_values.json", v)
         print(
             f"| {run.name} | {v['reward_min']:.2f} .. {v['reward_max']:.2f} | {v['alpha']:.3g} | "
             f"{v['bound_low']:.0f} .. {v['bound_high']:.0f} | {v['q_min']:.0f} / {v['q_p1']:.0f} / "

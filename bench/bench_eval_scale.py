@@ -51,7 +51,7 @@ def sweep(task: str, trainings: int, steps: int) -> None:
 
     from invman.evaluation.sweep import read_spec, run_sweep
 
-    small = '["critic_warmup=500", "eval_episodes=5", "eval_every=1000", "handoff_pool=8"]'
+    small = '["critic_warmup=500", "eval_episodes=5", "eval_every=1000", "handoff_pool=8", "choice_episodes=5"]'
     walls = {}
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as tmp:

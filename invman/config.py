@@ -87,7 +87,8 @@ class TaskConfig:
             {
                 "predicates": {k: dict(v) for k, v in self.predicate_config.items()},
                 "handoff": dataclasses.asdict(self.handoff),
-                "residual": dataclasses.asdict(self.residual),
+                # choice_episodes picks among a run's policies once it has trained: nothing a policy learned
+                "residual": {k: v for k, v in dataclasses.asdict(self.residual).items() if k != "choice_episodes"},
             },
             sort_keys=True,
             default=str,

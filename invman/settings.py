@@ -152,6 +152,9 @@ class ResidualSettings:
     handoff_height: float = 0.05  # TCP above the object centre, upright and open, when the residual takes over
     eval_episodes: int = 20  # periodic evaluation during training (training handoffs, fixed offsets)
     eval_every: int = 2500
+    # the run's policy.zip: the best periodic policy or the last, whichever ranks first on this many
+    # validation episodes (invman select's); 0: the best periodic policy unjudged
+    choice_episodes: int = 100
     checkpoint_every: int = 5000
     # the curriculum on the handoff perturbation: training starts at this radius and widens it by
     # curriculum_step each time curriculum_success of the last CURRICULUM_EPISODES training episodes

@@ -18,7 +18,7 @@ def test_critic_values_reads_a_checkpoint_of_this_code(pushcube, tmp_path):
     from invman.residual.train import train
 
     small = dataclasses.replace(
-        pushcube.residual, handoff_pool=2, critic_warmup=50, eval_episodes=1, checkpoint_every=200
+        pushcube.residual, handoff_pool=2, critic_warmup=50, eval_episodes=1, checkpoint_every=200, choice_episodes=0
     )
     train(dataclasses.replace(pushcube, residual=small), 300, 0, tmp_path / "run", progress=False)
     values = critic_values(tmp_path / "run", samples=200, seed=0)

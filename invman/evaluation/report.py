@@ -200,6 +200,51 @@ def _table2_alone(evals: dict[str, list[dict[str, Any]]], paper: bool) -> list[s
     return lines
 
 
+CRITIC_FIELDS: dict[str, type] = {
+    "steps": int,
+    "reward_min": float,
+    "reward_max": float,
+    "bound_low": float,
+    "bound_high": float,
+    "q_median": float,
+    "q_p99": float,
+    "q_max": float,
+    "outside": float,
+}
+
+
+def _critics(run: Path) -> list[str]:
+    """Each run's critic against the returns its rewards allow (``analyses/critic_values.py --write``),
+    beside the run's held-out success: whether a reward's values diverge, and whether that costs."""
+    rows = []
+    for path in sorted((run / "train").glob("*/critic_values.json")):
+        v = read_json(path, dict, "a run's critic values (analyses/critic_values.py --write)")
+        _fields(path, v, CRITIC_FIELDS, "a run's critic values (analyses/critic_values.py --write)")
+        name = path.parent.name
+        held_out = run / "eval" / f"{name}.json"
+        success = "not evaluated"
+        if held_out.is_file():
+            evaluation = read_json(held_out, dict, "an evaluation (invman eval --out)")
+            _fields(held_out, evaluation, EVAL_FIELDS, "an evaluation (invman eval --out)")
+            success = f"{100 * evaluation['success_at_1cm']:.0f} %"
+        rows.append(
+            f"| {name} | {v['steps']} | {success} | {v['reward_min']:.2f} .. {v['reward_max']:.2f} | "
+            f"{v['bound_low']:.0f} .. {v['bound_high']:.0f} | {v['q_median']:.0f} / {v['q_p99']:.0f} / "
+            f"{v['q_max']:.0f} | {100 * v['outside']:.1f} % |"
+        )
+    if not rows:
+        return []
+    return [
+        "",
+        "## The critics' values: Q(s, a) on replay samples against the returns the rewards allow",
+        "",
+        "| run | checkpoint (steps) | held out: success | reward per step | returns allowed "
+        "| Q: median / 99 % / max | Q outside what the rewards allow |",
+        "|---|---|---|---|---|---|---|",
+        *rows,
+    ]
+
+
 def _distances(evaluation: dict[str, Any]) -> dict[int, float]:
     episodes = evaluation.get("episodes", [])
     return {int(e["seed"]): float(e["distance_mm"]) for e in episodes if "seed" in e}
@@ -306,7 +351,7 @@ def _training_runs(run: Path) -> tuple[list[str], dict[str, Any], dict[str, int]
         "## Training runs",
         "",
         "| run | steps | wall (s) | first 90 % (steps) | first 98 % (steps) | final periodic eval "
-        "| policy.zip: the best periodic eval | critic loss: last (max) | entropy coef.: last |",
+        "| policy.zip: its periodic eval (the validation that chose it) | critic loss: last (max) | entropy coef.: last |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in trains:
@@ -318,6 +363,14 @@ def _training_runs(run: Path) -> tuple[list[str], dict[str, Any], dict[str, int]
             if isinstance(chosen, dict)
             else "the last (trained before runs chose)"
         )
+        choice = s.get("choice")
+        if isinstance(chosen, dict) and isinstance(choice, dict) and choice.get("ranked"):
+            top = choice["ranked"][0]
+            which = "the last" if choice.get("policy") == "policy_last.zip" else "the best periodic"
+            chosen_cell += (
+                f" ({which}: {100 * top.get('success', float('nan')):.0f} %, "
+                f"{top.get('distance_mm', float('nan')):.1f} mm on {choice.get('episodes', '?')} validation episodes)"
+            )
         if isinstance(chosen, dict) and isinstance(chosen.get("steps"), int):
             chosen_steps[name] = chosen["steps"]
         logged = training_diagnostics(run / "train" / name) or {}
@@ -463,6 +516,7 @@ def write_report(run: str | Path) -> Path:
         # the paper's ablations are PushCube's; another task's appear where they were trained
         *(_table2(evals, paper) if paper or any(label in evals for label in ABLATION_ROWS if label != "ours") else []),
         *_table2_alone(evals, paper),
+        *_critics(run),
         *_paired(run / "figures", evals),
         *fitted_section(run),
         *_tasks(run),

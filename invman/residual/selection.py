@@ -18,7 +18,7 @@ from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.pipeline import forward_operator, target_for
 from invman.residual.env import ResidualEnv
-from invman.residual.handoffs import training_handoffs
+from invman.residual.handoffs import HandoffSnapshot, training_handoffs
 from invman.residual.policy import acting, evaluate_policy_on, load_policy
 from invman.sim.world import World
 
@@ -43,9 +43,15 @@ def validate(
         raise PolicyError(f"policy files {missing} do not exist; train them with invman train")
     if handoffs is not None and not Path(handoffs).is_file():
         raise ConfigError(f"--handoffs {str(handoffs)!r} is not a file; give a training run's handoffs.pt")
+    return validate_on(config, policies, episodes, training_handoffs(config, Path(handoffs) if handoffs else None))
+
+
+def validate_on(
+    config: TaskConfig, policies: Sequence[str | Path], episodes: int, pool: list[HandoffSnapshot]
+) -> list[dict[str, Any]]:
+    """``validate`` on a pool already read: the handoffs, or rl_only's post-forward starts."""
     target = target_for(config, forward_operator(config))
     models = [load_policy(path, config, target) for path in policies]
-    pool = training_handoffs(config, Path(handoffs) if handoffs else None)
     results = []
     for path, model in zip(policies, models, strict=True):
         # a world of its own per policy: restores depend on what the scene simulated before (NOTES.md),

@@ -7,13 +7,15 @@ Run folder layout:
   tb/                  TensorBoard logs
   curve.json           periodic evaluation: steps, success rate, mean distance
   best/                the policy of the best periodic evaluation so far (``best/policy-<steps>.zip``)
-  policy.zip           the run's policy: the best periodic evaluation's (no replay buffer)
+  policy.zip           the run's policy: the best periodic policy or the last, whichever ranks first
+                       on ``choice_episodes`` validation episodes (no replay buffer)
   policy_last.zip      the policy at the last step
   train.json           summary: settings, overlay, steps, wall time, first steps reaching 90 % / 98 %,
-                       the chosen evaluation point
-The run yields its best periodic policy, not its last, because SAC alone can fall from 95 % to 75 %
-in its last 10 000 steps (results/NOTES.md); the periodic evaluation's episodes are training handoffs
-with their own offsets, so the held-out seeds play no part in the choice.
+                       the chosen evaluation point and the validation that chose it
+The run keeps its best periodic policy beside its last because SAC alone can fall from 95 % to 75 %
+in its last 10 000 steps; 20 periodic episodes alone do not tell a 97 % policy from a 100 % one, so
+the two are judged on more episodes at the end (results/NOTES.md). The periodic and validation
+episodes are training handoffs with their own offsets: the held-out seeds play no part in the choice.
 ``train`` returns the summary and the curve; figures are drawn by whoever reports them.
 """
 
@@ -45,11 +47,11 @@ from invman.residual.checkpoint import (
     save_checkpoint,
 )
 from invman.residual.env import ResidualEnv
-from invman.residual.handoffs import training_pool
+from invman.residual.handoffs import HandoffSnapshot, training_pool
 from invman.residual.make import residual_env
 from invman.residual.policy import evaluate_policy_on
 from invman.residual.reward import REWARDS
-from invman.residual.selection import rank_key
+from invman.residual.selection import rank_key, validate_on
 from invman.settings import ResidualSettings
 
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
@@ -464,7 +466,7 @@ def _train_here(
         except KeyboardInterrupt:
             run.save(model, int(model.num_timesteps))
             raise
-        return _finish(run, model, reward, seed, prefix, len(handoffs), overlay)
+        return _finish(run, model, reward, seed, prefix, handoffs, overlay)
 
 
 def _start(run: TrainingRun, seed: int, resume_run: bool) -> Any:
@@ -507,16 +509,24 @@ def _finish(
     reward: str,
     seed: int,
     prefix: bool,
-    handoffs: int,
+    handoffs: list[HandoffSnapshot],
     overlay: Mapping[str, Any] | None,
 ) -> dict[str, Any]:
-    """Write the last checkpoint, policy_last.zip, policy.zip (the best) and train.json; return the summary."""
+    """Write the last checkpoint, policy_last.zip, policy.zip (the chosen) and train.json; return the summary."""
     done = int(model.num_timesteps)
     run.save(model, done)
-    write_bytes_via(run.out_dir / "policy_last.zip", lambda tmp: model.save(tmp))
+    last = run.out_dir / "policy_last.zip"
+    write_bytes_via(last, lambda tmp: model.save(tmp))
     best = run.state["best"]  # the evaluation at ``done`` has run, so a best exists
+    # the best first: a run stopped while the two are judged still yields a policy
     write_bytes_via(run.out_dir / "policy.zip", lambda tmp: shutil.copyfile(run.best_file(best["steps"]), tmp))
     curve = run.state["curve"]
+    chosen_eval, choice = best, None
+    if run.settings.choice_episodes:
+        choice = _choose(run, last, run.best_file(best["steps"]), handoffs)
+        if choice["policy"] == "policy_last.zip":
+            write_bytes_via(run.out_dir / "policy.zip", lambda tmp: shutil.copyfile(last, tmp))
+            chosen_eval = curve[-1]
     summary = {
         "task": run.config.name,
         "reward": reward,
@@ -529,11 +539,30 @@ def _finish(
         "first_steps_90": _first_reaching(curve, 0.9),
         "first_steps_98": _first_reaching(curve, 0.98),
         "final_eval": curve[-1] if curve else None,
-        "chosen_eval": best,
+        "chosen_eval": chosen_eval,
+        "choice": choice,
         "residual": asdict(run.settings),
         "sac": sac_arguments(run.settings),
         "overlay": dict(overlay or {}),
-        "handoffs": handoffs,
+        "handoffs": len(handoffs),
     }
     write_json(run.out_dir / "train.json", summary)
     return {**summary, "curve": curve}
+
+
+def _choose(run: TrainingRun, last: Path, best: Path, pool: list[HandoffSnapshot]) -> dict[str, Any]:
+    """The last policy and the best periodic one on the same validation episodes, better first; a tie
+    goes to the last, the longer trained."""
+    episodes = run.settings.choice_episodes
+    if run.progress:
+        print(
+            f"invman train: judging the best periodic policy against the last on {episodes} validation episodes",
+            file=sys.stderr,
+        )
+    started = time.monotonic()
+    names = {str(last): "policy_last.zip", str(best): f"best/{best.name}"}
+    ranked = validate_on(run.config, [last, best], episodes, pool)  # a stable sort: ties keep the last first
+    for result in ranked:
+        result["policy"] = names[result["policy"]]
+    wall = round(time.monotonic() - started, 1)
+    return {"episodes": episodes, "policy": ranked[0]["policy"], "ranked": ranked, "wall_s": wall}

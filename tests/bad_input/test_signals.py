@@ -45,7 +45,16 @@ def test_eval_stops_on_a_signal_at_a_random_moment(draw):
 @pytest.mark.sim
 def test_train_stops_on_a_signal_saves_its_checkpoint_and_resumes(tmp_path):
     out = tmp_path / "run"
-    small = ["--set", "handoff_pool=2", "--set", "critic_warmup=50", "--set", "eval_episodes=1"]
+    small = [
+        "--set",
+        "handoff_pool=2",
+        "--set",
+        "critic_warmup=50",
+        "--set",
+        "eval_episodes=1",
+        "--set",
+        "choice_episodes=0",
+    ]
     argv = ["train", "--task", "pushcube", "--steps", "5000", "--seed", "0", "--out", str(out), *small]
     process = subprocess.Popen([INVMAN, *argv], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
@@ -71,7 +80,7 @@ def test_a_sweep_over_ray_workers_stops_on_sigterm_and_its_trainings_save_checkp
     spec = tmp_path / "spec.toml"
     spec.write_text(
         f'run = "{run}"\ntasks = ["pushcube"]\nsteps = 20000\ntrain_seeds = "0:1"\neval_seeds = "0:2"\nuntrained = []\n'
-        '[trained.ours]\nset = ["handoff_pool=2", "critic_warmup=50", "eval_episodes=1"]\n'
+        '[trained.ours]\nset = ["handoff_pool=2", "critic_warmup=50", "eval_episodes=1", "choice_episodes=0"]\n'
     )
     process = subprocess.Popen(
         [INVMAN, "sweep", str(spec), "--workers", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True

@@ -92,7 +92,7 @@ def test_sweep_specs_are_checked_before_anything_runs(tmp_path, capsys):
 
 @pytest.mark.sim
 def test_a_sweep_runs_once_and_resumes_by_skipping(tmp_path, capsys):
-    small = '["handoff_pool=2", "critic_warmup=20", "eval_episodes=1", "eval_every=100"]'
+    small = '["handoff_pool=2", "critic_warmup=20", "eval_episodes=1", "eval_every=100", "choice_episodes=0"]'
     spec = tmp_path / "spec.toml"
     spec.write_text(
         f'run = "{tmp_path / "run"}"\nsteps = 150\ntrain_seeds = "0:1"\neval_seeds = "0:1"\nuntrained = ["prefix"]\n'

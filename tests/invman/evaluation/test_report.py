@@ -148,6 +148,13 @@ def test_training_runs_show_what_tensorboard_logged(tmp_path):
     chosen = {"steps": 75, "success": 0.95, "distance_mm": 2.25, "fence_violation_rate": 0.0}
     (train / "train.json").write_text(json.dumps({"steps": 100, "wall_s": 5, "final_eval": {}, "chosen_eval": chosen}))
     assert "| 75: 95 %, 2.2 mm | not logged |" in write_report(tmp_path).read_text()  # the policy the run yields
+    ranked = [{"policy": "policy_last.zip", "success": 0.99, "distance_mm": 1.5, "fence_violation_rate": 0.0}]
+    choice = {"episodes": 100, "policy": "policy_last.zip", "ranked": ranked}
+    summary = {"steps": 100, "wall_s": 5, "final_eval": {}, "chosen_eval": chosen, "choice": choice}
+    (train / "train.json").write_text(json.dumps(summary))
+    assert (
+        "| 75: 95 %, 2.2 mm (the last: 99 %, 1.5 mm on 100 validation episodes) |" in write_report(tmp_path).read_text()
+    )
 
 
 def test_the_report_has_a_table_for_every_task_folder_under_the_run(tmp_path):
@@ -225,3 +232,26 @@ def test_table2_with_sac_alone_beside_the_papers_rows(tmp_path):
     assert "| Unbounded margin (no tanh), SAC alone |" in section and "| 0 % |" in section
     # ours at the variants' budget, not the longer run of Table 1
     assert "at the variants' budget** | 11.50 ± 1.00 | 95.0 % |" in section and "| 100.0 % |" not in section
+
+
+def test_the_critics_values_stand_beside_the_runs_held_out_success(tmp_path):
+    (tmp_path / "eval").mkdir()
+    (tmp_path / "eval" / "two_sided_alone-seed1.json").write_text(json.dumps(_eval("ours", 0.97, [3.0, 20.0])))
+    values = {"steps": 100000, "samples": 5000, "reward_min": -1.5, "reward_max": 3.2, "alpha": 0.01}
+    values |= {"bound_low": -80.0, "bound_high": 160.0, "q_min": -3.0, "q_p1": 0.0, "q_median": 40.0}
+    values |= {"q_p99": 170.0, "q_max": 200.0, "outside": 0.087}
+    for name in ("two_sided_alone-seed1", "unbounded_alone-seed1"):
+        (tmp_path / "train" / name).mkdir(parents=True)
+        (tmp_path / "train" / name / "critic_values.json").write_text(json.dumps(values))
+    text = write_report(tmp_path).read_text()
+    section = text[text.index("## The critics' values") :]
+    assert "| two_sided_alone-seed1 | 100000 | 97 % | -1.50 .. 3.20 | -80 .. 160 | 40 / 170 / 200 | 8.7 % |" in section
+    assert "| unbounded_alone-seed1 | 100000 | not evaluated |" in section
+
+
+def test_a_damaged_critic_values_file_is_named(tmp_path):
+    (tmp_path / "eval").mkdir()
+    (tmp_path / "train" / "ours-seed0").mkdir(parents=True)
+    (tmp_path / "train" / "ours-seed0" / "critic_values.json").write_text('{"steps": "late"}')
+    with pytest.raises(ConfigError, match=r"critic_values.json is not a run's critic values .*: steps is 'late'"):
+        write_report(tmp_path)

@@ -47,7 +47,13 @@ def test_training_checkpoints_and_resumes(pushcube, tmp_path):
     from invman.residual.train import train
 
     small = dataclasses.replace(
-        pushcube.residual, handoff_pool=2, critic_warmup=100, eval_episodes=1, eval_every=100, checkpoint_every=100
+        pushcube.residual,
+        handoff_pool=2,
+        critic_warmup=100,
+        eval_episodes=1,
+        eval_every=100,
+        checkpoint_every=100,
+        choice_episodes=2,
     )
     config = dataclasses.replace(pushcube, residual=small)
     out = tmp_path / "run"
@@ -62,26 +68,53 @@ def test_training_checkpoints_and_resumes(pushcube, tmp_path):
     record = stored_data(out / "policy.zip")  # what the file says of itself, read as JSON
     assert record["task"] == "pushcube" and record["settings_digest"] == config.settings_digest
     assert config.settings_digest != pushcube.settings_digest  # the smaller pool is another setting
-    _yields_its_best_periodic_policy(out, first)
+    _yields_its_chosen_policy(out, first)
     again = train(config, 350, 0, out, progress=False, resume_run=True)
     assert again["steps"] == 350
     assert [c["steps"] for c in json.loads((out / "curve.json").read_text())] == [0, 100, 200, 250, 300, 350]
     assert again["curve"] == json.loads((out / "curve.json").read_text())
-    _yields_its_best_periodic_policy(out, again)
+    _yields_its_chosen_policy(out, again)
 
 
-def _yields_its_best_periodic_policy(out, summary):
-    """policy.zip is the policy of the best curve point (ties: the later); older bests are pruned to
-    what the two checkpoints name; policy_last.zip holds the last step's."""
+def _yields_its_chosen_policy(out, summary):
+    """The best periodic policy is kept (ties: the later), older bests pruned to what the two checkpoints
+    name; policy.zip is whichever of it and policy_last.zip ranks first on the validation episodes."""
     from invman.residual.selection import rank_key
 
     curve = summary["curve"]
     best = min(reversed(curve), key=rank_key)  # min keeps the first of equals: the latest of the reversed curve
-    assert summary["chosen_eval"] == best
-    assert _same_weights(out / "policy.zip", out / "best" / f"policy-{best['steps']}.zip")
     kept = sorted(int(p.stem.removeprefix("policy-")) for p in (out / "best").glob("policy-*.zip"))
     assert best["steps"] in kept and len(kept) <= 2
-    assert (out / "policy_last.zip").is_file()
+    choice = summary["choice"]
+    assert choice["episodes"] == 2 and choice == json.loads((out / "train.json").read_text())["choice"]
+    assert {r["policy"] for r in choice["ranked"]} == {"policy_last.zip", f"best/policy-{best['steps']}.zip"}
+    assert (
+        choice["ranked"] == sorted(choice["ranked"], key=rank_key) and choice["policy"] == choice["ranked"][0]["policy"]
+    )
+    assert _same_weights(out / "policy.zip", out / choice["policy"])
+    assert summary["chosen_eval"] == (curve[-1] if choice["policy"] == "policy_last.zip" else best)
+
+
+@pytest.mark.sim
+def test_a_tie_on_validation_goes_to_the_last_policy(pushcube, handoff_setup, tmp_path):
+    """The same weights under both names rank equal: the longer trained, the last, is chosen."""
+    import dataclasses
+    import shutil
+    from types import SimpleNamespace
+
+    from invman.residual.train import _choose
+
+    _, handoffs, _ = handoff_setup
+    policy = tmp_path / "policy_last.zip"
+    shutil.copy(pushcube.directory / "policy.zip", policy)
+    (tmp_path / "best").mkdir()
+    shutil.copy(policy, tmp_path / "best" / "policy-100.zip")
+    config = dataclasses.replace(pushcube, residual=dataclasses.replace(pushcube.residual, choice_episodes=2))
+    run = SimpleNamespace(config=config, settings=config.residual, progress=False)
+    choice = _choose(run, policy, tmp_path / "best" / "policy-100.zip", handoffs)
+    assert choice["policy"] == "policy_last.zip" and choice["ranked"][0] | {"policy": ""} == choice["ranked"][1] | {
+        "policy": ""
+    }
 
 
 @pytest.mark.sim
@@ -94,7 +127,13 @@ def test_a_run_from_before_the_choice_resumes_choosing_from_its_checkpoint(pushc
     from invman.residual.train import train
 
     small = dataclasses.replace(
-        pushcube.residual, handoff_pool=2, critic_warmup=50, eval_episodes=1, eval_every=100, checkpoint_every=100
+        pushcube.residual,
+        handoff_pool=2,
+        critic_warmup=50,
+        eval_episodes=1,
+        eval_every=100,
+        checkpoint_every=100,
+        choice_episodes=0,
     )
     config = dataclasses.replace(pushcube, residual=small)
     out = tmp_path / "run"
@@ -132,6 +171,7 @@ def test_a_resumed_run_continues_its_curriculum(pushcube, tmp_path):
         curriculum_start=0.01,
         curriculum_step=0.004,
         curriculum_success=0.0,
+        choice_episodes=0,
     )
     config = dataclasses.replace(pushcube, residual=small)
     out = tmp_path / "run"
@@ -150,7 +190,9 @@ def _small(pushcube, **residual):
 
     # four handoffs: a training whose own world had made the pool differs from one that read it at these
     # sizes (with two it can happen not to), so the made = read test can tell the two apart
-    small = dataclasses.replace(pushcube.residual, handoff_pool=4, critic_warmup=50, eval_episodes=1, **residual)
+    small = dataclasses.replace(
+        pushcube.residual, handoff_pool=4, critic_warmup=50, eval_episodes=1, choice_episodes=0, **residual
+    )
     return dataclasses.replace(pushcube, residual=small)
 
 
