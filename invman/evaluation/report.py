@@ -183,21 +183,48 @@ def _table2(evals: dict[str, list[dict[str, Any]]], paper: bool = True) -> list[
     return lines
 
 
-def _table2_alone(evals: dict[str, list[dict[str, Any]]], paper: bool) -> list[str]:
-    """Table 2 where the reward's shape is the whole learning signal: every variant by SAC alone."""
+def _table2_alone(
+    evals: dict[str, list[dict[str, Any]]], paper: bool, curves: dict[str, list[dict[str, Any]]]
+) -> list[str]:
+    """Table 2 where the reward's shape is the whole learning signal: every variant by SAC alone, with
+    how steadily each learned on the way (the final policies can hide a collapse the run recovered from)."""
     if not any(label in evals for label in ALONE_ROWS if ALONE_ROWS[label] != "ours"):
         return []
     lines = [
         "",
         "## Table 2 with SAC alone — each reward variant trained as the paper's method, at one budget",
         "",
-        *TABLE2_HEADER,
+        TABLE2_HEADER[0] + " on the way, per seed: mean periodic success over the budget's second half "
+        "/ periodic evals with ≥ 50 % fence violations |",
+        TABLE2_HEADER[1] + "---|",
     ]
+    budget = min(
+        (c[-1]["steps"] for name, c in curves.items() if c and name.rsplit("-seed", 1)[0] in ALONE_ROWS),
+        default=None,
+    )
     for label, paper_row in ALONE_ROWS.items():
         if label in evals:
             row = _row(label, evals[label])[:-1]
-            lines.append(row + f"| {PAPER_TABLE2.get(paper_row, '—') if paper else '—'} | {_failing(evals[label])} |")
+            way = _on_the_way(curves, label.removesuffix("_100k"), budget)
+            lines.append(
+                row + f"| {PAPER_TABLE2.get(paper_row, '—') if paper else '—'} | {_failing(evals[label])} | {way} |"
+            )
     return lines
+
+
+def _on_the_way(curves: dict[str, list[dict[str, Any]]], run_label: str, budget: int | None) -> str:
+    """Each seed's periodic curve up to ``budget``: its mean success over the second half, and how many
+    of its evaluations had half or more of their episodes break a fence."""
+    runs = sorted((name, c) for name, c in curves.items() if name.rsplit("-seed", 1)[0] == run_label)
+    if budget is None or not runs:
+        return "no curves"
+    late, broken = [], []
+    for _, curve in runs:
+        points = [c for c in curve if c["steps"] <= budget]
+        second_half = [c["success"] for c in points if c["steps"] >= budget / 2]
+        late.append(f"{np.mean(second_half):.2f}" if second_half else "—")
+        broken.append(str(sum(c.get("fence_violation_rate", 0.0) >= 0.5 for c in points)))
+    return f"{', '.join(late)} / {', '.join(broken)}"
 
 
 CRITIC_FIELDS: dict[str, type] = {
@@ -505,6 +532,7 @@ def write_report(run: str | Path) -> Path:
     meta = read_json(meta_path, dict, "a run's meta.json") if meta_path.is_file() else {}
     # the paper's numbers are PushCube's: other tasks' tables have no paper columns to compare with
     paper = meta.get("task", "PushCube-v1") in ("PushCube-v1", "pushcube")
+    training, curves, chosen = _training_runs(run)
     lines = [
         f"# invman on {meta.get('task', 'PushCube-v1')}: results",
         "",
@@ -515,13 +543,12 @@ def write_report(run: str | Path) -> Path:
         *_table1(evals, paper),
         # the paper's ablations are PushCube's; another task's appear where they were trained
         *(_table2(evals, paper) if paper or any(label in evals for label in ABLATION_ROWS if label != "ours") else []),
-        *_table2_alone(evals, paper),
+        *_table2_alone(evals, paper, curves),
         *_critics(run),
         *_paired(run / "figures", evals),
         *fitted_section(run),
         *_tasks(run),
     ]
-    training, curves, chosen = _training_runs(run)
     lines += [
         *training,
         *_reward_alone(run / "figures", evals, curves, meta, chosen),

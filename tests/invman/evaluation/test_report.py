@@ -222,9 +222,10 @@ def test_table2_with_sac_alone_beside_the_papers_rows(tmp_path):
     (tmp_path / "eval").mkdir()
     budgets = (("reward_alone", 1.0), ("reward_alone_100k", 0.95), ("two_sided_alone", 0.2), ("unbounded_alone", 0.0))
     for label, success in budgets:
-        (tmp_path / "eval" / f"{label}-seed0.json").write_text(
-            json.dumps(_eval("ours", success, [3.0, 20.0], failing=[[], ["at_pose(cube,src)"]]))
-        )
+        evaluation = _eval("ours", success, [3.0, 20.0], failing=[[], ["at_pose(cube,src)"]])
+        for seed, episode in enumerate(evaluation["episodes"]):
+            episode |= {"seed": seed, "success": episode["distance_mm"] < 10}
+        (tmp_path / "eval" / f"{label}-seed0.json").write_text(json.dumps(evaluation))
     text = write_report(tmp_path).read_text()
     section = text[text.index("## Table 2 with SAC alone") :]
     assert "| Fences with tanh (two-sided), SAC alone | 11.50 ± 1.00 | 20.0 % |" in section
@@ -232,6 +233,20 @@ def test_table2_with_sac_alone_beside_the_papers_rows(tmp_path):
     assert "| Unbounded margin (no tanh), SAC alone |" in section and "| 0 % |" in section
     # ours at the variants' budget, not the longer run of Table 1
     assert "at the variants' budget** | 11.50 ± 1.00 | 95.0 % |" in section and "| 100.0 % |" not in section
+    assert section.splitlines()[4].endswith("| no curves |")  # on the way: no training runs in this folder
+    curves = {
+        "two_sided_alone-seed0": [(0, 0.0, 0.0), (50, 0.2, 0.9), (100, 0.6, 0.5)],
+        "reward_alone-seed0": [(0, 0.0, 0.0), (50, 1.0, 0.0), (100, 1.0, 0.0), (150, 0.0, 1.0), (200, 0.0, 1.0)],
+    }
+    for name, points in curves.items():
+        (tmp_path / "train" / name).mkdir(parents=True)
+        (tmp_path / "train" / name / "train.json").write_text(json.dumps({"steps": points[-1][0], "wall_s": 5}))
+        curve = [{"steps": n, "success": s, "distance_mm": 5.0, "fence_violation_rate": f} for n, s, f in points]
+        (tmp_path / "train" / name / "curve.json").write_text(json.dumps(curve))
+    section = write_report(tmp_path).read_text()
+    section = section[section.index("## Table 2 with SAC alone") :]
+    assert "| at_pose(cube,src) 1 | 0.40 / 2 |" in section  # the second half of the variants' budget, 100 steps
+    assert "| 1.00 / 0 |" in section  # ours at that budget, not after it
 
 
 def test_the_critics_values_stand_beside_the_runs_held_out_success(tmp_path):
