@@ -260,18 +260,16 @@ def cmd_train(args: argparse.Namespace) -> int:
     curve = summary.pop("curve")
     label = args.reward if not args.no_prefix else "rl_only"
     learning_curve_png({label: curve}, Path(args.out) / "learning_curve.png")
-    choice = summary.get("choice")
-    chosen = (
-        f"the best periodic policy, at {summary['chosen_eval']['steps']} steps"
-        if not choice or choice["policy"] != "policy_last.zip"
-        else "the last"
-    )
-    judged = f", the better on {choice['episodes']} validation episodes" if choice else ""
+    choice, steps = summary.get("choice"), summary["chosen_eval"]["steps"]
+    if choice and choice["policy"] == "policy_last.zip":
+        chosen = f"the last policy, no worse than the best periodic one on {choice['episodes']} validation episodes"
+    else:
+        judged = f", better than the last on {choice['episodes']} validation episodes" if choice else ""
+        chosen = f"the best periodic policy, at {steps} steps{judged}; the last: policy_last.zip"
     print(
         json.dumps(summary, indent=2, allow_nan=False)
         if args.json
-        else f"trained {summary['steps']} steps in {summary['wall_s']} s -> {Path(args.out) / 'policy.zip'} "
-        f"({chosen}{judged}; the last: policy_last.zip)"
+        else f"trained {summary['steps']} steps in {summary['wall_s']} s -> {Path(args.out) / 'policy.zip'} ({chosen})"
     )
     return 0
 
