@@ -518,12 +518,13 @@ def _finish(
     last = run.out_dir / "policy_last.zip"
     write_bytes_via(last, lambda tmp: model.save(tmp))
     best = run.state["best"]  # the evaluation at ``done`` has run, so a best exists
+    best_file = run.best_file(best["steps"])
     # the best first: a run stopped while the two are judged still yields a policy
-    write_bytes_via(run.out_dir / "policy.zip", lambda tmp: shutil.copyfile(run.best_file(best["steps"]), tmp))
+    write_bytes_via(run.out_dir / "policy.zip", lambda tmp: shutil.copyfile(best_file, tmp))
     curve = run.state["curve"]
     chosen_eval, choice = best, None
     if run.settings.choice_episodes:
-        choice = _choose(run, last, run.best_file(best["steps"]), handoffs)
+        choice = _choose(run, last, best_file, handoffs)
         if choice["policy"] == "policy_last.zip":
             write_bytes_via(run.out_dir / "policy.zip", lambda tmp: shutil.copyfile(last, tmp))
             chosen_eval = curve[-1]

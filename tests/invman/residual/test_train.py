@@ -42,20 +42,10 @@ def test_sac_is_deterministic_for_a_seed(pushcube, handoff_setup):
 @pytest.mark.sim
 def test_training_checkpoints_and_resumes(pushcube, tmp_path):
     """A tiny real training over the base: the curve starts at the base alone, a checkpoint, then --resume."""
-    import dataclasses
 
     from invman.residual.train import train
 
-    small = dataclasses.replace(
-        pushcube.residual,
-        handoff_pool=2,
-        critic_warmup=100,
-        eval_episodes=1,
-        eval_every=100,
-        checkpoint_every=100,
-        choice_episodes=2,
-    )
-    config = dataclasses.replace(pushcube, residual=small)
+    config = _tiny(pushcube, critic_warmup=100, choice_episodes=2)
     out = tmp_path / "run"
     first = train(config, 250, 0, out, progress=False)
     assert first["steps"] == 250 and first["base"] == "restore"
@@ -121,21 +111,11 @@ def test_a_tie_on_validation_goes_to_the_last_policy(pushcube, handoff_setup, tm
 def test_a_run_from_before_the_choice_resumes_choosing_from_its_checkpoint(pushcube, tmp_path):
     """A checkpoint that names no best (written before runs chose one): the checkpoint's own policy,
     evaluated by the last curve point, is the first candidate, and nothing earlier is."""
-    import dataclasses
     import shutil
 
     from invman.residual.train import train
 
-    small = dataclasses.replace(
-        pushcube.residual,
-        handoff_pool=2,
-        critic_warmup=50,
-        eval_episodes=1,
-        eval_every=100,
-        checkpoint_every=100,
-        choice_episodes=0,
-    )
-    config = dataclasses.replace(pushcube, residual=small)
+    config = _tiny(pushcube, critic_warmup=50, choice_episodes=0)
     out = tmp_path / "run"
     train(config, 200, 0, out, progress=False, threads=1)
     shutil.rmtree(out / "best")
@@ -183,6 +163,16 @@ def test_a_resumed_run_continues_its_curriculum(pushcube, tmp_path):
     train(config, steps + 40, 0, out, progress=False, resume_run=True)  # six episodes more
     state = json.loads((out / "checkpoint" / "state.json").read_text())
     assert state["radius"] == 0.014 and len(state["at_radius"]) == 8
+
+
+def _tiny(pushcube, **residual):
+    """Two handoffs, one-episode evaluations and checkpoints every 100 steps: a run of a few hundred steps."""
+    import dataclasses
+
+    small = dataclasses.replace(
+        pushcube.residual, handoff_pool=2, eval_episodes=1, eval_every=100, checkpoint_every=100, **residual
+    )
+    return dataclasses.replace(pushcube, residual=small)
 
 
 def _small(pushcube, **residual):
