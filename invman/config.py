@@ -77,18 +77,21 @@ class TaskConfig:
 
     @property
     def settings_digest(self) -> str:
-        """A short digest of what shapes the residual's observation and reward: the predicates' numbers,
-        the handoff's check and the residual's settings (a policy records the one it was trained with)."""
+        """A short digest of what a policy observes and the episodes it is trained on: the predicates'
+        numbers, the handoff's check, the residual's episode (its steps, handoff height and
+        perturbation). A policy records the one it was trained with. How it learned (base and reach,
+        which the policy records itself, the learner's settings, a curriculum) is left out: a SAC-alone
+        policy sees the same observation under the task's default settings."""
         import dataclasses
         import hashlib
         import json
 
+        residual = self.residual
         text = json.dumps(
             {
                 "predicates": {k: dict(v) for k, v in self.predicate_config.items()},
                 "handoff": dataclasses.asdict(self.handoff),
-                # choice_episodes picks among a run's policies once it has trained: nothing a policy learned
-                "residual": {k: v for k, v in dataclasses.asdict(self.residual).items() if k != "choice_episodes"},
+                "episode": [residual.episode_steps, residual.handoff_height, residual.perturbation],
             },
             sort_keys=True,
             default=str,

@@ -114,7 +114,7 @@ def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> 
         # not refused: the same policy under other predicate numbers is a question users ask (invman fit's
         # paired evaluation); it is said, since the fence literals' terms of the observation move with them
         print(
-            f"invman: policy {path} was trained with other predicate, handoff or residual settings (digest "
+            f"invman: policy {path} was trained with other predicate, handoff or episode settings (digest "
             f"{digest}, these {config.settings_digest}): its observation's literal terms may differ",
             file=sys.stderr,
         )

@@ -103,3 +103,22 @@ def test_no_shipped_task_restates_a_residual_default():
         for name, value in residual.get("sac", {}).items():
             value = tuple(value) if isinstance(value, list) else value
             assert value != getattr(sac_defaults, name), f"{path}: [residual.sac] {name} is its default"
+
+
+def test_the_settings_digest_follows_what_a_policy_sees_not_how_it_learned(pushcube):
+    """A SAC-alone policy (no base, its own reach, spread and curriculum) loads under the task's default
+    settings without a notice; other predicate numbers or another episode length change the digest."""
+    import dataclasses
+
+    def with_residual(**changes):
+        return dataclasses.replace(pushcube, residual=dataclasses.replace(pushcube.residual, **changes))
+
+    alone = with_residual(base="none", residual_scale=0.25, initial_std=1.0, curriculum_start=0.01, choice_episodes=0)
+    assert alone.settings_digest == pushcube.settings_digest
+    sac = dataclasses.replace(pushcube.residual.sac, gamma=0.95)
+    assert with_residual(sac=sac).settings_digest == pushcube.settings_digest
+    assert with_residual(episode_steps=60).settings_digest != pushcube.settings_digest  # the time feature
+    assert with_residual(handoff_height=0.08).settings_digest != pushcube.settings_digest
+    first = next(iter(pushcube.predicate_config))
+    other = {**pushcube.predicate_config, first: {**pushcube.predicate_config[first], "_probe": 1}}
+    assert dataclasses.replace(pushcube, predicate_config=other).settings_digest != pushcube.settings_digest

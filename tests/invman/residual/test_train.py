@@ -57,7 +57,7 @@ def test_training_checkpoints_and_resumes(pushcube, tmp_path):
 
     record = stored_data(out / "policy.zip")  # what the file says of itself, read as JSON
     assert record["task"] == "pushcube" and record["settings_digest"] == config.settings_digest
-    assert config.settings_digest != pushcube.settings_digest  # the smaller pool is another setting
+    assert config.settings_digest == pushcube.settings_digest  # a smaller pool: how it learned, not what it sees
     _yields_its_chosen_policy(out, first)
     again = train(config, 350, 0, out, progress=False, resume_run=True)
     assert again["steps"] == 350
