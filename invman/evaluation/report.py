@@ -437,8 +437,9 @@ def _reward_alone(
         "## SAC alone: the learning",
         "",
         "Periodic evaluation (20 fixed episodes from the training handoffs at ±2 cm) of each seed, the "
-        "policy holding still at step 0 dashed; grey: the curriculum's training perturbation; a star: the "
-        "evaluation whose policy the run yields (its best, or its last where the validation chose that).",
+        "policy holding still at step 0 dashed; grey: the training perturbation's radius (a curriculum "
+        "widens it); a star: the evaluation whose policy the run yields (its best, or its last where the "
+        "validation chose that).",
         "",
         "![SAC alone, learning curves per seed](figures/reward_alone_curves.png)",
     ]
