@@ -59,6 +59,9 @@ NAMES = {
 # variants' (sweeps/pushcube.toml: 100 000 steps; reward_alone has the whole 200 000) (row label ->
 # the paper's row)
 ALONE_ROWS = {"two_sided_alone": "two_sided", "unbounded_alone": "unbounded", "reward_alone_100k": "ours"}
+# the training runs whose curves a row's "on the way" reads: reward_alone_100k is reward_alone's runs at
+# the variants' budget, not runs of its own
+ALONE_RUNS = {"reward_alone_100k": "reward_alone"}
 
 
 EVAL_FIELDS: dict[str, type] = {
@@ -199,13 +202,13 @@ def _table2_alone(
         TABLE2_HEADER[1] + "---|",
     ]
     budget = min(
-        (c[-1]["steps"] for name, c in curves.items() if c and name.rsplit("-seed", 1)[0] in ALONE_ROWS),
+        (c[-1]["steps"] for name, c in curves.items() if c and method_of(name) in ALONE_ROWS),
         default=None,
     )
     for label, paper_row in ALONE_ROWS.items():
         if label in evals:
             row = _row(label, evals[label])[:-1]
-            way = _on_the_way(curves, label.removesuffix("_100k"), budget)
+            way = _on_the_way(curves, ALONE_RUNS.get(label, label), budget)
             lines.append(
                 row + f"| {PAPER_TABLE2.get(paper_row, '—') if paper else '—'} | {_failing(evals[label])} | {way} |"
             )
@@ -215,7 +218,7 @@ def _table2_alone(
 def _on_the_way(curves: dict[str, list[dict[str, Any]]], run_label: str, budget: int | None) -> str:
     """Each seed's periodic curve up to ``budget``: its mean success over the second half, and how many
     of its evaluations had half or more of their episodes break a fence."""
-    runs = sorted((name, c) for name, c in curves.items() if name.rsplit("-seed", 1)[0] == run_label)
+    runs = sorted((name, c) for name, c in curves.items() if method_of(name) == run_label)
     if budget is None or not runs:
         return "no curves"
     late, broken = [], []

@@ -115,7 +115,7 @@ def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> 
         # paired evaluation); it is said, since the fence literals' terms of the observation move with them
         print(
             f"invman: policy {path} was trained with other predicate, handoff or episode settings (digest "
-            f"{digest}, these {config.settings_digest}): its observation's literal terms may differ",
+            f"{digest}, these {config.settings_digest}): its observation's literal terms or its episodes may differ",
             file=sys.stderr,
         )
     base = data["base"]
