@@ -165,7 +165,7 @@ def seed_curves_png(
     episodes) dashed, the curriculum's perturbation radius in grey, and a star at ``chosen[run]``, the
     steps of the evaluation whose policy the run yields."""
     plt = _pyplot()
-    fig, (success_ax, distance_ax) = plt.subplots(1, 2, figsize=(10, 3.6), dpi=120)
+    fig, (success_ax, distance_ax) = plt.subplots(1, 2, figsize=(10, 4.2), dpi=120)
     radius_ax = success_ax.twinx()
     for run, curve in curves.items():
         steps = [int(c["steps"]) for c in curve]
@@ -187,10 +187,12 @@ def seed_curves_png(
     success_ax.set(xlabel="env steps", ylabel="success @ 1 cm (%)", ylim=(-2, 102))
     radius_ax.set(ylabel="perturbation radius (cm)", ylim=(0, 2.2))
     distance_ax.set(xlabel="env steps", ylabel="mean final distance (mm)", yscale="log")
-    success_ax.legend(loc="lower right", fontsize=7)
+    # below the axes: a run that collapses late crosses every corner of the success panel
+    fig.legend(*success_ax.get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=7, frameon=False)
     for ax in (success_ax, distance_ax):
         ax.grid(alpha=0.3)
-    fig.tight_layout()
+        ax.xaxis.set_major_formatter(lambda steps, _: f"{steps / 1000:g}k" if steps else "0")
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
     plt.close(fig)
     return written
