@@ -59,9 +59,10 @@ NAMES = {
 # variants' (sweeps/pushcube.toml: 100 000 steps; reward_alone has the whole 200 000) (row label ->
 # the paper's row)
 ALONE_ROWS = {"two_sided_alone": "two_sided", "unbounded_alone": "unbounded", "reward_alone_100k": "ours"}
-# the training runs whose curves a row's "on the way" reads: reward_alone_100k is reward_alone's runs at
-# the variants' budget, not runs of its own
-ALONE_RUNS = {"reward_alone_100k": "reward_alone"}
+# the training runs whose curves a row's "on the way" reads where the row has none of its own: the
+# committed reward_alone_100k row is the curriculum's 200 000-step SAC-alone runs at the variants' budget
+# (their 100 000-step policies evaluated), the learner the variants were trained with
+ALONE_RUNS = {"reward_alone_100k": "reward_alone_curriculum"}
 
 
 EVAL_FIELDS: dict[str, type] = {
@@ -208,7 +209,8 @@ def _table2_alone(
     for label, paper_row in ALONE_ROWS.items():
         if label in evals:
             row = _row(label, evals[label])[:-1]
-            way = _on_the_way(curves, ALONE_RUNS.get(label, label), budget)
+            own = any(method_of(name) == label for name in curves)
+            way = _on_the_way(curves, label if own else ALONE_RUNS.get(label, label), budget)
             lines.append(
                 row + f"| {PAPER_TABLE2.get(paper_row, '—') if paper else '—'} | {_failing(evals[label])} | {way} |"
             )

@@ -236,7 +236,14 @@ def test_table2_with_sac_alone_beside_the_papers_rows(tmp_path):
     assert section.splitlines()[4].endswith("| no curves |")  # on the way: no training runs in this folder
     curves = {
         "two_sided_alone-seed0": [(0, 0.0, 0.0), (50, 0.2, 0.9), (100, 0.6, 0.5)],
-        "reward_alone-seed0": [(0, 0.0, 0.0), (50, 1.0, 0.0), (100, 1.0, 0.0), (150, 0.0, 1.0), (200, 0.0, 1.0)],
+        "reward_alone_curriculum-seed0": [
+            (0, 0.0, 0.0),
+            (50, 1.0, 0.0),
+            (100, 1.0, 0.0),
+            (150, 0.0, 1.0),
+            (200, 0.0, 1.0),
+        ],
+        "reward_alone-seed0": [(0, 0.0, 0.0), (50, 0.0, 0.0), (100, 0.0, 0.0), (200, 1.0, 0.0)],
     }
     for name, points in curves.items():
         (tmp_path / "train" / name).mkdir(parents=True)
@@ -246,7 +253,16 @@ def test_table2_with_sac_alone_beside_the_papers_rows(tmp_path):
     section = write_report(tmp_path).read_text()
     section = section[section.index("## Table 2 with SAC alone") :]
     assert "| at_pose(cube,src) 1 | 0.40 / 2 |" in section  # the second half of the variants' budget, 100 steps
-    assert "| 1.00 / 0 |" in section  # ours at that budget, not after it
+    assert "| 1.00 / 0 |" in section  # ours at that budget, not after it, from the runs its row stands for
+    own = tmp_path / "train" / "reward_alone_100k-seed0"
+    own.mkdir()
+    (own / "train.json").write_text(json.dumps({"steps": 100, "wall_s": 5}))
+    (own / "curve.json").write_text(
+        json.dumps([{"steps": n, "success": 0.5, "distance_mm": 5.0} for n in (0, 50, 100)])
+    )
+    section = write_report(tmp_path).read_text()
+    section = section[section.index("## Table 2 with SAC alone") :]
+    assert "| 0.50 / 0 |" in section  # a row with runs of its own reads them
 
 
 def test_the_critics_values_stand_beside_the_runs_held_out_success(tmp_path):
