@@ -80,7 +80,7 @@ class TaskConfig:
         """A short digest of what a policy observes and the episodes it is trained on: the predicates'
         numbers, the handoff's check, the residual's episode (its steps, handoff height and
         perturbation). A policy records the one it was trained with. How it learned (base and reach,
-        which the policy records itself, the learner's settings, a curriculum) is left out: a SAC-alone
+        which the policy records itself, and the learner's settings) is left out: a SAC-alone
         policy sees the same observation under the task's default settings."""
         import dataclasses
         import hashlib

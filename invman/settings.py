@@ -156,12 +156,6 @@ class ResidualSettings:
     # validation episodes (invman select's); 0: the best periodic policy unjudged
     choice_episodes: int = 100
     checkpoint_every: int = 5000
-    # the curriculum on the handoff perturbation: training starts at this radius and widens it by
-    # curriculum_step each time curriculum_success of the last CURRICULUM_EPISODES training episodes
-    # at the current radius succeed, up to ``perturbation``; equal to ``perturbation``: no curriculum
-    curriculum_start: float = 0.02
-    curriculum_step: float = 0.0025
-    curriculum_success: float = 0.8
     sac: SacSettings = field(default_factory=SacSettings)
 
     def __post_init__(self) -> None:
@@ -191,17 +185,6 @@ class ResidualSettings:
         if self.perturbation > 0.2:
             raise ConfigError(
                 f"[residual] perturbation is a radius in metres on the table, at most 0.2, got {self.perturbation}"
-            )
-        if self.curriculum_start > self.perturbation:
-            raise ConfigError(
-                f"[residual] curriculum_start {self.curriculum_start} is beyond perturbation {self.perturbation}: "
-                "the curriculum widens toward the evaluation's perturbation, it must start at or inside it"
-            )
-        if self.curriculum_start < self.perturbation and (self.curriculum_step <= 0 or self.curriculum_success > 1):
-            raise ConfigError(
-                f"[residual] the curriculum never reaches perturbation {self.perturbation} from curriculum_start "
-                f"{self.curriculum_start}: curriculum_step must be > 0 (got {self.curriculum_step}) and "
-                f"curriculum_success at most 1 (got {self.curriculum_success})"
             )
 
 

@@ -162,11 +162,10 @@ def seed_curves_png(
 ) -> Path:
     """One method's runs, seed by seed: periodic success and mean distance against env steps, the
     floor (each run's step-0 point, the policy holding still: the prefix's own share of those
-    episodes) dashed, the curriculum's perturbation radius in grey, and a star at ``chosen[run]``, the
-    steps of the evaluation whose policy the run yields."""
+    episodes) dashed, and a star at ``chosen[run]``, the steps of the evaluation whose policy the run
+    yields."""
     plt = _pyplot()
     fig, (success_ax, distance_ax) = plt.subplots(1, 2, figsize=(10, 4.2), dpi=120)
-    radius_ax = success_ax.twinx()
     for run, curve in curves.items():
         steps = [int(c["steps"]) for c in curve]
         (line,) = success_ax.plot(steps, [100 * c["success"] for c in curve], marker="o", ms=2, label=run)
@@ -174,18 +173,15 @@ def seed_curves_png(
         if curve:
             success_ax.axhline(100 * curve[0]["success"], color=line.get_color(), ls="--", lw=0.8)
             distance_ax.axhline(curve[0]["distance_mm"], color=line.get_color(), ls="--", lw=0.8)
-        radius_ax.plot(steps, [100 * float(c.get("radius") or 0.0) for c in curve], color="grey", lw=0.8, alpha=0.6)
         best = [c for c in curve if chosen and int(c["steps"]) == chosen.get(run)]
         for point in best[-1:]:
             style = {"marker": "*", "ms": 11, "color": line.get_color(), "mec": "black", "mew": 0.5, "zorder": 5}
             success_ax.plot([point["steps"]], [100 * point["success"]], **style)
             distance_ax.plot([point["steps"]], [point["distance_mm"]], **style)
     success_ax.plot([], [], ls="--", color="black", lw=0.8, label="dashed: holding still (step 0)")
-    success_ax.plot([], [], color="grey", lw=0.8, label="grey: training perturbation (cm, right)")
     if chosen:
         success_ax.plot([], [], marker="*", ls="", color="black", label="star: the policy the run yields")
     success_ax.set(xlabel="env steps", ylabel="success @ 1 cm (%)", ylim=(-2, 102))
-    radius_ax.set(ylabel="perturbation radius (cm)", ylim=(0, 2.2))
     distance_ax.set(xlabel="env steps", ylabel="mean final distance (mm)", yscale="log")
     # below the axes: a run that collapses late crosses every corner of the success panel
     fig.legend(*success_ax.get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=7, frameon=False)

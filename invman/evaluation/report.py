@@ -60,9 +60,9 @@ NAMES = {
 # the paper's row)
 ALONE_ROWS = {"two_sided_alone": "two_sided", "unbounded_alone": "unbounded", "reward_alone_100k": "ours"}
 # the training runs whose curves a row's "on the way" reads where the row has none of its own: the
-# committed reward_alone_100k row is the curriculum's 200 000-step SAC-alone runs at the variants' budget
-# (their 100 000-step policies evaluated), the learner the variants were trained with
-ALONE_RUNS = {"reward_alone_100k": "reward_alone_curriculum"}
+# committed reward_alone_100k row is the shipped 200 000-step SAC-alone runs at the variants' budget
+# (their 100 000-step checkpoints evaluated), the same learner trained the same way up to there
+ALONE_RUNS = {"reward_alone_100k": "reward_alone"}
 
 
 EVAL_FIELDS: dict[str, type] = {
@@ -442,9 +442,8 @@ def _reward_alone(
         "## SAC alone: the learning",
         "",
         "Periodic evaluation (20 fixed episodes from the training handoffs at ±2 cm) of each seed, the "
-        "policy holding still at step 0 dashed; grey: the training perturbation's radius (a curriculum "
-        "widens it); a star: the evaluation whose policy the run yields (its best, or its last where the "
-        "validation chose that).",
+        "policy holding still at step 0 dashed; a star: the evaluation whose policy the run yields (its "
+        "best, or its last where the validation chose that).",
         "",
         "![SAC alone, learning curves per seed](figures/reward_alone_curves.png)",
     ]

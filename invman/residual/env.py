@@ -39,7 +39,6 @@ class ResidualEnv(gym.Env):
         handoffs: list[HandoffSnapshot],
         target: InverseTarget,
         reward: str = "ours",
-        radius: float | None = None,
     ) -> None:
         if not handoffs:
             raise ConfigError("the residual env needs at least one valid handoff snapshot")
@@ -67,7 +66,6 @@ class ResidualEnv(gym.Env):
             raise ConfigError(f"unknown pose {unknown[0]!r}; poses are {sorted(pose_radii)}")
         self._actors = [actors[obj] for obj in self.objects]
         self._footprints = {o.name: float(np.hypot(*o.size[:2])) / 2 for o in config.objects}
-        self.radius = self.settings.perturbation if radius is None else radius
         self.reward_name = reward
         predicates = config.predicates
         self.literal_names = [str(t.literal) for t in target.literals]  # I(o) order, as in info["literals_hold"]
@@ -169,8 +167,8 @@ class ResidualEnv(gym.Env):
         options = options or {}
         self.handoff_index = int(options.get("handoff", self._rng.integers(len(self.handoffs))))
         offset = options.get("offset")
-        k = len(self.objects)
-        offset = offset if offset is not None else self._rng.uniform(-self.radius, self.radius, 2 * k)
+        k, radius = len(self.objects), self.settings.perturbation
+        offset = offset if offset is not None else self._rng.uniform(-radius, radius, 2 * k)
         snap = self.handoffs[self.handoff_index]
         restore(self.world, snap, self.config.control_mode)
         self.counted_mask = np.array([t.literal not in snap.waived for t in self.target.literals], dtype=bool)

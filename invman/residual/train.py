@@ -56,7 +56,6 @@ from invman.settings import ResidualSettings
 
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
 RECENT_EPISODES = 50  # training episodes the progress line averages over
-CURRICULUM_EPISODES = 50  # training episodes at one radius the curriculum judges before widening it
 
 
 def sac_arguments(settings: ResidualSettings) -> dict[str, Any]:
@@ -175,17 +174,13 @@ class TrainingRun:
         self.total = total
         self.progress = progress
         # steps: env steps so far; warmup_end: steps and wall time when the actor began to train
-        # radius / at_radius: the curriculum's perturbation and the successes of the episodes trained at it
         self.state: dict[str, Any] = {
             "steps": 0,
             "curve": [],
             "wall_s": 0.0,
             "warmup_end": None,
             "evaluation_s": 0.0,
-            "radius": self.settings.curriculum_start,
-            "at_radius": [],
         }
-        self.env.radius = self.settings.curriculum_start
         self.recent: list[tuple[bool, float]] = []  # the last training episodes: success, final distance
         self.started = time.monotonic()
         self.bar: Any = None
@@ -221,7 +216,6 @@ class TrainingRun:
         point = {
             "steps": done,
             "wall_s": round(time.monotonic() - self.started, 1),
-            "radius": self.env.radius,
             **result,
             "train_success": float(np.mean([r[0] for r in recent])) if recent else None,
             "train_distance_mm": float(np.mean([r[1] for r in recent])) if recent else None,
@@ -254,7 +248,6 @@ class TrainingRun:
             if finished:
                 self.recent.append((bool(info.get("success")), float(info.get("distance_mm", 0.0))))
                 del self.recent[:-RECENT_EPISODES]
-                self._curriculum(bool(info.get("success")))
         if self.state.get("warmup_end") is None and model._n_updates >= self.settings.critic_warmup:
             self.state["warmup_end"] = {"steps": done, "wall_s": round(time.monotonic() - self.started, 1)}
         if self.bar is not None:
@@ -263,25 +256,6 @@ class TrainingRun:
             self.evaluate(model, done)
         if done % self.settings.checkpoint_every == 0:
             self.save(model, done)
-
-    def _curriculum(self, success: bool) -> None:
-        """Widen the perturbation once enough of the episodes trained at the current radius succeed."""
-        settings = self.settings
-        if self.state["radius"] >= settings.perturbation:
-            return
-        at_radius = self.state["at_radius"]
-        at_radius.append(success)
-        del at_radius[:-CURRICULUM_EPISODES]
-        if len(at_radius) == CURRICULUM_EPISODES and np.mean(at_radius) >= settings.curriculum_success:
-            widened = round(min(settings.perturbation, self.state["radius"] + settings.curriculum_step), 9)
-            self.state.update(radius=widened, at_radius=[])
-        self.env.radius = self.state["radius"]
-
-    def resume_curriculum(self) -> None:
-        """Put the env at the radius a resumed run had reached (runs older than the curriculum: the full one)."""
-        self.state.setdefault("radius", self.settings.perturbation)
-        self.state.setdefault("at_radius", [])
-        self.env.radius = self.state["radius"]
 
     def save(self, model: Any, done: int) -> None:
         """Checkpoint the run at ``done`` env steps."""
@@ -475,7 +449,6 @@ def _start(run: TrainingRun, seed: int, resume_run: bool) -> Any:
     if resume_run:
         model, found = resume(run.checkpoint, lambda folder: load_model(settings, env, folder))
         run.state = found.state
-        run.resume_curriculum()
         run.resume_best(model)
         for why in found.skipped:
             print(f"invman train: skipped a damaged checkpoint: {why}", file=sys.stderr)

@@ -82,9 +82,8 @@ def test_a_value_that_starts_with_a_dash_gets_the_options_own_check(refused, val
         "ent_coef=-1",
         "buffer_size=1",
         "base=teleport",
-        # a curriculum that never reaches the evaluation's perturbation
-        "curriculum_start=0.05",
-        "curriculum_start=0.01 curriculum_step=0",
+        # the curriculum lost (results/NOTES.md): its settings are gone, and refused as unknown
+        "curriculum_start=0.01",
     ],
 )
 def test_bad_settings(refused, setting):

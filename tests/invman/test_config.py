@@ -106,14 +106,14 @@ def test_no_shipped_task_restates_a_residual_default():
 
 
 def test_the_settings_digest_follows_what_a_policy_sees_not_how_it_learned(pushcube):
-    """A SAC-alone policy (no base, its own reach, spread and curriculum) loads under the task's default
+    """A SAC-alone policy (no base, its own reach and spread) loads under the task's default
     settings without a notice; other predicate numbers or another episode length change the digest."""
     import dataclasses
 
     def with_residual(**changes):
         return dataclasses.replace(pushcube, residual=dataclasses.replace(pushcube.residual, **changes))
 
-    alone = with_residual(base="none", residual_scale=0.25, initial_std=1.0, curriculum_start=0.01, choice_episodes=0)
+    alone = with_residual(base="none", residual_scale=0.25, initial_std=1.0, choice_episodes=0)
     assert alone.settings_digest == pushcube.settings_digest
     sac = dataclasses.replace(pushcube.residual.sac, gamma=0.95)
     assert with_residual(sac=sac).settings_digest == pushcube.settings_digest

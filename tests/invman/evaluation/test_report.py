@@ -236,14 +236,13 @@ def test_table2_with_sac_alone_beside_the_papers_rows(tmp_path):
     assert section.splitlines()[4].endswith("| no curves |")  # on the way: no training runs in this folder
     curves = {
         "two_sided_alone-seed0": [(0, 0.0, 0.0), (50, 0.2, 0.9), (100, 0.6, 0.5)],
-        "reward_alone_curriculum-seed0": [
+        "reward_alone-seed0": [
             (0, 0.0, 0.0),
             (50, 1.0, 0.0),
             (100, 1.0, 0.0),
             (150, 0.0, 1.0),
             (200, 0.0, 1.0),
         ],
-        "reward_alone-seed0": [(0, 0.0, 0.0), (50, 0.0, 0.0), (100, 0.0, 0.0), (200, 1.0, 0.0)],
     }
     for name, points in curves.items():
         (tmp_path / "train" / name).mkdir(parents=True)

@@ -132,39 +132,6 @@ def test_a_run_from_before_the_choice_resumes_choosing_from_its_checkpoint(pushc
         train(config, 400, 0, out, progress=False, resume_run=True, threads=1)
 
 
-@pytest.mark.sim
-def test_a_resumed_run_continues_its_curriculum(pushcube, tmp_path):
-    """Widened every CURRICULUM_EPISODES episodes (success 0 always suffices); a resumed run goes on from
-    the radius and the episodes it had reached, not from the start."""
-    import dataclasses
-
-    from invman.residual.train import CURRICULUM_EPISODES, train
-
-    small = dataclasses.replace(
-        pushcube.residual,
-        handoff_pool=2,
-        episode_steps=5,
-        critic_warmup=10,
-        eval_episodes=1,
-        eval_every=5 * CURRICULUM_EPISODES,
-        checkpoint_every=5 * CURRICULUM_EPISODES,
-        curriculum_start=0.01,
-        curriculum_step=0.004,
-        curriculum_success=0.0,
-        choice_episodes=0,
-    )
-    config = dataclasses.replace(pushcube, residual=small)
-    out = tmp_path / "run"
-    steps = 5 * CURRICULUM_EPISODES
-    first = train(config, steps + 10, 0, out, progress=False)  # widened once, two episodes into the next radius
-    assert [c["radius"] for c in first["curve"]] == [0.01, 0.014, 0.014]
-    state = json.loads((out / "checkpoint" / "state.json").read_text())
-    assert state["radius"] == 0.014 and len(state["at_radius"]) == 2
-    train(config, steps + 40, 0, out, progress=False, resume_run=True)  # six episodes more
-    state = json.loads((out / "checkpoint" / "state.json").read_text())
-    assert state["radius"] == 0.014 and len(state["at_radius"]) == 8
-
-
 def _tiny(pushcube, **residual):
     """Two handoffs, one-episode evaluations and checkpoints every 100 steps: a run of a few hundred steps."""
     import dataclasses
