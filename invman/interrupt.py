@@ -7,7 +7,9 @@ signal: the command ran on and exited 0. The handler here only records the reque
 control step (every 50 ms of simulated time), the training callback and the loops over episodes and
 jobs call ``check``, which raises ``KeyboardInterrupt`` there, in ordinary code. A second signal
 before a safe point raises at once, and a request no safe point meets within ``FORCE_AFTER_S`` is
-forced the same way (a long scene build, a planner's own search).
+forced the same way (a long scene build, a planner's own search). A raise wherever Python is can be
+swallowed where it lands (one inside the imports at start was): the request stays pending until
+``check`` or the command's end honours it, and is forced again every ``FORCE_AGAIN_S``.
 """
 
 from __future__ import annotations
@@ -24,23 +26,32 @@ _force: list[threading.Timer] = []
 # a request no safe point honours within this (a long scene build, a planner's own search) is forced:
 # the handler runs again as for a second signal and raises wherever Python is
 FORCE_AFTER_S = 2.0
+FORCE_AGAIN_S = 1.0  # after a raise that may have been swallowed, sooner: the command is already ending
 
 
 def _handler(signum: int, frame: Any) -> None:
     _requested.append(signum)
+    _cancel_force()
+    _arm_force(signum, FORCE_AFTER_S if len(_requested) == 1 else FORCE_AGAIN_S)
     if len(_requested) > 1:
-        _requested.clear()  # honoured by this raise
-        _cancel_force()
+        del _requested[:-1]  # still pending: this raise may be swallowed where it lands
         raise KeyboardInterrupt
-    timer = threading.Timer(FORCE_AFTER_S, _thread.interrupt_main, args=(signum,))
+
+
+def _arm_force(signum: int, after_s: float) -> None:
+    timer = threading.Timer(after_s, _thread.interrupt_main, args=(signum,))
     timer.daemon = True
     timer.start()
     _force.append(timer)
 
 
 def _cancel_force() -> None:
+    """Stop the forcing timers and wait for their threads: one left running would interrupt whatever
+    comes after the command, or the interpreter's own exit (a fatal error, SIGABRT)."""
     while _force:
-        _force.pop().cancel()
+        timer = _force.pop()
+        timer.cancel()
+        timer.join()
 
 
 def check() -> None:

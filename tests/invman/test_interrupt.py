@@ -23,12 +23,51 @@ def test_a_signal_is_raised_at_the_next_check_not_where_it_lands():
 
 
 def test_a_second_signal_raises_at_once():
-    with interrupt.deferred_interrupts():
-        os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(0.05)
-        with pytest.raises(KeyboardInterrupt):
+    raised = False
+    with pytest.raises(KeyboardInterrupt):  # caught where it landed, it is honoured at the block's end
+        with interrupt.deferred_interrupts():
             os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(1.0)
+            time.sleep(0.05)
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(1.0)
+            except KeyboardInterrupt:
+                raised = True
+    assert raised
+
+
+def test_a_swallowed_forced_raise_stays_pending_until_a_check(monkeypatch):
+    """A forced raise can land in code that swallows every exception (one in the imports at start did):
+    the request is still there for the next safe point."""
+    monkeypatch.setattr(interrupt, "FORCE_AFTER_S", 0.2)
+    started = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        with interrupt.deferred_interrupts():
+            os.kill(os.getpid(), signal.SIGTERM)
+            try:
+                while time.monotonic() - started < 5:
+                    sum(range(1000))
+            except BaseException:
+                pass
+            reached = True
+            interrupt.check()
+    assert reached and time.monotonic() - started < 2
+
+
+def test_a_swallowed_forced_raise_is_forced_again(monkeypatch):
+    monkeypatch.setattr(interrupt, "FORCE_AFTER_S", 0.2)
+    started, swallowed = time.monotonic(), 0
+    with pytest.raises(KeyboardInterrupt):
+        with interrupt.deferred_interrupts():
+            os.kill(os.getpid(), signal.SIGTERM)
+            try:
+                while time.monotonic() - started < 5:
+                    sum(range(1000))
+            except BaseException:
+                swallowed += 1
+            while time.monotonic() - started < 5:  # still no safe point
+                sum(range(1000))
+    assert swallowed == 1 and time.monotonic() - started < 2
 
 
 def test_a_request_no_safe_point_meets_is_forced(monkeypatch):
