@@ -36,6 +36,17 @@ def test_a_second_signal_raises_at_once():
     assert raised
 
 
+def _swallowing_busy_loop(started: float) -> bool:
+    """Compute with no safe point until 5 s after ``started``, swallowing every exception, as a
+    library's ``except BaseException`` does; whether one was swallowed."""
+    try:
+        while time.monotonic() - started < 5:
+            sum(range(1000))
+    except BaseException:
+        return True
+    return False
+
+
 def test_a_swallowed_forced_raise_stays_pending_until_a_check(monkeypatch):
     """A forced raise can land in code that swallows every exception (one in the imports at start did):
     the request is still there for the next safe point."""
@@ -44,30 +55,21 @@ def test_a_swallowed_forced_raise_stays_pending_until_a_check(monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         with interrupt.deferred_interrupts():
             os.kill(os.getpid(), signal.SIGTERM)
-            try:
-                while time.monotonic() - started < 5:
-                    sum(range(1000))
-            except BaseException:
-                pass
-            reached = True
+            swallowed = _swallowing_busy_loop(started)
             interrupt.check()
-    assert reached and time.monotonic() - started < 2
+    assert swallowed and time.monotonic() - started < 2
 
 
 def test_a_swallowed_forced_raise_is_forced_again(monkeypatch):
     monkeypatch.setattr(interrupt, "FORCE_AFTER_S", 0.2)
-    started, swallowed = time.monotonic(), 0
+    started = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
         with interrupt.deferred_interrupts():
             os.kill(os.getpid(), signal.SIGTERM)
-            try:
-                while time.monotonic() - started < 5:
-                    sum(range(1000))
-            except BaseException:
-                swallowed += 1
+            swallowed = _swallowing_busy_loop(started)
             while time.monotonic() - started < 5:  # still no safe point
                 sum(range(1000))
-    assert swallowed == 1 and time.monotonic() - started < 2
+    assert swallowed and time.monotonic() - started < 2
 
 
 def test_a_request_no_safe_point_meets_is_forced(monkeypatch):
