@@ -36,12 +36,17 @@ def test_a_second_signal_raises_at_once():
     assert raised
 
 
+def _busy_until(started: float) -> None:
+    """Compute with no safe point until 5 s after ``started``."""
+    while time.monotonic() - started < 5:
+        sum(range(1000))
+
+
 def _swallowing_busy_loop(started: float) -> bool:
-    """Compute with no safe point until 5 s after ``started``, swallowing every exception, as a
-    library's ``except BaseException`` does; whether one was swallowed."""
+    """``_busy_until``, swallowing every exception as a library's ``except BaseException`` does;
+    whether one was swallowed."""
     try:
-        while time.monotonic() - started < 5:
-            sum(range(1000))
+        _busy_until(started)
     except BaseException:
         return True
     return False
@@ -67,8 +72,7 @@ def test_a_swallowed_forced_raise_is_forced_again(monkeypatch):
         with interrupt.deferred_interrupts():
             os.kill(os.getpid(), signal.SIGTERM)
             swallowed = _swallowing_busy_loop(started)
-            while time.monotonic() - started < 5:  # still no safe point
-                sum(range(1000))
+            _busy_until(started)  # still no safe point
     assert swallowed and time.monotonic() - started < 2
 
 
@@ -78,8 +82,7 @@ def test_a_request_no_safe_point_meets_is_forced(monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         with interrupt.deferred_interrupts():
             os.kill(os.getpid(), signal.SIGTERM)
-            while time.monotonic() - started < 5:  # a long computation with no check in it
-                sum(range(1000))
+            _busy_until(started)  # a long computation with no check in it
     assert time.monotonic() - started < 2
 
 
