@@ -67,12 +67,13 @@ def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
     A function of the observation alone (no phase memory), so it acts the same whatever the residual
     did in the steps before. What the fingers do follows from where the hand is: around an object
     and closed: carry it (or open, once it is at its goal); around it and open: close; the object
-    released near its goal: back off upwards; anywhere else: descend onto it. Near the end of the
-    budget (``LET_GO``) it opens and backs off whatever the state.
+    released near its goal: back off upwards, never with the fingers shut; anywhere else: descend
+    onto it. Near the end of the budget (``LET_GO``) it opens and backs off whatever the state.
 
     One object and several are two rule sets: the one-object rules are those every shipped
     one-object policy was trained over (its residual is added to them, so changing them changes
-    those results); the several-object rules add the travel between objects.
+    those results; the fingers-shut rule came after and leaves their held-out episodes as they
+    were, results/NOTES.md); the several-object rules add the travel between objects.
     """
     if ObservationLayout.object_count(obs) == 1:
         return _restore_one(obs)
@@ -91,8 +92,10 @@ def _restore_one(obs: dict[str, np.ndarray]) -> np.ndarray:
     if near and width < HOLD_WIDTH:  # open in place first: rising while closed would lift and drop it
         release = late or off < AT_GOAL
         target, gripper = (tcp, 1.0) if release else (tcp + (goal - obj), -1.0)
-    elif late or off < PLACED:
-        target, gripper = np.array([tcp[0], tcp[1], obj[2] + LIFT]), 1.0
+    elif late or off < PLACED:  # back off upwards, once the fingers are open: a cube can slip past NEAR
+        # in a closed grasp, and rising with the fingers still shut drags it off (results/NOTES.md)
+        target = np.array([tcp[0], tcp[1], obj[2] + LIFT]) if width >= HOLD_WIDTH else tcp
+        gripper = 1.0
     elif near:
         target, gripper = tcp, -1.0
     else:

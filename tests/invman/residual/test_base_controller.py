@@ -85,6 +85,22 @@ def test_it_lets_go_when_the_budget_runs_out():
     assert restoring_action(_obs((0.0, 0.0, 0.05), 1.0, away))[2] < -0.9
 
 
+def test_the_hand_never_rises_with_its_fingers_shut():
+    # held-out PickCube seed 897: the cube slipped 6.2 mm off the TCP in a closed grasp (past NEAR,
+    # where the fingers close) 0.6 mm from its goal; the base backed off upwards with the fingers
+    # still shut, lifted the cube and dropped it 28 mm away
+    slipped = (0.005, 0.0011, 0.0037)
+    assert np.linalg.norm(slipped) > 0.006
+    placed = ((AT_GOAL + PLACED) / 2, 0.0, 0.02)
+    for width in (0.6, 0.1):  # holding it, or shut on nothing
+        for obj, time_left in ((placed, 1.0), ((0.02, 0.0, 0.02), LET_GO / 2)):
+            action = restoring_action(_obs(slipped, width, obj, time_left=time_left))
+            assert action[3] == 1.0 and np.abs(action[:3]).max() < 1e-6  # open in place first
+    # the fingers open: back off upwards
+    action = restoring_action(_obs(slipped, 0.8, placed))
+    assert action[2] > 0.9 and action[3] == 1.0
+
+
 def test_actions_stay_in_the_action_box():
     rng = np.random.default_rng(0)
     for _ in range(200):
