@@ -75,13 +75,6 @@ def _valid_ent_coef(value: Any) -> bool:
     return math.isfinite(value) and value > 0
 
 
-def tuned_start(ent_coef: str | float) -> float | None:
-    """Where a tuned entropy coefficient starts (SB3: ``auto`` at 1, ``auto_X`` at X); None when it is fixed."""
-    if isinstance(ent_coef, str) and ent_coef.startswith("auto"):
-        return float(ent_coef.removeprefix("auto_")) if ent_coef.startswith("auto_") else 1.0
-    return None
-
-
 @dataclass(frozen=True)
 class SacSettings:
     """stable-baselines3 SAC's hyper-parameters (``[residual.sac]``)."""
@@ -96,16 +89,12 @@ class SacSettings:
     gradient_steps: int = 1
     # "auto_X": tuned from X toward SAC's target entropy once the actor trains (after critic_warmup)
     ent_coef: str = "auto_0.05"
-    # the largest value a tuned ent_coef may take (None: SAC's own tuning, unbounded). Once the actor's
-    # squashed actions saturate, its entropy stays below the target whatever alpha does, and alpha
-    # then grows until the entropy bonus outweighs the reward (results/NOTES.md)
-    ent_coef_max: float | None = None
     net_arch: tuple[int, ...] = (256, 256)
 
     def __post_init__(self) -> None:
         bounds = {"learning_rate": ABOVE_ZERO, "tau": ABOVE_ZERO, "gamma": AT_LEAST_ZERO}
         for f in fields(self):
-            if f.name in ("ent_coef", "ent_coef_max", "net_arch"):
+            if f.name in ("ent_coef", "net_arch"):
                 continue
             kind = int if f.type in ("int", int) else float
             bound = bounds.get(f.name, AT_LEAST_ZERO if f.name == "learning_starts" else (1.0, True))
@@ -118,20 +107,6 @@ class SacSettings:
             raise ConfigError(
                 f"[residual.sac] ent_coef must be a number > 0, 'auto' or 'auto_X' with X > 0, got {self.ent_coef!r}"
             )
-        if self.ent_coef_max is not None:
-            cap = check_number("residual.sac", "ent_coef_max", self.ent_coef_max, float, ABOVE_ZERO)
-            object.__setattr__(self, "ent_coef_max", cap)
-            start = tuned_start(self.ent_coef)
-            if start is None:
-                raise ConfigError(
-                    f"[residual.sac] ent_coef_max bounds a tuned ent_coef ('auto' or 'auto_X'); ent_coef is "
-                    f"{self.ent_coef!r}, a fixed number: leave ent_coef_max out"
-                )
-            if start > cap:
-                raise ConfigError(
-                    f"[residual.sac] ent_coef {self.ent_coef!r} starts at {start:g}, above ent_coef_max {cap:g}; "
-                    "start at or below the bound"
-                )
         if self.buffer_size < self.batch_size:
             raise ConfigError(
                 f"[residual.sac] buffer_size {self.buffer_size} is smaller than batch_size {self.batch_size}; "
@@ -144,8 +119,7 @@ class SacSettings:
 
     def sb3_kwargs(self) -> dict[str, Any]:
         """The keyword arguments of ``stable_baselines3.SAC``."""
-        # the bound is ResidualSAC's, not an argument SB3's SAC takes
-        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("net_arch", "ent_coef_max")}
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "net_arch"}
         # Adam over a list of tensors at once: on the CPU torch otherwise loops over them one by one;
         # the same numbers either way
         policy = {"net_arch": list(self.net_arch), "optimizer_kwargs": {"foreach": True}}

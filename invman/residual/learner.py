@@ -46,7 +46,6 @@ class ResidualSAC(SAC):
         initial_std: float = _SHIPPED.initial_std,
         critic_warmup: int = _SHIPPED.critic_warmup,
         residual_penalty: float = _SHIPPED.residual_penalty,
-        ent_coef_max: float | None = _SHIPPED.sac.ent_coef_max,
         task: str | None = None,
         reward: str | None = None,
         settings_digest: str | None = None,
@@ -65,7 +64,6 @@ class ResidualSAC(SAC):
         self.residual_scale = residual_scale
         self.critic_warmup = critic_warmup
         self.residual_penalty = residual_penalty
-        self.ent_coef_max = ent_coef_max
         if kwargs.get("_init_setup_model", True):  # SB3's load builds the model later, then loads its weights
             # the gripper is the 4th entry of the pd_ee_delta_pos action
             self._start_at_hold(initial_std, open_fingers=base == "none" and self.action_space.shape == (4,))
@@ -116,10 +114,6 @@ class ResidualSAC(SAC):
                 self.ent_coef_optimizer.zero_grad()
                 ent_coef_loss.backward()
                 self.ent_coef_optimizer.step()
-                cap = getattr(self, "ent_coef_max", None)  # a checkpoint saved before the bound has none
-                if cap is not None:
-                    with th.no_grad():
-                        self.log_ent_coef.clamp_(max=float(np.log(cap)))
             ent_coefs.append(float(ent_coef))
             with th.no_grad():
                 next_actions, next_log_prob = self.actor.action_log_prob(data.next_observations)

@@ -95,7 +95,6 @@ def build_model(settings: ResidualSettings, env: ResidualActions, seed: int, out
         initial_std=settings.initial_std,
         critic_warmup=settings.critic_warmup,
         residual_penalty=settings.residual_penalty,
-        ent_coef_max=settings.sac.ent_coef_max,
         task=env.residual_env.config.name,
         reward=env.residual_env.reward_name,
         settings_digest=env.residual_env.config.settings_digest,

@@ -80,11 +80,6 @@ def test_a_value_that_starts_with_a_dash_gets_the_options_own_check(refused, val
         'ent_coef="banana"',
         "ent_coef=auto_x",
         "ent_coef=-1",
-        # a bound on the tuned coefficient: above zero, at or above where it starts, and only a tuned one
-        "ent_coef_max=0",
-        "ent_coef_max=inf",
-        "ent_coef_max=0.01",
-        "ent_coef=0.1 ent_coef_max=0.5",
         "buffer_size=1",
         "base=teleport",
         # the curriculum lost (results/NOTES.md): its settings are gone, and refused as unknown

@@ -3,7 +3,6 @@ policy from the first step, and its file says which base it acts over."""
 
 import gymnasium as gym
 import numpy as np
-import pytest
 import torch as th
 from stable_baselines3 import SAC
 
@@ -101,26 +100,3 @@ def test_the_penalty_keeps_the_residual_smaller():
     obs = np.random.default_rng(0).uniform(-1, 1, (256, 3)).astype(np.float32)
     size = [np.abs(m.predict(obs, deterministic=True)[0]).mean() for m in (free, held)]
     assert size[1] < 0.5 * size[0]
-
-
-def test_a_bounded_entropy_coefficient_never_rises_above_its_bound():
-    # a target entropy no policy reaches: SAC's tuning raises alpha at every step
-    free = _model(critic_warmup=0, ent_coef="auto_0.05")
-    free.target_entropy = 50.0
-    free.learn(150)
-    bounded = _model(critic_warmup=0, ent_coef="auto_0.05", ent_coef_max=0.051)
-    bounded.target_entropy = 50.0
-    bounded.learn(150)
-    assert float(free.ent_coef_now()) > 0.051
-    assert float(bounded.ent_coef_now()) == pytest.approx(0.051, rel=1e-6)
-
-
-def test_a_bound_the_coefficient_stays_under_changes_nothing():
-    free = _model(critic_warmup=0, ent_coef="auto_0.05")
-    free.learn(120)
-    bounded = _model(critic_warmup=0, ent_coef="auto_0.05", ent_coef_max=0.05)
-    bounded.learn(120)
-    assert float(free.ent_coef_now()) < 0.05  # tuned down from its start, as on every healthy run
-    for name in ("critic", "actor"):
-        a, b = getattr(free, name).state_dict(), getattr(bounded, name).state_dict()
-        assert all(th.equal(a[key], b[key]) for key in a), name
