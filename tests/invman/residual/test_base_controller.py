@@ -86,7 +86,7 @@ def test_it_lets_go_when_the_budget_runs_out():
 
 
 def test_the_hand_never_rises_with_its_fingers_shut():
-    # held-out PickCube seed 897: the cube slipped 6.2 mm off the TCP in a closed grasp (past NEAR,
+    # unseen PickCube seed 897: the cube slipped 6.2 mm off the TCP in a closed grasp (past NEAR,
     # where the fingers close) 0.6 mm from its goal; the base backed off upwards with the fingers
     # still shut, lifted the cube and dropped it 28 mm away
     slipped = (0.005, 0.0011, 0.0037)
