@@ -94,7 +94,7 @@ def main() -> None:
     for run in args.runs:
         v = critic_values(run, args.samples, args.seed)
         if args.write:
-            from invman.atomic import write_json
+            from invman.runtime.atomic import write_json
 
             write_json(run / "critic_values.json", v)
         print(

@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 
-from invman.config import load_task
 from invman.pipeline import forward_operator, target_for
 from invman.residual.base_controller import restoring_action
 from invman.residual.env import ResidualEnv
@@ -23,6 +22,7 @@ from invman.residual.handoffs import training_handoffs
 from invman.residual.policy import Act, acting, final_infos, load_policy
 from invman.residual.selection import VALIDATION_SEED
 from invman.sim.world import World
+from invman.tasks.config import load_task
 
 
 def final_distances(env: ResidualEnv, act: Act, episodes: int) -> dict[str, np.ndarray]:

@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 
-from invman.config import load_task
 from invman.evaluation.methods import Evaluation, check_seeds
 from invman.pipeline import forward_operator, target_for
 from invman.planners.builtin import BfsPlanner
@@ -24,6 +23,7 @@ from invman.residual.base_controller import base_controller, composed_action_for
 from invman.residual.observation import ObservationLayout
 from invman.residual.policy import load_policy
 from invman.sim.world import World
+from invman.tasks.config import load_task
 
 
 def trace(run: Evaluation, seed: int, model: Any, alone: bool) -> float:

@@ -20,9 +20,9 @@ def _episodes(results):
 def episodes(task: str, count: int) -> None:
     import ray
 
-    from invman.config import load_task
     from invman.evaluation.distributed import evaluate_distributed, start_ray
     from invman.evaluation.methods import evaluate
+    from invman.tasks.config import load_task
 
     config = load_task(task)
     seeds = range(count)

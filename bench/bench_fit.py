@@ -11,12 +11,12 @@ import argparse
 import numpy as np
 from tqdm import tqdm
 
-from invman.config import load_task
-from invman.options import parse_seeds
-from invman.overrides import read_overlay
 from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
 from invman.planners.registry import get_planner
+from invman.runtime.options import parse_seeds
 from invman.sim.world import World
+from invman.tasks.config import load_task
+from invman.tasks.overrides import read_overlay
 
 
 def main() -> None:

@@ -20,9 +20,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from invman.config import load_task
 from invman.errors import InvmanError
 from invman.planners.registry import get_planner, list_planners
+from invman.tasks.config import load_task
 
 ROOT = Path(__file__).resolve().parent.parent
 OPTIMAL = {"bfs", "pyperplan", "up:fast-downward-opt"}  # planners whose plans must be shortest

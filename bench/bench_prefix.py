@@ -9,12 +9,12 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from invman.config import load_task
-from invman.inverse import restored_placements
-from invman.options import parse_seeds
 from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
 from invman.planners.registry import get_planner
+from invman.runtime.options import parse_seeds
 from invman.sim.world import World
+from invman.symbolic.inverse import restored_placements
+from invman.tasks.config import load_task
 
 
 def main() -> None:

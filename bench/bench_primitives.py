@@ -11,10 +11,10 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from invman.config import load_task
-from invman.options import parse_seeds
+from invman.runtime.options import parse_seeds
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
+from invman.tasks.config import load_task
 
 
 def main() -> None:

@@ -38,8 +38,8 @@ def _alternating(kinds: dict[str, Callable[[], None]], blocks: int, steps: int) 
 def simulator_step(task: str, blocks: int, steps: int) -> None:
     import torch
 
-    from invman.config import load_task
     from invman.sim.world import World
+    from invman.tasks.config import load_task
 
     world = World(load_task(task))
     rng = np.random.default_rng(0)
@@ -71,12 +71,12 @@ def simulator_step(task: str, blocks: int, steps: int) -> None:
 def thread_comparison(task: str, blocks: int, steps: int, fill: int) -> None:
     import torch
 
-    from invman.config import load_task
     from invman.pipeline import forward_operator, target_for
     from invman.residual.env import ResidualEnv
     from invman.residual.handoffs import training_pool
     from invman.residual.train import build_model, learner_threads
     from invman.sim.world import World
+    from invman.tasks.config import load_task
 
     config = load_task(task)
     threads = learner_threads()

@@ -21,7 +21,6 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def per_episode(task: str, episodes: int) -> None:
-    from invman.config import load_task
     from invman.pddl.emit import emit, load_bindings
     from invman.pipeline import forward_operator, inverse_planning_task, target_for
     from invman.planners.registry import get_planner
@@ -29,6 +28,7 @@ def per_episode(task: str, episodes: int) -> None:
     from invman.sim.forward import run_forward
     from invman.sim.primitives import Primitives
     from invman.sim.world import World
+    from invman.tasks.config import load_task
 
     config = load_task(task)
     extraction = forward_operator(config)

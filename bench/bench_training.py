@@ -20,9 +20,9 @@ import tempfile
 import tomllib
 from pathlib import Path
 
-from invman.config import load_task
-from invman.overrides import setting_overlay
 from invman.residual.train import train
+from invman.tasks.config import load_task
+from invman.tasks.overrides import setting_overlay
 
 
 def main() -> None:

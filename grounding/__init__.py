@@ -1,7 +1,7 @@
 """Continuous world -> soft symbols: scene graphs, soft predicates, scored ground atoms.
 
 The names below are imported on first use, so that what needs only the errors or the atom syntax
-(``invman plan`` reads PDDL through ``invman.structs``) does not load numpy.
+(``invman plan`` reads PDDL through ``invman.symbolic.structs``) does not load numpy.
 """
 
 from __future__ import annotations

@@ -13,11 +13,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # imported where used: ``invman plan`` loads neither numpy nor the task layers
-    from invman.config import TaskConfig
-    from invman.demos import Demo
-    from invman.extraction import Extraction
-    from invman.fitting import PredicateFits
     from invman.planners.base import PlanResult
+    from invman.symbolic.extraction import Extraction
+    from invman.symbolic.fitting import PredicateFits
+    from invman.tasks.config import TaskConfig
+    from invman.tasks.demos import Demo
 
 
 def load_task(
@@ -31,8 +31,8 @@ def load_task(
     ``overrides``: ``--set`` assignments (``["base=none", "predicates.at_pose.tau=0.02"]``) or a nested
     mapping, laid over ``overlay`` (a ``--config-overlay`` file's tables), laid over task.toml.
     """
-    from invman.config import load_task as load
-    from invman.overrides import as_overlay, merge_overlay
+    from invman.tasks.config import load_task as load
+    from invman.tasks.overrides import as_overlay, merge_overlay
 
     return load(task, domains=domains, overlay=merge_overlay(dict(overlay or {}), as_overlay(overrides)))
 
@@ -61,13 +61,13 @@ def fit(
     recorded once, the task's non-forward skills run one after the other, like the forward demos).
 
     The predicates fitted are those the task's primitives.pddl declares, its [predicates] tables name
-    and its handoff check uses. ``invman.fitting`` says where the labels and numbers come from."""
+    and its handoff check uses. ``invman.symbolic.fitting`` says where the labels and numbers come from."""
     from grounding.repertoire import REPERTOIRE
-    from invman.demos import load_demos, save_demos
-    from invman.fitting import FIT_MIN_EXAMPLES, FitError, PredicateFits, fit_predicates
     from invman.pddl.reader import read_operators
     from invman.pipeline import DEMO_SEEDS, recorded_demos_path
     from invman.sim.forward import record_demos as record
+    from invman.symbolic.fitting import FIT_MIN_EXAMPLES, FitError, PredicateFits, fit_predicates
+    from invman.tasks.demos import load_demos, save_demos
 
     forward_file = Path(demos) if demos is not None else recorded_demos_path(task)
     if demos is None and not forward_file.is_file():
@@ -112,9 +112,9 @@ def extract(task: TaskConfig, demos: str | Path | None = None, skill: str | None
     """The STRIPS operator of ``skill`` (default: the demos' first skill; of a sequence, the composition of
     its steps' operators) from a demo file (default: the task's committed or recorded demos), with the
     per-atom evidence."""
-    from invman.demos import load_demos
-    from invman.extraction import extract_operator
     from invman.pipeline import forward_operator, recorded_demos_path
+    from invman.symbolic.extraction import extract_operator
+    from invman.tasks.demos import load_demos
 
     demos_file = Path(demos) if demos is not None else recorded_demos_path(task)
     _, recorded = load_demos(demos_file)
@@ -130,10 +130,10 @@ def emit(
 ) -> dict[str, Path]:
     """Write ``out/domain.pddl``, ``out/problem.pddl`` and ``out/bindings.json`` for the inverse of the
     task's forward execution, from the state after its first demo; the files' paths by kind."""
-    from invman.atomic import check_folder
-    from invman.demos import load_demos
     from invman.pddl.emit import emit as write_files
     from invman.pipeline import inverse_planning_task, recorded_demos_path, target_for
+    from invman.runtime.atomic import check_folder
+    from invman.tasks.demos import load_demos
 
     check_folder(out)
     demos_file = Path(demos) if demos is not None else recorded_demos_path(task)
@@ -175,12 +175,12 @@ def run_episode(
     ``strip`` (a .png path, with a video only) the last frame of each phase in one row."""
     from contextlib import nullcontext
 
-    from invman.atomic import check_folder
     from invman.errors import ConfigError
     from invman.evaluation.video import EpisodeVideo, check_video_path
     from invman.pipeline import forward_operator, prefix_summary, run_prefix, target_for
     from invman.planners.registry import get_planner
     from invman.residual.policy import load_policy
+    from invman.runtime.atomic import check_folder
     from invman.sim.world import World
 
     chosen = get_planner(planner)  # the name looked up once, here at the edge

@@ -17,9 +17,9 @@ from typing import Any
 
 import gymnasium as gym
 
-from invman.config import load_task
 from invman.errors import InvmanError
-from invman.task_search import available_tasks
+from invman.tasks.config import load_task
+from invman.tasks.search import available_tasks
 
 NAMESPACE = "invman"
 

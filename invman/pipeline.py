@@ -18,11 +18,6 @@ from typing import Any
 import numpy as np
 
 from grounding import ObjectState, SceneGraph
-from invman.composition import compose
-from invman.config import TaskConfig
-from invman.demos import load_demos, save_demos
-from invman.extraction import Extraction, extract_operator
-from invman.inverse import Handoff, episode_target, inverse_target, restored_placements, split_handoff
 from invman.pddl.emit import emit, inverse_task, load_bindings
 from invman.pddl.reader import read_operators
 from invman.pddl.task import PlanningTask
@@ -32,7 +27,12 @@ from invman.sim.forward import record_demos, run_forward
 from invman.sim.primitives import Primitives
 from invman.sim.skills import check_primitives
 from invman.sim.world import World
-from invman.structs import InverseTarget
+from invman.symbolic.composition import compose
+from invman.symbolic.extraction import Extraction, extract_operator
+from invman.symbolic.inverse import Handoff, episode_target, inverse_target, restored_placements, split_handoff
+from invman.symbolic.structs import InverseTarget
+from invman.tasks.config import TaskConfig
+from invman.tasks.demos import load_demos, save_demos
 
 DEMO_SEEDS = (10_000, 3)  # first seed, count: never used for training or evaluation
 RETRY_SEED_STRIDE = 100_003

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from grounding import ObjectState, RobotState, SceneGraph
-from invman.config import TaskConfig, load_task
+from invman.tasks.config import TaskConfig, load_task
 
 FIXTURES = Path(__file__).parent / "fixtures"
 PDDL = FIXTURES / "pddl"

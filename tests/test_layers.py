@@ -17,6 +17,6 @@ def test_the_layer_contracts_hold():
 
 
 def test_importing_the_package_has_no_heavy_side_effects():
-    code = "import sys, invman.cli, invman.config; print(sorted(m for m in ('torch', 'mani_skill', 'stable_baselines3') if m in sys.modules))"
+    code = "import sys, invman.cli, invman.tasks.config; print(sorted(m for m in ('torch', 'mani_skill', 'stable_baselines3') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"

@@ -54,7 +54,7 @@ def _run(venv: Path, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
 def test_the_installed_package_plans_and_emits_the_shipped_task(installed, tmp_path):
     venv, site = installed
     where = subprocess.run(
-        [venv / "bin" / "python", "-c", "import invman.task_search as c; print(c.__file__, c.SHIPPED_DOMAINS)"],
+        [venv / "bin" / "python", "-c", "import invman.tasks.search as c; print(c.__file__, c.SHIPPED_DOMAINS)"],
         cwd=tmp_path,
         capture_output=True,
         text=True,

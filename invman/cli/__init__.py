@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 
 from invman.errors import USER_ERRORS
-from invman.interrupt import deferred_interrupts
+from invman.runtime.interrupt import deferred_interrupts
 
 
 def _os_error_line(exc: OSError) -> str:

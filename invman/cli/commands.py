@@ -22,13 +22,13 @@ def _aligned(rows: list[list[str]], header: list[str]) -> str:
 
 def _task(args: argparse.Namespace, name: str | None = None) -> Any:
     """The task named by ``--task`` (or ``name``), with the command's ``--set`` / ``--config-overlay``."""
-    from invman.config import load_task
+    from invman.tasks.config import load_task
 
     return load_task(name or args.task, domains=args.domains or (), overlay=_overlay(args))
 
 
 def _overlay(args: argparse.Namespace) -> dict[str, Any]:
-    from invman.overrides import merge_overlay, read_overlay, setting_overlay
+    from invman.tasks.overrides import merge_overlay, read_overlay, setting_overlay
 
     overlay: dict[str, Any] = {}
     if getattr(args, "config_overlay", None):
@@ -61,9 +61,9 @@ def cmd_ground(args: argparse.Namespace) -> int:
 
 
 def cmd_demos(args: argparse.Namespace) -> int:
-    from invman.atomic import check_writable
-    from invman.demos import save_demos
+    from invman.runtime.atomic import check_writable
     from invman.sim.forward import record_demos
+    from invman.tasks.demos import save_demos
 
     config = _task(args)
     check_writable(args.out)
@@ -79,7 +79,7 @@ def cmd_demos(args: argparse.Namespace) -> int:
 
 def _extraction(args: argparse.Namespace, demos_file: str | Path, skill: str | None, task_name: str | None) -> Any:
     from invman.api import extract
-    from invman.demos import load_demos
+    from invman.tasks.demos import load_demos
 
     task, _ = load_demos(demos_file)
     return extract(_task(args, task_name or task), demos_file, skill)
@@ -113,7 +113,7 @@ def cmd_extract(args: argparse.Namespace) -> int:
 
 def cmd_fit(args: argparse.Namespace) -> int:
     from invman.api import fit
-    from invman.atomic import check_not_an_input, check_writable, write_text
+    from invman.runtime.atomic import check_not_an_input, check_writable, write_text
 
     if args.out:  # refused before any demo is recorded
         check_writable(
@@ -161,7 +161,7 @@ def cmd_planners(args: argparse.Namespace) -> int:
 
 def cmd_plan(args: argparse.Namespace) -> int:
     from invman.api import plan
-    from invman.atomic import check_not_an_input, check_writable, write_text
+    from invman.runtime.atomic import check_not_an_input, check_writable, write_text
 
     if args.plan_file:
         check_not_an_input(args.plan_file, args.domain, args.problem, what="--plan-file")
@@ -275,10 +275,10 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
-    from invman.atomic import check_writable
     from invman.evaluation.methods import check_evaluation, evaluate, summarise, write_evaluation
-    from invman.options import parse_seeds
     from invman.planners.registry import get_planner
+    from invman.runtime.atomic import check_writable
+    from invman.runtime.options import parse_seeds
 
     config = _task(args)
     seeds = parse_seeds(args.seeds)
@@ -342,8 +342,8 @@ def _workers(args: argparse.Namespace) -> int | None:
 
 
 def cmd_select(args: argparse.Namespace) -> int:
-    from invman.atomic import check_not_an_input, check_writable
     from invman.residual.selection import copy_best, validate
+    from invman.runtime.atomic import check_not_an_input, check_writable
 
     _policies_act_as_set(args, args.policies)
     if args.copy_to:
@@ -374,8 +374,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
-    from invman.config import load_task
-    from invman.task_search import task_folders
+    from invman.tasks.config import load_task
+    from invman.tasks.search import task_folders
 
     tasks: list[dict[str, Any]] = []
     for name, folder in task_folders(args.domains or ()).items():

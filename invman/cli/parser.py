@@ -8,7 +8,7 @@ from typing import Any, NoReturn
 
 from invman.cli import commands
 from invman.errors import ConfigError
-from invman.options import MAX_EPISODES, parse_count, parse_number, parse_seed
+from invman.runtime.options import MAX_EPISODES, parse_count, parse_number, parse_seed
 
 EXIT_CODES = "exit codes: 0 success, 1 unsolvable (plan), 2 bad input, 130 interrupted"
 
@@ -60,7 +60,7 @@ _FLAG_ACTIONS = (argparse._StoreConstAction, argparse._CountAction, argparse._He
 
 
 def _checked(parse: Any, *bounds: Any) -> Any:
-    """An argparse ``type`` from an ``invman.options`` parser (its ConfigError becomes argparse's error)."""
+    """An argparse ``type`` from an ``invman.runtime.options`` parser (its ConfigError becomes argparse's error)."""
 
     def convert(text: str) -> Any:
         try:

@@ -67,7 +67,7 @@ def start_ray(workers: int | None, address: str | None) -> Any:
     ray = require_ray()
     if ray.is_initialized():
         return ray
-    # ray.init makes SIGTERM a sys.exit in the driver; invman's handler (invman.interrupt) is put back,
+    # ray.init makes SIGTERM a sys.exit in the driver; invman's handler (invman.runtime.interrupt) is put back,
     # so that SIGTERM stops the running jobs as Ctrl-C does: trainings save a checkpoint, the exit is 130
     on_sigterm = signal.getsignal(signal.SIGTERM) if threading.current_thread() is threading.main_thread() else None
     try:
@@ -109,12 +109,12 @@ def _worker_class(ray: Any) -> Any:
         ) -> None:
             import torch
 
-            from invman.config import load_task
             from invman.evaluation.methods import Evaluation, get_method
             from invman.pipeline import forward_operator, target_for
             from invman.planners.registry import get_planner
             from invman.residual.policy import acting, load_policy
             from invman.sim.world import World
+            from invman.tasks.config import load_task
 
             torch.set_num_threads(1)
             config = load_task(task, domains=domains, overlay=overlay)

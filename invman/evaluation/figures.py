@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from invman.atomic import write_bytes_via
+from invman.runtime.atomic import write_bytes_via
 
 
 def _pyplot() -> Any:

@@ -85,7 +85,7 @@ def fitted_section(run: Path) -> list[str]:
         f"`invman fit --task {task}` (its overlay: `domains/{task}/fitted.toml`) from "
         f"{fit.get('forward_demos', '?')} forward and {fit.get('primitive_demos', '?')} primitive demos; every "
         "threshold but at_pose's tau (the user's success tolerance) fitted, none hand-set left. The extracted "
-        "operator, I(o) and the plan are the hand-set ones (tests/invman/test_fitting.py).",
+        "operator, I(o) and the plan are the hand-set ones (tests/invman/symbolic/test_fitting.py).",
         "",
         *_parameters(fit),
         "",

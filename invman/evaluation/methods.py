@@ -18,11 +18,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from invman.atomic import check_folder, write_json
-from invman.config import TaskConfig
 from invman.errors import ConfigError
-from invman.extraction import Extraction
-from invman.inverse import episode_target, restored_placements
 from invman.pipeline import forward_operator, replan, run_prefix, target_for
 from invman.planners.base import Planner, PlanStatus
 from invman.planners.builtin import BfsPlanner
@@ -30,10 +26,14 @@ from invman.residual.base_controller import base_controller, restoring_action
 from invman.residual.env import ResidualEnv, episode_from_here
 from invman.residual.handoffs import TRAIN_SEED_BASE
 from invman.residual.policy import Act, acting, load_policy, rollout
+from invman.runtime.atomic import check_folder, write_json
 from invman.sim.forward import run_forward
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
-from invman.structs import InverseTarget
+from invman.symbolic.extraction import Extraction
+from invman.symbolic.inverse import episode_target, restored_placements
+from invman.symbolic.structs import InverseTarget
+from invman.tasks.config import TaskConfig
 
 
 @dataclass(frozen=True)

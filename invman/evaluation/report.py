@@ -19,7 +19,6 @@ from typing import Any
 
 import numpy as np
 
-from invman.atomic import write_text
 from invman.errors import ConfigError
 from invman.evaluation.figures import (
     distance_histogram_png,
@@ -33,6 +32,7 @@ from invman.evaluation.figures import (
 from invman.evaluation.fit_report import fitted_section
 from invman.evaluation.run_files import read_json
 from invman.evaluation.training_logs import training_diagnostics
+from invman.runtime.atomic import write_text
 
 # the paper's numbers, as data beside this module (its RL row is SAC from the reward alone)
 _PAPER = json.loads((Path(__file__).with_name("paper.json")).read_text(encoding="utf-8"))

@@ -7,14 +7,14 @@ from typing import Any
 
 import numpy as np
 
-from invman.atomic import write_bytes_via
-from invman.config import TaskConfig
 from invman.evaluation.methods import episode_offset
 from invman.pipeline import forward_operator, run_prefix, target_for
 from invman.planners.builtin import BfsPlanner
 from invman.residual.env import episode_from_here
 from invman.residual.policy import acting, load_policy, rollout
+from invman.runtime.atomic import write_bytes_via
 from invman.sim.world import World
+from invman.tasks.config import TaskConfig
 
 MOMENTS = ("a_start", "b_after_forward", "c_after_prefix", "d_after_residual")
 

@@ -33,15 +33,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from invman import interrupt
-from invman.atomic import check_folder, write_json
-from invman.config import load_task
 from invman.errors import ConfigError, InvmanError
 from invman.evaluation.methods import METHODS, check_seeds
-from invman.options import parse_count, parse_seeds
-from invman.overrides import setting_overlay
 from invman.residual.base_controller import base_controller
 from invman.residual.reward import REWARDS
+from invman.runtime import interrupt
+from invman.runtime.atomic import check_folder, write_json
+from invman.runtime.options import parse_count, parse_seeds
+from invman.tasks.config import load_task
+from invman.tasks.overrides import setting_overlay
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from invman.atomic import write_json
+from invman.runtime.atomic import write_json
 
 TAGS = {"critic_loss": "train/critic_loss", "ent_coef": "train/ent_coef"}
 

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from invman.atomic import check_not_an_input, check_writable
 from invman.errors import ConfigError
+from invman.runtime.atomic import check_not_an_input, check_writable
 from invman.sim.world import World
 
 FPS = 20  # ManiSkill's control rate: the video plays in real time
@@ -90,7 +90,7 @@ def write_strip(path: Path, phases: list[tuple[str, np.ndarray]]) -> None:
     """One row of the phases' last frames, each captioned, as a PNG (written atomically)."""
     from PIL import Image
 
-    from invman.atomic import write_bytes_via
+    from invman.runtime.atomic import write_bytes_via
 
     if len(phases) > STRIP_TILES:
         keep = np.linspace(0, len(phases) - 1, STRIP_TILES).round().astype(int)

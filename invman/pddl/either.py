@@ -13,7 +13,7 @@ from dataclasses import replace
 
 from invman.errors import PddlError
 from invman.pddl.task import PlanningTask, type_members
-from invman.structs import Operator
+from invman.symbolic.structs import Operator
 
 SUFFIX = "--"
 

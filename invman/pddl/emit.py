@@ -14,13 +14,13 @@ from pathlib import Path
 from typing import Any
 
 from grounding import SceneGraph, SoftPredicate, ground_atoms
-from invman.atomic import json_text, write_texts
 from invman.errors import ConfigError, PddlError
 from invman.pddl.negation import compile_negations
 from invman.pddl.reader import read_operators
 from invman.pddl.task import PlanningTask
 from invman.pddl.writer import render
-from invman.structs import Atom, InverseTarget, Operator
+from invman.runtime.atomic import json_text, write_texts
+from invman.symbolic.structs import Atom, InverseTarget, Operator
 
 NEGATION_MODES = ("compile", "keep")
 FILE_NAMES = {"domain": "domain.pddl", "problem": "problem.pddl", "bindings": "bindings.json"}

@@ -14,7 +14,7 @@ from collections.abc import Iterable
 
 from invman.errors import PddlError
 from invman.pddl.task import EQUALITY, type_members
-from invman.structs import Atom, Operator
+from invman.symbolic.structs import Atom, Operator
 
 # PDDL 1.2 to 3.1's requirement flags (IPC usage, Fast Downward's and unified-planning's readers)
 REQUIREMENTS = frozenset(

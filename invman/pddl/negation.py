@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from invman.pddl.task import EQUALITY, PlanningTask
-from invman.structs import Atom, Literal
+from invman.symbolic.structs import Atom, Literal
 
 PREFIX = "not_"
 

@@ -20,7 +20,7 @@ from typing import Any
 from invman.errors import PddlError
 from invman.pddl.names import check_domain, check_problem, check_requirements
 from invman.pddl.task import EQUALITY, PlanningTask, either_type
-from invman.structs import Atom, Literal, Operator
+from invman.symbolic.structs import Atom, Literal, Operator
 
 SExpr = Any  # a str token or a list of SExpr
 # the features this reader turns into a PlanningTask; the rest are named in UnsupportedFeatures

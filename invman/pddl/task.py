@@ -5,7 +5,7 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass, replace
 
-from invman.structs import Atom, Literal, Operator
+from invman.symbolic.structs import Atom, Literal, Operator
 
 EQUALITY = "="  # the built-in predicate of :equality, evaluated on the objects, never a fact
 _EITHER = "(either "

@@ -6,10 +6,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from invman.atomic import write_text
 from invman.errors import InvmanError, PddlError
 from invman.pddl.task import EQUALITY, PlanningTask, type_members
 from invman.pddl.unified_planning_import import defer_configspace
+from invman.runtime.atomic import write_text
 
 
 def _strip(var: str) -> str:

@@ -21,7 +21,7 @@ from invman.planners.deadline import before
 from invman.planners.grounded import GroundTask, ground, simulate, unreachable_goals
 from invman.planners.replay import NAME as REPLAY
 from invman.planners.replay import replay, replays
-from invman.structs import Literal
+from invman.symbolic.structs import Literal
 
 
 class PlanStatus(enum.Enum):

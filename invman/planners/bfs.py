@@ -5,9 +5,9 @@ from __future__ import annotations
 import time
 from collections import deque
 
-from invman import interrupt
 from invman.errors import PlannerError
 from invman.planners.grounded import GroundTask
+from invman.runtime import interrupt
 
 MAX_FACTS = 50_000_000  # facts held over all stored states, ~2 GB: beyond it the machine would swap
 

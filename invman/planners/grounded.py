@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from invman.errors import PlannerError
 from invman.pddl.task import EQUALITY, PlanningTask
-from invman.structs import Atom, Literal, Operator
+from invman.symbolic.structs import Atom, Literal, Operator
 
 Binding = dict[str, str]
 

@@ -12,8 +12,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from invman import interrupt
 from invman.errors import PlannerError
+from invman.runtime import interrupt
 
 
 def _kill_group(process: subprocess.Popen[str]) -> None:

@@ -18,13 +18,13 @@ import numpy as np
 
 from grounding.maniskill import scene_arrays
 from grounding.predicates import SceneArrays, sigmoid
-from invman.config import TaskConfig
 from invman.errors import ConfigError
-from invman.inverse import InverseTarget, restored_placements
 from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_posture, snapshot
 from invman.residual.observation import ObservationLayout, recomputed_from_goals
 from invman.residual.reward import ResidualReward
 from invman.sim.world import World
+from invman.symbolic.inverse import InverseTarget, restored_placements
+from invman.tasks.config import TaskConfig
 
 
 class ResidualEnv(gym.Env):

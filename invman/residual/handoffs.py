@@ -18,18 +18,18 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from invman.atomic import write_bytes_via
-from invman.config import TaskConfig
 from invman.errors import ConfigError, InvmanError
-from invman.extraction import Extraction
-from invman.inverse import episode_target, restored_placements
 from invman.pipeline import forward_operator, run_prefix, target_for
 from invman.planners.base import Planner
 from invman.planners.builtin import BfsPlanner
+from invman.runtime.atomic import write_bytes_via
 from invman.sim.forward import run_forward
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
-from invman.structs import InverseTarget, Literal
+from invman.symbolic.extraction import Extraction
+from invman.symbolic.inverse import episode_target, restored_placements
+from invman.symbolic.structs import InverseTarget, Literal
+from invman.tasks.config import TaskConfig
 
 TRAIN_SEED_BASE = 1_000_000  # training handoffs come from seeds >= this; evaluation seeds stay below
 

@@ -27,9 +27,9 @@ from typing import Any
 import numpy as np
 from stable_baselines3 import SAC
 
-from invman.settings import ResidualSettings
+from invman.tasks.settings import ResidualSettings
 
-_SHIPPED = ResidualSettings()  # the defaults are the settings' own, written once (invman/settings.py)
+_SHIPPED = ResidualSettings()  # the defaults are the settings' own, written once (invman/tasks/settings.py)
 
 # the no-base policy's first mean gripper action: nearly open (the squashing never reaches 1)
 OPEN_FINGERS = 0.9

@@ -15,14 +15,14 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from invman.config import TaskConfig, load_task
-from invman.inverse import InverseTarget
-from invman.overrides import as_overlay
 from invman.pipeline import cache_dir, forward_operator, target_for
 from invman.residual.base_controller import ResidualActions
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import HandoffSnapshot, cache_key, training_handoffs, training_pool
 from invman.sim.world import World
+from invman.symbolic.inverse import InverseTarget
+from invman.tasks.config import TaskConfig, load_task
+from invman.tasks.overrides import as_overlay
 
 
 class OwnWorldResidualActions(ResidualActions):

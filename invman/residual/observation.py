@@ -9,8 +9,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from invman.config import TaskConfig
-from invman.inverse import InverseTarget, restored_placements
+from invman.symbolic.inverse import InverseTarget, restored_placements
+from invman.tasks.config import TaskConfig
 
 
 def recomputed_from_goals(target: InverseTarget) -> list[bool]:

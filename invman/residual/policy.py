@@ -11,12 +11,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from invman.config import TaskConfig
 from invman.errors import PolicyError
 from invman.residual.base_controller import BASE_CONTROLLERS, Act, Observation, composed
 from invman.residual.env import ResidualEnv
 from invman.residual.observation import observation_space_for
-from invman.structs import InverseTarget
+from invman.symbolic.structs import InverseTarget
+from invman.tasks.config import TaskConfig
 
 # what a policy file says of itself (ResidualSAC's attributes, saved in its data as plain JSON)
 RECORD = ("task", "reward", "base", "residual_scale", "observation_shapes", "settings_digest")

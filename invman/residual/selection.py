@@ -13,14 +13,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from invman.atomic import write_bytes_via
-from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.pipeline import forward_operator, target_for
 from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import HandoffSnapshot, training_handoffs
 from invman.residual.policy import acting, evaluate_policy_on, load_policy
+from invman.runtime.atomic import write_bytes_via
 from invman.sim.world import World
+from invman.tasks.config import TaskConfig
 
 VALIDATION_SEED = 31_337  # not train.EVAL_SEED (tested)
 

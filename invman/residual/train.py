@@ -34,8 +34,6 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from invman.atomic import check_folder, run_lock, write_bytes_via, write_json
-from invman.config import TaskConfig
 from invman.errors import ConfigError, PolicyError
 from invman.pipeline import forward_operator, target_for
 from invman.residual.base_controller import ResidualActions, base_controller, left_to_the_residual
@@ -52,7 +50,9 @@ from invman.residual.make import residual_env
 from invman.residual.policy import evaluate_policy_on
 from invman.residual.reward import REWARDS
 from invman.residual.selection import rank_key, validate_on
-from invman.settings import ResidualSettings
+from invman.runtime.atomic import check_folder, run_lock, write_bytes_via, write_json
+from invman.tasks.config import TaskConfig
+from invman.tasks.settings import ResidualSettings
 
 EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
 RECENT_EPISODES = 50  # training episodes the progress line averages over

@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from invman.settings import PrimitiveSettings
 from invman.sim.world import control_step
+from invman.tasks.settings import PrimitiveSettings
 
 POSE_MODE = "pd_ee_delta_pose"
 OPEN, CLOSED = 1.0, -1.0

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from tqdm import tqdm
 
-from invman.config import TaskConfig
-from invman.demos import Demo
 from invman.errors import ConfigError
 from invman.sim.primitives import PrimitiveResult, Primitives
 from invman.sim.skills import run_named
 from invman.sim.world import World
+from invman.tasks.config import TaskConfig
+from invman.tasks.demos import Demo
 
 
 def run_skill(primitives: Primitives, config: TaskConfig, skill: str) -> PrimitiveResult:

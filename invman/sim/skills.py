@@ -22,8 +22,8 @@ from collections.abc import Callable, Collection
 from pathlib import Path
 from typing import Any
 
-from invman.config import TaskConfig
 from invman.errors import ConfigError, InvmanError
+from invman.tasks.config import TaskConfig
 
 Skill = Callable[..., Any]  # (Primitives, *scene objects) -> PrimitiveResult
 

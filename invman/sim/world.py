@@ -10,9 +10,9 @@ import numpy as np
 
 from grounding import SceneGraph
 from grounding.maniskill import PoseBinding, actor_pose, scene_from_env
-from invman import interrupt
-from invman.config import TaskConfig
 from invman.errors import ConfigError
+from invman.runtime import interrupt
+from invman.tasks.config import TaskConfig
 
 
 class _QuietActorPoses(logging.Filter):

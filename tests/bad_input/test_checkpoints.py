@@ -14,7 +14,7 @@ from stable_baselines3 import SAC
 from invman.errors import ConfigError, PolicyError
 from invman.residual.checkpoint import has_checkpoint, load_checkpoint_model, resume, save_checkpoint
 from invman.residual.handoffs import HandoffSnapshot
-from invman.structs import Literal
+from invman.symbolic.structs import Literal
 
 
 def _model() -> SAC:
@@ -143,7 +143,7 @@ def test_state_json_is_plain_json(model, tmp_path):
 
 
 def test_two_writers_of_one_run_folder_the_second_is_refused(tmp_path):
-    from invman.atomic import run_lock
+    from invman.runtime.atomic import run_lock
 
     with run_lock(tmp_path, "invman train"):
         with pytest.raises(ConfigError, match="in use by another invman train"):

@@ -59,9 +59,9 @@ def test_emit_writes_its_three_files_as_one_set(tmp_path, pushcube, monkeypatch)
     out = tmp_path / "pddl"
     assert main(["emit", "--task", "pushcube", "--out", str(out)]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    import invman.atomic
+    import invman.runtime.atomic
 
-    real = invman.atomic._staged
+    real = invman.runtime.atomic._staged
     calls = []
 
     def fail_third(path, text):
@@ -70,7 +70,7 @@ def test_emit_writes_its_three_files_as_one_set(tmp_path, pushcube, monkeypatch)
             raise OSError(28, "No space left on device", str(path))
         return real(path, text + "\n; changed")
 
-    monkeypatch.setattr(invman.atomic, "_staged", fail_third)
+    monkeypatch.setattr(invman.runtime.atomic, "_staged", fail_third)
     assert main(["emit", "--task", "pushcube", "--out", str(out), "--negations", "keep"]) == 2
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
@@ -100,7 +100,7 @@ def test_an_output_that_is_an_input_of_the_same_call_is_refused(refused, tmp_pat
 
 
 def test_an_output_through_a_link_writes_its_target_and_keeps_the_link(tmp_path):
-    from invman.atomic import write_text
+    from invman.runtime.atomic import write_text
 
     target = tmp_path / "plans" / "plan.txt"
     target.parent.mkdir()

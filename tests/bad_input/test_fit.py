@@ -11,7 +11,7 @@ from invman.cli import main
 
 def test_out_onto_its_own_demos_is_refused(tmp_path, capsys):
     demos = tmp_path / "demos.json"
-    from invman.config import load_task
+    from invman.tasks.config import load_task
 
     demos.write_text((load_task("pushcube").directory / "generated" / "demos.json").read_text())
     before = demos.read_text()
@@ -27,7 +27,7 @@ def test_min_examples_must_be_a_count(value, capsys):
 
 
 def test_demos_of_another_task_are_refused(capsys):
-    from invman.config import load_task
+    from invman.tasks.config import load_task
 
     other = load_task("stackcube").directory / "generated" / "demos.json"
     assert main(["fit", "--task", "pushcube", "--demos", str(other)]) == 2
@@ -56,9 +56,9 @@ from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from grounding import ObjectState, RobotState, SceneGraph  # noqa: E402
-from invman.demos import Demo  # noqa: E402
-from invman.fitting import FitError, fit_predicates  # noqa: E402
-from tests.invman.test_fitting import PICK  # noqa: E402
+from invman.symbolic.fitting import FitError, fit_predicates  # noqa: E402
+from invman.tasks.demos import Demo  # noqa: E402
+from tests.invman.symbolic.test_fitting import PICK  # noqa: E402
 
 _coordinate = st.floats(-0.5, 0.5, allow_nan=False)
 _state = st.tuples(

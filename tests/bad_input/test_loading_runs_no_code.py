@@ -13,10 +13,10 @@ import cloudpickle
 import numpy as np
 import pytest
 
-from invman.config import load_task
 from invman.errors import PolicyError
 from invman.pipeline import forward_operator, target_for
 from invman.residual.policy import load_policy
+from invman.tasks.config import load_task
 
 
 class _RunsCode:

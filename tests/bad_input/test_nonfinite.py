@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from invman.demos import load_demos
 from invman.errors import DemoError
+from invman.tasks.demos import load_demos
 
 
 @pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf")])
@@ -24,8 +24,8 @@ def test_demos_with_non_finite_positions(refused, tmp_path, pushcube, value):
 
 
 def test_the_json_writers_refuse_nan(tmp_path):
-    from invman.atomic import write_json
     from invman.errors import ConfigError
+    from invman.runtime.atomic import write_json
 
     with pytest.raises(ConfigError):
         write_json(tmp_path / "x.json", {"distance_mm": float("nan")})

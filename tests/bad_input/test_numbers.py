@@ -7,9 +7,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from invman.cli import main
-from invman.config import load_task
 from invman.errors import ConfigError
-from invman.overrides import setting_overlay
+from invman.tasks.config import load_task
+from invman.tasks.overrides import setting_overlay
 from tests.conftest import PDDL
 
 EVAL = ["eval", "--task", "pushcube", "--method", "prefix"]

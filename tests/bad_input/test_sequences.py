@@ -8,7 +8,7 @@ import shutil
 
 import pytest
 
-from invman.config import load_task
+from invman.tasks.config import load_task
 
 
 @pytest.fixture

@@ -59,8 +59,8 @@ def test_tasks_lists_the_shipped_and_the_users_folders(capsys, tmp_path, pushcub
 
 
 def test_settings_overlay(capsys, tmp_path):
-    from invman.config import load_task
-    from invman.overrides import setting_overlay
+    from invman.tasks.config import load_task
+    from invman.tasks.overrides import setting_overlay
 
     config = load_task("pushcube", overlay=setting_overlay(["base=none", "residual.sac.gamma=0.9"]))
     assert config.residual.base == "none" and config.residual.sac.gamma == 0.9

@@ -40,7 +40,7 @@ def test_demos_of_a_task_without_committed_ones_go_to_the_user_cache(tmp_path, m
 
 @pytest.mark.sim
 def test_pickcube_puts_the_held_cube_back_from_the_air():
-    from invman.config import load_task
+    from invman.tasks.config import load_task
 
     pickcube = load_task("pickcube")
     world = World(pickcube)
@@ -70,7 +70,7 @@ def _yaw_after_reset(world, seed):
     [("stackcube", ["unstack", "place"]), ("stackpyramid", ["lift_off_pair", "place", "pick_beside", "place"])],
 )
 def test_the_stacking_tasks_are_undone_in_the_order_the_plan_gives(task, steps):
-    from invman.config import load_task
+    from invman.tasks.config import load_task
 
     config = load_task(task)
     world = World(config)
@@ -89,8 +89,8 @@ def test_the_stacking_tasks_are_undone_in_the_order_the_plan_gives(task, steps):
 
 @pytest.mark.sim
 def test_a_stackpyramid_start_with_the_cubes_already_beside_each_other_waives_not_next_to(tmp_path):
-    from invman.config import load_task
-    from invman.inverse import episode_target
+    from invman.symbolic.inverse import episode_target
+    from invman.tasks.config import load_task
 
     config = load_task("stackpyramid")
     world = World(config)

@@ -80,8 +80,8 @@ def test_eval_and_train_bad_input(capsys, tmp_path):
 
 
 def test_a_task_without_residual_section_gets_the_shipped_settings(tmp_path, pushcube):
-    from invman.config import load_task
-    from invman.settings import ResidualSettings
+    from invman.tasks.config import load_task
+    from invman.tasks.settings import ResidualSettings
 
     text = (pushcube.directory / "task.toml").read_text()
     (tmp_path / "task.toml").write_text(text[: text.index("[residual]")])

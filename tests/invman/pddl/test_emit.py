@@ -5,12 +5,12 @@ import pytest
 from pyperplan.pddl.parser import Parser
 
 from invman.cli import main
-from invman.config import load_task
 from invman.errors import PddlError
 from invman.pddl.negation import compile_negations
 from invman.pddl.reader import read_task
 from invman.planners.grounded import ground, simulate
-from invman.task_search import available_tasks
+from invman.tasks.config import load_task
+from invman.tasks.search import available_tasks
 from tests.conftest import PDDL
 
 SHIPPED = available_tasks()
@@ -131,7 +131,7 @@ def test_a_waived_literal_is_no_goal_of_the_episodes_problem(pushcube):
 
     from invman.pddl.emit import inverse_task
     from invman.pipeline import forward_operator, target_for
-    from invman.structs import Literal
+    from invman.symbolic.structs import Literal
     from tests.conftest import make_scene
 
     extraction = forward_operator(pushcube)

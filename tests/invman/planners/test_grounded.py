@@ -87,7 +87,7 @@ def test_the_plan_of_a_task_with_equally_short_plans_does_not_change_with_the_ha
 
     # StackPyramid's cubeC can come off the pair as (cubeA, cubeB) or (cubeB, cubeA): two shortest plans
     script = (
-        "from invman.config import load_task; from invman.planners.registry import get_planner; "
+        "from invman.tasks.config import load_task; from invman.planners.registry import get_planner; "
         "d = load_task('stackpyramid').directory / 'generated'; "
         "print(get_planner('bfs').solve(d / 'domain.pddl', d / 'problem.pddl').plan)"
     )

@@ -63,7 +63,7 @@ def test_relabelled_rewards_are_eq4_with_the_relabelled_pose(pushcube, handoff_s
 def test_a_snapshot_that_waives_a_literal_leaves_it_out_of_success_fences_and_reward(pushcube, handoff_setup):
     from dataclasses import replace
 
-    from invman.structs import Literal
+    from invman.symbolic.structs import Literal
 
     world, handoffs, target = handoff_setup
     waived = "not at_pose(cube,goal)"

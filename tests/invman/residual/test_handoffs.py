@@ -69,7 +69,7 @@ def test_the_pool_workers_of_a_killed_run_exit_with_it():
     import time
 
     script = (
-        "from invman.config import load_task\n"
+        "from invman.tasks.config import load_task\n"
         "from invman.residual.handoffs import make_pool\n"
         "make_pool(load_task('pushcube'), 'handoff', range(1_000_000, 1_000_032), workers=2, progress=False)\n"
     )

@@ -12,8 +12,8 @@ import pytest
 
 from invman.residual.env import ResidualEnv
 from invman.residual.train import learner_threads, replay_buffer, settings_notices
-from invman.settings import ResidualSettings
 from invman.sim.world import World
+from invman.tasks.settings import ResidualSettings
 
 
 @pytest.mark.sim

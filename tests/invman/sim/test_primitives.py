@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from invman.demos import Demo
 from invman.errors import ConfigError
-from invman.extraction import extract_operator
 from invman.pddl.reader import read_operators
 from invman.sim.primitives import Primitives
 from invman.sim.world import World
+from invman.symbolic.extraction import extract_operator
+from invman.tasks.demos import Demo
 
 pytestmark = pytest.mark.sim
 SEED = 5  # goal x = 0.266: beyond top-down reach, so the pitched-wrist path is exercised
@@ -84,7 +84,7 @@ def _moved_mm(world: World, name: str, before: np.ndarray) -> float:
 def test_placing_beside_a_neighbour_leaves_it_where_it_stands():
     """StackCube's held-out seed 80 sets cubeA back on srcA 6.8 cm from cubeB, in line with the fingers
     as they grasped it: unturned, the opening fingers pushed cubeB off its place."""
-    from invman.config import load_task
+    from invman.tasks.config import load_task
 
     world = World(load_task("stackcube"))
     try:
@@ -103,8 +103,8 @@ def test_placing_beside_a_neighbour_leaves_it_where_it_stands():
 def test_lifting_a_cube_off_two_leaves_them_where_they_stand():
     """StackPyramid's held-out seed 35: descending onto cubeC at the free-space speed, the fingertips
     came down on cubeB's edge and the closing grasp dragged it along."""
-    from invman.config import load_task
     from invman.sim.forward import run_forward
+    from invman.tasks.config import load_task
 
     config = load_task("stackpyramid")
     world = World(config)

@@ -6,9 +6,9 @@ import shutil
 import numpy as np
 import pytest
 
-from invman.config import load_task
 from invman.errors import ConfigError
 from invman.sim.skills import BUILTIN_SKILLS, run_named, skill, task_skills
+from invman.tasks.config import load_task
 
 
 def _task_with_skills(tmp_path, pushcube, name: str, code: str):

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from invman.config import load_task
 from invman.sim.arm import POSE_MODE
 from invman.sim.world import World
+from invman.tasks.config import load_task
 
 pytestmark = pytest.mark.sim
 BASE_MODE = "pd_ee_delta_pos"

@@ -10,13 +10,13 @@ import pytest
 from grounding import ObjectState, RobotState, SceneGraph
 from grounding.repertoire import BOUNDS
 from invman.api import extract, fit, load_task
-from invman.config import load_task as load_config
-from invman.demos import Demo
 from invman.errors import ConfigError
-from invman.fitting import FitError, change_labels, examples_of, fit_predicates, schema_labels
-from invman.overrides import read_overlay
 from invman.pipeline import target_for
-from invman.structs import Atom, Operator
+from invman.symbolic.fitting import FitError, change_labels, examples_of, fit_predicates, schema_labels
+from invman.symbolic.structs import Atom, Operator
+from invman.tasks.config import load_task as load_config
+from invman.tasks.demos import Demo
+from invman.tasks.overrides import read_overlay
 
 CUBE = (0.04, 0.04, 0.04)
 

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from grounding import SoftPredicate, ground_atoms
-from invman.demos import Demo
 from invman.errors import DemoError
-from invman.structs import Atom, Operator
+from invman.symbolic.structs import Atom, Operator
+from invman.tasks.demos import Demo
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ class Extraction:
     binding: Mapping[str, str]
     theta: float
     demos: int
-    steps: tuple[Extraction, ...] = ()  # a sequence's: each step's own extraction (invman.composition)
+    steps: tuple[Extraction, ...] = ()  # a sequence's: each step's own extraction (invman.symbolic.composition)
 
     def to_dict(self) -> dict[str, object]:
         """The ``invman extract --json`` shape."""

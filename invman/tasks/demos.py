@@ -8,8 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from grounding import GroundingError, SceneGraph
-from invman.atomic import write_json
 from invman.errors import DemoError
+from invman.runtime.atomic import write_json
 
 
 @dataclass(frozen=True)

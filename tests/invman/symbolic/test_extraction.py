@@ -1,6 +1,6 @@
-from invman.demos import load_demos
-from invman.extraction import extract_operator
 from invman.pipeline import demos_path
+from invman.symbolic.extraction import extract_operator
+from invman.tasks.demos import load_demos
 
 
 def paper_push(pushcube):
@@ -19,7 +19,7 @@ def test_three_pushcube_demos_give_the_papers_push(pushcube):
 
 
 def test_pullcubes_committed_demos_give_the_pull_operator():
-    from invman.config import load_task
+    from invman.tasks.config import load_task
 
     pullcube = load_task("pullcube")
     _, demos = load_demos(demos_path(pullcube))
@@ -30,7 +30,7 @@ def test_pullcubes_committed_demos_give_the_pull_operator():
 
 
 def test_pickcubes_committed_demos_show_the_held_object():
-    from invman.config import load_task
+    from invman.tasks.config import load_task
 
     pickcube = load_task("pickcube")
     _, demos = load_demos(demos_path(pickcube))

@@ -1,6 +1,6 @@
 """Operators as plain data: their PDDL text."""
 
-from invman.structs import Atom, Operator
+from invman.symbolic.structs import Atom, Operator
 
 
 def test_operator_pddl_str():

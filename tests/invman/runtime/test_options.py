@@ -5,7 +5,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from invman.errors import ConfigError
-from invman.options import MAX_SEED, parse_count, parse_number, parse_seed, parse_seeds
+from invman.runtime.options import MAX_SEED, parse_count, parse_number, parse_seed, parse_seeds
 
 
 def test_seed_ranges():

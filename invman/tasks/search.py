@@ -9,8 +9,9 @@ from pathlib import Path
 from invman.errors import ConfigError
 
 # the shipped task folders: package data inside an installed invman, ``domains/`` in a source tree
-_PACKAGED = Path(__file__).resolve().parent / "domains"
-SHIPPED_DOMAINS = _PACKAGED if _PACKAGED.is_dir() else Path(__file__).resolve().parent.parent / "domains"
+_INVMAN = Path(__file__).resolve().parents[1]
+_PACKAGED = _INVMAN / "domains"
+SHIPPED_DOMAINS = _PACKAGED if _PACKAGED.is_dir() else _INVMAN.parent / "domains"
 DOMAINS_ENV = "INVMAN_DOMAINS"  # more task folders, searched before the shipped ones (os.pathsep-separated)
 
 

@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from invman import interrupt
+from invman.runtime import interrupt
 
 
 def test_a_signal_is_raised_at_the_next_check_not_where_it_lands():

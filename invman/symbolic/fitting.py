@@ -47,9 +47,9 @@ from grounding.atoms import atom_str, typed_arguments
 from grounding.predicates import SceneArrays
 from grounding.repertoire import BOUNDS, COMMON_PARAMS, FITTED_AS, REPERTOIRE, REQUIREMENTS, Bound, build_repertoire
 from grounding.scene import POSE_TYPE
-from invman.demos import Demo
 from invman.errors import InvmanError
-from invman.structs import Operator
+from invman.symbolic.structs import Operator
+from invman.tasks.demos import Demo
 
 FIT_MIN_EXAMPLES = 3  # examples on the holding side of each predicate, at least: one demo per seed of 3
 CONFIDENCE = 0.99  # the soft score of the closest labelled example of each side
@@ -469,7 +469,7 @@ class PredicateFits:
         lines = [
             f"# invman fit --task {self.task}: predicate parameters fitted from {self.forward_demos} forward and "
             f"{self.primitive_demos} primitive demo(s)",
-            "# (invman/fitting.py says where each number comes from); requirements such as at_pose's tau stay task.toml's",
+            "# (invman/symbolic/fitting.py says where each number comes from); requirements such as at_pose's tau stay task.toml's",
         ]
         for name, fit in self.fits.items():
             lines += ["", f"[predicates.{name}]"]

@@ -12,8 +12,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 from invman.errors import OperatorError
-from invman.extraction import Extraction
-from invman.structs import Atom, Operator
+from invman.symbolic.extraction import Extraction
+from invman.symbolic.structs import Atom, Operator
 
 
 def _ground(atoms: frozenset[Atom], binding: Mapping[str, str]) -> frozenset[Atom]:

@@ -15,8 +15,9 @@ from grounding import GroundingError, SoftPredicate, build_repertoire
 from grounding.maniskill import ObjectBinding
 from grounding.repertoire import REPERTOIRE, check_predicate_tables
 from invman.errors import ConfigError
-from invman.overrides import TABLES, merge_overlay, read_toml
-from invman.settings import (
+from invman.tasks.overrides import TABLES, merge_overlay, read_toml
+from invman.tasks.search import search_path, task_folders
+from invman.tasks.settings import (
     ABOVE_ZERO,
     AT_LEAST_ZERO,
     FORWARD_SETTINGS,
@@ -26,7 +27,6 @@ from invman.settings import (
     SacSettings,
     check_number,
 )
-from invman.task_search import search_path, task_folders
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ from dataclasses import dataclass, replace
 from grounding import SceneGraph, SoftPredicate
 from grounding.predicates import SceneArrays
 from invman.errors import OperatorError
-from invman.structs import InverseTarget, Literal, Operator, TargetLiteral
+from invman.symbolic.structs import InverseTarget, Literal, Operator, TargetLiteral
 
 
 def inverse_target(

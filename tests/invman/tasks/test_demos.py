@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from invman.demos import Demo, load_demos, save_demos
 from invman.errors import DemoError
+from invman.tasks.demos import Demo, load_demos, save_demos
 from tests.conftest import make_scene
 
 

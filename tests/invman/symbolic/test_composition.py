@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from invman.composition import compose
-from invman.config import load_task
 from invman.errors import OperatorError
-from invman.extraction import Extraction
 from invman.pipeline import forward_operator, target_for
-from invman.structs import Atom, Operator
+from invman.symbolic.composition import compose
+from invman.symbolic.extraction import Extraction
+from invman.symbolic.structs import Atom, Operator
+from invman.tasks.config import load_task
 
 
 def _step(name, parameters, binding, pre=(), add=(), delete=()):

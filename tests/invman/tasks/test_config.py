@@ -2,8 +2,8 @@ import tomllib
 
 import pytest
 
-from invman.config import load_task
 from invman.errors import ConfigError
+from invman.tasks.config import load_task
 
 
 def test_pushcube_loads(pushcube):
@@ -91,8 +91,8 @@ def test_no_shipped_task_restates_a_residual_default():
     import tomllib
     from dataclasses import fields
 
-    from invman.settings import ResidualSettings, SacSettings
-    from invman.task_search import SHIPPED_DOMAINS
+    from invman.tasks.search import SHIPPED_DOMAINS
+    from invman.tasks.settings import ResidualSettings, SacSettings
 
     defaults, sac_defaults = ResidualSettings(), SacSettings()
     for path in sorted(SHIPPED_DOMAINS.glob("*/task.toml")):

@@ -2,7 +2,7 @@ from pathlib import Path
 
 import pytest
 
-from invman.atomic import write_bytes_via, write_json, write_text
+from invman.runtime.atomic import write_bytes_via, write_json, write_text
 
 
 def test_atomic_write_replaces_whole_and_keeps_normal_permissions(tmp_path):
@@ -29,7 +29,7 @@ def test_failed_write_leaves_the_old_file(tmp_path):
 def test_a_set_of_files_is_all_or_nothing(tmp_path, monkeypatch):
     import os
 
-    from invman.atomic import write_texts
+    from invman.runtime.atomic import write_texts
 
     first, second = tmp_path / "domain.pddl", tmp_path / "problem.pddl"
     write_texts({first: "old domain", second: "old problem"})
@@ -58,8 +58,8 @@ def test_json_refuses_non_finite_numbers(tmp_path):
 
 
 def test_check_writable_names_the_bad_output(tmp_path):
-    from invman.atomic import check_writable
     from invman.errors import ConfigError
+    from invman.runtime.atomic import check_writable
 
     (tmp_path / "file").write_text("x")
     with pytest.raises(ConfigError, match="is a folder"):

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from invman.errors import ConfigError
-from invman.settings import ResidualSettings, SacSettings
+from invman.tasks.settings import ResidualSettings, SacSettings
 
 TABLES = (
     "task",

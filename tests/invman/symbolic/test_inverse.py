@@ -3,10 +3,10 @@
 import pytest
 
 from invman.errors import OperatorError
-from invman.inverse import inverse_target, split_handoff
-from invman.structs import Atom, InverseTarget, Literal, TargetLiteral
+from invman.symbolic.inverse import inverse_target, split_handoff
+from invman.symbolic.structs import Atom, InverseTarget, Literal, TargetLiteral
 from tests.conftest import make_scene
-from tests.invman.test_extraction import paper_push
+from tests.invman.symbolic.test_extraction import paper_push
 
 
 def test_inverse_target_is_pre_del_not_add(pushcube):
@@ -37,7 +37,7 @@ def test_handoff_split(pushcube):
 
 
 def test_the_restored_placement_comes_from_the_at_pose_literal(pushcube):
-    from invman.inverse import restored_placement
+    from invman.symbolic.inverse import restored_placement
 
     extraction = paper_push(pushcube)
     target = inverse_target(extraction.operator, dict(extraction.binding), pushcube.predicates)
@@ -48,7 +48,7 @@ def test_the_restored_placement_comes_from_the_at_pose_literal(pushcube):
 
 
 def test_an_add_atom_true_before_the_skill_is_waived_for_that_episode(pushcube):
-    from invman.inverse import episode_target
+    from invman.symbolic.inverse import episode_target
 
     extraction = paper_push(pushcube)
     target = inverse_target(extraction.operator, dict(extraction.binding), pushcube.predicates)

@@ -1,0 +1,1 @@
+"""How invman runs as a process: atomic outputs, interrupts honoured at safe points, checked command-line values."""

@@ -1,0 +1,1 @@
+"""The symbolic core: STRIPS structures, operator extraction and composition, inverse targets, predicate fitting."""
