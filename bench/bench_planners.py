@@ -7,11 +7,21 @@ for comparison, pyperplan's own command line runs on the same files. The optimal
 search's (``bfs``, shortest plans). First it prints the front end's fixed cost: ``invman plan`` as a
 fresh process, end to end, with bfs and with pyperplan, beside pyperplan's own command line on the same
 small problem (gripper task01; medians of ``--repeat-fixed`` calls, side by side in one run).
+
+Then the parity table (``--parity``, on by default with the suite): per problem, pyperplan's own
+breadth-first search as a process (``pyperplan -s bfs``: its expansions and wall time) beside
+``invman plan --planner bfs`` as a process (wall time, start-up included; its expansions counted
+in-process on the same relevant task), the plan lengths, and ``invman plan --planner pyperplan``'s
+wall time; at the end the median ratios of invman's wall time to the command line's and whether bfs
+met parity (every problem pyperplan's bfs solves in 60 s solved, same length, at most 2x the
+expansions and 2x the wall time).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import re
 import shutil
 import statistics
 import subprocess
@@ -21,7 +31,11 @@ import time
 from pathlib import Path
 
 from invman.errors import InvmanError
+from invman.pddl.reader import read_files
+from invman.planners.bfs import breadth_first_search
+from invman.planners.grounded import ground, unreachable_goals
 from invman.planners.registry import get_planner, list_planners
+from invman.planners.relevance import relevant_part
 from invman.tasks.config import load_task
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -83,6 +97,75 @@ def fixed_cost(domain: Path, problem: Path, repeat: int) -> None:
             print(f"  invman {listing:26s} {wall:6.3f} s")
 
 
+def _timed(command: list[str], cwd: Path, timeout: float) -> tuple[float, str | None]:
+    """Wall time and output of one fresh process (None: it ran past ``timeout`` or failed)."""
+    started = time.monotonic()
+    try:
+        done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return timeout, None
+    return time.monotonic() - started, (done.stdout + done.stderr) if done.returncode == 0 else None
+
+
+def _bfs_expansions(domain: Path, problem: Path, timeout: float) -> int | None:
+    """The states invman's bfs expands on the task ``invman plan`` gives it (its relevant part)."""
+    task, _ = read_files(domain, problem)
+    grounded = ground(task)
+    unreachable = unreachable_goals(task, grounded)
+    reachable = grounded.with_goal(tuple(g for g in task.goal if g not in unreachable))
+    stats: dict[str, int] = {}
+    try:
+        breadth_first_search(relevant_part(reachable), timeout_s=timeout, stats=stats)
+    except InvmanError:
+        return None
+    return stats.get("expanded", 0)
+
+
+def parity(pairs: list[tuple[str, Path, Path]], timeout: float) -> int:
+    """The parity table of invman's bfs with pyperplan's own; returns the problems that miss parity."""
+    bin_dir = Path(sys.executable).parent
+    header = f"{'problem':22s} {'pp exp':>8s} {'bfs exp':>8s} {'x':>5s} {'pp len':>6s} {'bfs len':>7s}"
+    print(f"{header} {'pp wall':>8s} {'bfs wall':>8s} {'x':>5s} {'pyperplan':>9s} {'x':>5s}")
+    bfs_ratios, pyperplan_ratios, misses = [], [], 0
+    for label, domain, problem in pairs:
+        with tempfile.TemporaryDirectory() as tmp:
+            shutil.copy(domain, Path(tmp) / "domain.pddl")
+            shutil.copy(problem, Path(tmp) / "problem.pddl")
+            files = ["domain.pddl", "problem.pddl"]
+            pp_wall, pp_out = _timed([str(bin_dir / "pyperplan"), "-s", "bfs", *files], Path(tmp), timeout)
+            solved = pp_out is not None and "Plan length:" in pp_out
+            pp_exp = int(m.group(1)) if pp_out and (m := re.search(r"(\d+) Nodes expanded", pp_out)) else None
+            pp_len = int(m.group(1)) if pp_out and (m := re.search(r"Plan length: (\d+)", pp_out)) else None
+            command = [str(bin_dir / "invman"), "plan", *files, "--json", "--timeout", str(timeout)]
+            bfs_wall, bfs_out = _timed([*command, "--planner", "bfs"], Path(tmp), timeout + 5)
+            pyp_wall, pyp_out = _timed([*command, "--planner", "pyperplan"], Path(tmp), timeout + 5)
+        bfs_len = len(json.loads(bfs_out)["plan"]) if bfs_out else None
+        bfs_exp = _bfs_expansions(domain, problem, timeout) if bfs_out else None
+        if solved:
+            bfs_ratios.append(bfs_wall / pp_wall)
+            if pyp_out:
+                pyperplan_ratios.append(pyp_wall / pp_wall)
+        exp_ratio = bfs_exp / pp_exp if bfs_exp is not None and pp_exp else float("nan")
+        missed = solved and (
+            bfs_len != pp_len or bfs_exp is None or bfs_exp > 2 * (pp_exp or 0) or bfs_wall > 2 * pp_wall
+        )
+        misses += bool(missed)
+        print(
+            f"{label:22s} {pp_exp if pp_exp is not None else '-':>8} {bfs_exp if bfs_exp is not None else '-':>8} "
+            f"{exp_ratio:5.2f} {pp_len if pp_len is not None else '-':>6} {bfs_len if bfs_len is not None else '-':>7} "
+            f"{pp_wall:8.2f} {bfs_wall:8.2f} {bfs_wall / pp_wall:5.2f} {pyp_wall:9.2f} {pyp_wall / pp_wall:5.2f}"
+            f"{'  MISSES PARITY' if missed else ''}"
+        )
+    for name, ratios in (("bfs", bfs_ratios), ("pyperplan", pyperplan_ratios)):
+        if ratios:
+            print(
+                f"invman plan --planner {name}: median {statistics.median(ratios):.2f} x pyperplan's command line "
+                f"(worst {max(ratios):.2f} x, {len(ratios)} problems it solves)"
+            )
+    print(f"problems where bfs misses parity with pyperplan -s bfs: {misses}")
+    return misses
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--suite", default=str(ROOT / "tests/fixtures/ipc"))
@@ -92,11 +175,16 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1, help="median over this many calls")
     parser.add_argument("--repeat-fixed", type=int, default=5, help="fresh processes timed for the fixed cost")
     parser.add_argument("--fixed-only", action="store_true", help="print the fixed cost and stop")
+    parser.add_argument("--parity-only", action="store_true", help="print the fixed cost and the parity table")
     args = parser.parse_args()
     gripper = ROOT / "tests/fixtures/ipc/gripper"
     fixed_cost(gripper / "domain.pddl", gripper / "task01.pddl", args.repeat_fixed)
     if args.fixed_only:
         return
+    if not args.task:
+        parity(_pairs(Path(args.suite)), args.timeout)
+        if args.parity_only:
+            return
     names = (
         args.planners.split(",")
         if args.planners

@@ -19,6 +19,7 @@ from invman.pddl.unified_planning_import import defer_configspace
 from invman.pddl.writer import to_up_problem, write_pddl
 from invman.planners.deadline import before
 from invman.planners.grounded import GroundTask, ground, simulate, unreachable_goals
+from invman.planners.relevance import relevant_part
 from invman.planners.replay import NAME as REPLAY
 from invman.planners.replay import replay, replays
 from invman.symbolic.structs import Literal
@@ -165,7 +166,7 @@ class Planner:
                 # the user's files as they are, unless goals were split off or negations compiled
                 unchanged = not unreachable and (self.supports_negations or not task.has_negations)
                 files = (Path(domain), Path(problem)) if unchanged else _rewritten(search_task, Path(workdir))
-            plan = self.search(search_task, ground_reduced, files, _remaining(self.name, deadline))
+            plan = self.search(search_task, relevant_part(ground_reduced), files, _remaining(self.name, deadline))
         elapsed = time.monotonic() - started
         if plan is None:
             return PlanResult(self.name, PlanStatus.UNSOLVABLE, (), tuple(unreachable), elapsed)

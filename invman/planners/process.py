@@ -1,16 +1,23 @@
 """Planner processes that a timeout, Ctrl-C or SIGTERM can stop: each runs in its own process group.
 
 Killing only the shell of a ``cmd:`` planner leaves its children running; killing the group does not.
+A planner written in Python runs in a forked child (``call_forked``): it starts with the modules this
+process has already imported, where a fresh interpreter would spend longer starting than most
+classic problems take to solve.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import select
 import signal
 import subprocess
 import time
-from collections.abc import Sequence
+import traceback
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from invman.errors import PlannerError
 from invman.runtime import interrupt
@@ -58,3 +65,68 @@ def run_in_group(
 
 
 POLL_S = 0.2
+
+
+def call_forked(function: Callable[[], Any], timeout_s: float, cwd: str | Path, what: str) -> Any:
+    """``function()``'s JSON-able result, computed in a forked child in its own session and folder;
+    on timeout or interruption the child's group is killed. An exception in the child is raised here
+    as a PlannerError carrying its last line."""
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: never returns into the caller's stack
+        code = 0
+        try:
+            os.close(read_end)
+            os.setsid()
+            os.chdir(cwd)
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            message = json.dumps({"result": function()})
+        except BaseException as exc:  # reported to the parent, whatever it was
+            last = traceback.format_exception_only(type(exc), exc)[-1].strip()
+            message, code = json.dumps({"error": last}), 1
+        try:
+            with os.fdopen(write_end, "w") as pipe:
+                pipe.write(message)
+        finally:
+            os._exit(code)
+    os.close(write_end)
+    chunks: list[bytes] = []
+    deadline = time.monotonic() + timeout_s
+    try:
+        while True:
+            interrupt.check()  # a safe point for Ctrl-C and SIGTERM every POLL_S while the child runs
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise PlannerError(f"{what} did not finish within the --timeout; its process group was killed")
+            ready, _, _ = select.select([read_end], [], [], min(POLL_S, left))
+            if ready:
+                chunk = os.read(read_end, 1 << 16)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+    except BaseException:
+        _kill_child(pid)
+        raise
+    finally:
+        os.close(read_end)
+    _, status = os.waitpid(pid, 0)
+    try:
+        reply = json.loads(b"".join(chunks).decode()) if chunks else {}
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        reply = {}
+    if "result" in reply:
+        return reply["result"]
+    why = reply.get("error") or f"exit status {os.waitstatus_to_exitcode(status)}"
+    raise PlannerError(f"{what} failed: {str(why)[:300]}")
+
+
+def _kill_child(pid: int) -> None:
+    try:
+        os.killpg(pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+    try:
+        os.waitpid(pid, 0)
+    except ChildProcessError:
+        pass

@@ -1,16 +1,15 @@
 """pyperplan by name: ``pyperplan`` (breadth-first) or ``pyperplan:SEARCH`` (astar, gbf, wastar, ehs, ids, sat).
 
 pyperplan's searches cannot be interrupted in-process, and its SAT search writes ``input.cnf`` into
-the working directory: it runs as a child process in the planning folder, killed with its group when
+the working directory: it runs in a forked child in a folder of its own, killed with its group when
 ``--timeout`` runs out.
 """
 
 from __future__ import annotations
 
 import importlib.util
-import json
+import logging
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
@@ -18,18 +17,18 @@ from invman.errors import PlannerError
 from invman.pddl.task import PlanningTask
 from invman.planners.base import Planner
 from invman.planners.grounded import GroundTask
-from invman.planners.process import run_in_group
+from invman.planners.process import call_forked
 
 HEURISTIC_SEARCHES = {"astar", "wastar", "gbf", "ehs"}
-# the child: plan with pyperplan, print the plan's action names as JSON (null: no plan)
-_CHILD = """
-import json, logging, sys
-logging.disable(logging.CRITICAL)
-from pyperplan.planner import HEURISTICS, SEARCHES, search_plan
-domain, problem, search, heuristic = sys.argv[1:5]
-solution = search_plan(domain, problem, SEARCHES[search], HEURISTICS[heuristic] if heuristic != "-" else None)
-print(json.dumps(None if solution is None else [op.name for op in solution]))
-"""
+
+
+def _plan_with_pyperplan(domain: str, problem: str, search: str, heuristic: str | None) -> list[str] | None:
+    """pyperplan's own parse, grounding and search; the plan's action names (None: no plan)."""
+    logging.disable(logging.CRITICAL)
+    from pyperplan.planner import HEURISTICS, SEARCHES, search_plan
+
+    solution = search_plan(domain, problem, SEARCHES[search], HEURISTICS[heuristic] if heuristic else None)
+    return None if solution is None else [op.name for op in solution]
 
 
 class PyperplanPlanner(Planner):
@@ -65,17 +64,13 @@ class PyperplanPlanner(Planner):
         self.validate_name()
         if files is None:
             raise PlannerError("pyperplan reads PDDL files; none were written")
-        heuristic = self.heuristic if self.search_name in HEURISTIC_SEARCHES else "-"
+        heuristic = self.heuristic if self.search_name in HEURISTIC_SEARCHES else None
         domain, problem = (str(Path(f).resolve()) for f in files)  # it runs in a folder of its own
-        argv = [sys.executable, "-c", _CHILD, domain, problem, self.search_name, heuristic]
         with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:  # the SAT search writes input.cnf here
-            completed = run_in_group(argv, timeout_s, workdir, f"planner {self.name}")
-        if completed.returncode != 0:
-            tail = completed.stderr.strip().splitlines()[-1:] or ["no message"]
-            raise PlannerError(f"planner {self.name} failed (exit {completed.returncode}): {tail[0][:300]}")
-        lines = completed.stdout.strip().splitlines()
-        try:
-            plan = json.loads(lines[-1]) if lines else None
-        except json.JSONDecodeError:
-            raise PlannerError(f"planner {self.name} printed no plan: {lines[-1][:200]!r}") from None
+            plan = call_forked(
+                lambda: _plan_with_pyperplan(domain, problem, self.search_name, heuristic),
+                timeout_s,
+                workdir,
+                f"planner {self.name}",
+            )
         return None if plan is None else [str(step) for step in plan]
