@@ -66,7 +66,9 @@ train: setup
 	  $(VENV)/bin/invman train --task $(TASK) --steps 20000 --seed $$seed --out $$out || exit 1; \
 	done
 	$(VENV)/bin/invman select --task $(TASK) --policies runs/$(TASK)/ours-seed*/policy.zip \
-	  --handoffs runs/$(TASK)/ours-seed0/handoffs.pt --copy-to domains/$(TASK)/policy.zip
+	  --handoffs runs/$(TASK)/ours-seed0/handoffs.pt --copy-to runs/$(TASK)/selected.zip
+	# invman never writes into a task folder: shipping the chosen policy is the maintainer's own copy
+	cp runs/$(TASK)/selected.zip domains/$(TASK)/policy.zip
 
 report: setup
 	$(VENV)/bin/invman report results

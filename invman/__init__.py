@@ -15,10 +15,44 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
-__all__ = ["emit", "evaluate", "extract", "fit", "load_task", "make_env", "plan", "record_demos", "run_episode"]
+__all__ = [
+    "emit",
+    "evaluate",
+    "extract",
+    "fit",
+    "ground",
+    "load_task",
+    "make_env",
+    "plan",
+    "list_planners",
+    "record_demos",
+    "report",
+    "run_episode",
+    "select",
+    "sweep",
+    "list_tasks",
+    "train",
+]
 
 if TYPE_CHECKING:
-    from invman.api import emit, evaluate, extract, fit, load_task, make_env, plan, record_demos, run_episode
+    from invman.api import (
+        emit,
+        evaluate,
+        extract,
+        fit,
+        ground,
+        list_planners,
+        list_tasks,
+        load_task,
+        make_env,
+        plan,
+        record_demos,
+        report,
+        run_episode,
+        select,
+        sweep,
+        train,
+    )
 
 
 def __getattr__(name: str) -> Any:

@@ -31,6 +31,10 @@ class ExecutionError(InvmanError):
     """A plan step cannot be executed (bad bindings, unknown primitive)."""
 
 
+class OutputError(InvmanError):
+    """An output path would overwrite what the same call reads, or lies in a task folder."""
+
+
 class PolicyError(InvmanError):
     """A policy or checkpoint file is missing or does not match the environment."""
 

@@ -1,4 +1,4 @@
-"""One function a subcommand: each reads its checked options, calls the library, prints a table or JSON."""
+"""One function a subcommand: its checked options, one call of ``invman.api``, a table or JSON printed."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 from typing import Any
+
+from invman import api
 
 
 def _print(data: Any, as_json: bool, table: str) -> None:
@@ -22,38 +24,16 @@ def _aligned(rows: list[list[str]], header: list[str]) -> str:
 
 def _task(args: argparse.Namespace, name: str | None = None) -> Any:
     """The task named by ``--task`` (or ``name``), with the command's ``--set`` / ``--config-overlay``."""
-    from invman.tasks.config import load_task
-
-    return load_task(name or args.task, domains=args.domains or (), overlay=_overlay(args))
-
-
-def _overlay(args: argparse.Namespace) -> dict[str, Any]:
-    from invman.tasks.overrides import merge_overlay, read_overlay, setting_overlay
-
-    overlay: dict[str, Any] = {}
-    if getattr(args, "config_overlay", None):
-        overlay = read_overlay(args.config_overlay)
-    return merge_overlay(overlay, setting_overlay(getattr(args, "set", None) or []))
+    return api.load_task(
+        name or args.task,
+        overrides=getattr(args, "set", None) or [],
+        domains=args.domains or (),
+        config_overlay=getattr(args, "config_overlay", None),
+    )
 
 
 def cmd_ground(args: argparse.Namespace) -> int:
-    from grounding import ground_atoms
-    from invman.sim.forward import run_skill
-    from invman.sim.primitives import Primitives
-    from invman.sim.world import World
-
-    config = _task(args)
-    if args.after:
-        config.skill(args.after)
-    world = World(config)
-    try:
-        scene = world.reset(args.seed)
-        if args.after:
-            run_skill(Primitives(world), config, args.after)
-            scene = world.scene()
-    finally:
-        world.close()
-    atoms = ground_atoms(scene, config.predicates)
+    atoms = api.ground(_task(args), args.seed, after=args.after)
     data = {"atoms": [{"atom": a.atom, "score": round(a.score, 4), "margin": round(a.margin, 6)} for a in atoms]}
     rows = [[a.atom, f"{a.score:.4f}", f"{a.margin:+.4f}"] for a in atoms]
     _print(data, args.json, _aligned(rows, ["atom", "score", "margin"]))
@@ -61,32 +41,15 @@ def cmd_ground(args: argparse.Namespace) -> int:
 
 
 def cmd_demos(args: argparse.Namespace) -> int:
-    from invman.runtime.atomic import check_writable
-    from invman.sim.forward import record_demos
-    from invman.tasks.demos import save_demos
-
-    config = _task(args)
-    check_writable(args.out)
-    if args.skill:
-        config.skill(args.skill)
-    demos = record_demos(config, args.n, args.seed, skill=args.skill)
-    path = save_demos(args.out, config.name, demos)
+    demos = api.record_demos(_task(args), args.n, args.seed, skill=args.skill, out=args.out)
     ok = sum(bool(d.success) for d in demos)
     skills = "+".join(dict.fromkeys(d.skill for d in demos))
-    print(f"wrote {len(demos)} demos of {skills} to {path} ({ok} successful)")
+    print(f"wrote {len(demos)} demos of {skills} to {args.out} ({ok} successful)")
     return 0
 
 
-def _extraction(args: argparse.Namespace, demos_file: str | Path, skill: str | None, task_name: str | None) -> Any:
-    from invman.api import extract
-    from invman.tasks.demos import load_demos
-
-    task, _ = load_demos(demos_file)
-    return extract(_task(args, task_name or task), demos_file, skill)
-
-
 def cmd_extract(args: argparse.Namespace) -> int:
-    extraction = _extraction(args, args.demos, args.skill, args.task)
+    extraction = api.extract(_task(args, args.task or api.demos_task(args.demos)), args.demos, args.skill)
 
     def evidence(step: Any) -> str:
         rows = [
@@ -112,14 +75,9 @@ def cmd_extract(args: argparse.Namespace) -> int:
 
 
 def cmd_fit(args: argparse.Namespace) -> int:
-    from invman.api import fit
-    from invman.runtime.atomic import check_not_an_input, check_writable, write_text
-
-    if args.out:  # refused before any demo is recorded
-        check_writable(
-            check_not_an_input(args.out, args.demos, args.primitive_demos, args.config_overlay, what="--out")
-        )
-    report = fit(_task(args), args.demos, args.primitive_demos, args.min_examples, progress=not args.json)
+    report = api.fit(
+        _task(args), args.demos, args.primitive_demos, args.min_examples, progress=not args.json, out=args.out
+    )
     counts = [
         [name, str(f.positives), str(f.negatives), ", ".join(f"{n} by {why}" for why, n in f.sources.items()) or "-"]
         for name, f in report.fits.items()
@@ -131,7 +89,6 @@ def cmd_fit(args: argparse.Namespace) -> int:
         ]
     )
     if args.out:
-        write_text(args.out, report.overlay())
         table += f"\n\nwrote {args.out}: pass it as --config-overlay {args.out}"
     elif not args.json:
         table += "\n\n" + report.overlay()
@@ -140,17 +97,13 @@ def cmd_fit(args: argparse.Namespace) -> int:
 
 
 def cmd_emit(args: argparse.Namespace) -> int:
-    from invman.api import emit
-
-    for kind, path in emit(_task(args), args.out, demos=args.demos, negations=args.negations).items():
+    for kind, path in api.emit(_task(args), args.out, demos=args.demos, negations=args.negations).items():
         print(f"{kind:9s} {path}")
     return 0
 
 
 def cmd_planners(args: argparse.Namespace) -> int:
-    from invman.planners.registry import list_planners
-
-    rows = list_planners()
+    rows = api.list_planners()
     table = _aligned(
         [[str(r["name"]), "yes" if r["available"] else "no", str(r["why"])] for r in rows],
         ["planner", "available", "why"],
@@ -160,16 +113,8 @@ def cmd_planners(args: argparse.Namespace) -> int:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from invman.api import plan
-    from invman.runtime.atomic import check_not_an_input, check_writable, write_text
-
-    if args.plan_file:
-        check_not_an_input(args.plan_file, args.domain, args.problem, what="--plan-file")
-        check_writable(args.plan_file)  # before the search, not after it
-    result = plan(args.domain, args.problem, args.planner, timeout_s=args.timeout)
+    result = api.plan(args.domain, args.problem, args.planner, timeout_s=args.timeout, plan_file=args.plan_file)
     data = result.to_dict()
-    if args.plan_file and result.status.value == "solved":
-        write_text(args.plan_file, result.ipc_text())
     table = "\n".join(
         [f"planner {data['planner']}: {data['status']} in {data['time_s']:.3f} s"]
         + [f"  {i + 1}. {s}" for i, s in enumerate(data["plan"])]
@@ -211,31 +156,8 @@ def _run_table(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _policies_act_as_set(args: argparse.Namespace, policies: list[str]) -> None:
-    """A policy acts as its file records (base, scale); a --set or overlay that asks for another base or
-    scale is refused naming both, rather than silently overruled."""
-    from invman.errors import PolicyError
-    from invman.residual.policy import stored_data
-
-    asked = _overlay(args).get("residual", {})
-    for path in policies:
-        if not Path(path).is_file():
-            continue  # named by the loader
-        record = stored_data(Path(path))
-        for key in ("base", "residual_scale"):
-            if key in asked and key in record and asked[key] != record[key]:
-                raise PolicyError(
-                    f"policy {path} acts with {key} {record[key]!r}, the settings ask for {asked[key]!r}; "
-                    f"drop the --set (a policy acts as it was trained) or give a policy trained so"
-                )
-
-
 def cmd_run(args: argparse.Namespace) -> int:
-    from invman.api import run_episode
-
-    if args.policy:
-        _policies_act_as_set(args, [args.policy])
-    summary = run_episode(
+    summary = api.run_episode(
         _task(args), args.seed, args.planner, args.policy, args.perturbation, args.out, args.video, args.strip
     )
     _print(summary, args.json, _run_table(summary))
@@ -243,23 +165,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from invman.evaluation.figures import learning_curve_png
-    from invman.residual.train import train
-
-    config = _task(args)
-    summary = train(
-        config,
-        args.steps,
-        args.seed,
-        args.out,
-        reward=args.reward,
-        resume_run=args.resume,
-        prefix=not args.no_prefix,
-        overlay=_overlay(args),
+    summary = api.train(
+        _task(args), args.steps, args.seed, args.out, reward=args.reward, resume=args.resume, prefix=not args.no_prefix
     )
-    curve = summary.pop("curve")
-    label = args.reward if not args.no_prefix else "rl_only"
-    learning_curve_png({label: curve}, Path(args.out) / "learning_curve.png")
+    summary.pop("curve")
     choice, steps = summary.get("choice"), summary["chosen_eval"]["steps"]
     if choice and choice["policy"] == "policy_last.zip":
         chosen = f"the last policy, no worse than the best periodic one on {choice['episodes']} validation episodes"
@@ -275,48 +184,22 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
-    from invman.evaluation.methods import check_evaluation, evaluate, summarise, write_evaluation
-    from invman.planners.registry import get_planner
-    from invman.runtime.atomic import check_writable
-    from invman.runtime.options import parse_seeds
+    from invman.runtime.options import parse_seeds, parse_workers
 
-    config = _task(args)
-    seeds = parse_seeds(args.seeds)
-    planner = get_planner(args.planner)  # the name looked up once, here at the edge
-    if args.policy:
-        _policies_act_as_set(args, [args.policy])
-    if args.out:
-        check_writable(args.out)
-    workers = _workers(args)
-    from invman.errors import ConfigError
-
-    if args.videos is not None and (workers != 1 or args.address):
-        raise ConfigError(f"--videos {args.videos!r} records in this process; evaluate with --workers 1 to record")
-    if workers == 1 and not args.address:
-        results = evaluate(
-            config,
-            args.method,
-            seeds,
-            policy=args.policy,
-            planner=planner,
-            videos=args.videos,
-            video_episodes=args.video_episodes,
-        )
-    else:
-        from invman.evaluation.distributed import evaluate_distributed, policy_path
-
-        check_evaluation(config, args.method, seeds, args.policy)  # before Ray starts
-        results = evaluate_distributed(
-            str(config.directory),
-            args.method,
-            seeds,
-            policy_path(args.policy),
-            args.planner,
-            workers,
-            args.address,
-            overlay=_overlay(args),
-        )
-    summary = write_evaluation(args.out, args.method, results) if args.out else summarise(args.method, results)
+    summary = api.evaluate(
+        _task(args),
+        args.method,
+        parse_seeds(args.seeds),
+        policy=args.policy,
+        planner=args.planner,
+        progress=True,
+        out=args.out,
+        videos=args.videos,
+        video_episodes=args.video_episodes,
+        workers=parse_workers(args.workers),
+        address=args.address,
+    )
+    summary = {k: v for k, v in summary.items() if k != "episodes"}  # they are in --out's file
     table = (
         f"{summary['method']}: n={summary['n']}  distance {summary['distance_mm_mean']:.2f} ± {summary['distance_mm_std']:.2f} mm  "
         f"success@1cm {summary['success_at_1cm'] * 100:.1f} %  fence violations {summary['fence_violations'] * 100:.1f} %  "
@@ -327,29 +210,14 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from invman.evaluation.sweep import read_spec, run_sweep
+    from invman.runtime.options import parse_workers
 
-    spec = read_spec(args.spec, domains=args.domains or ())
-    report = run_sweep(spec, _workers(args), args.address)
-    print(f"wrote {report}")
+    print(f"wrote {api.sweep(args.spec, parse_workers(args.workers), args.address, domains=args.domains or ())}")
     return 0
 
 
-def _workers(args: argparse.Namespace) -> int | None:
-    from invman.evaluation.distributed import parse_workers
-
-    return parse_workers(args.workers)
-
-
 def cmd_select(args: argparse.Namespace) -> int:
-    from invman.residual.selection import copy_best, validate
-    from invman.runtime.atomic import check_not_an_input, check_writable
-
-    _policies_act_as_set(args, args.policies)
-    if args.copy_to:
-        check_not_an_input(args.copy_to, *args.policies, args.handoffs, what="--copy-to")
-        check_writable(args.copy_to)
-    results = validate(_task(args), args.policies, args.episodes, handoffs=args.handoffs)
+    results = api.select(_task(args), args.policies, args.episodes, handoffs=args.handoffs, copy_to=args.copy_to)
     rows = [
         [
             r["policy"],
@@ -361,37 +229,21 @@ def cmd_select(args: argparse.Namespace) -> int:
     ]
     table = _aligned(rows, ["policy", "success @ 1 cm", "distance (mm)", "fence violations"])
     if args.copy_to:
-        table += f"\ncopied {results[0]['policy']} -> {copy_best(results, args.copy_to)}"
+        table += f"\ncopied {results[0]['policy']} -> {args.copy_to}"
     _print({"ranked": results, "copied_to": args.copy_to}, args.json, table)
     return 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from invman.evaluation.report import write_report
-
-    print(f"wrote {write_report(args.run_dir)}")
+    print(f"wrote {api.report(args.run_dir, domains=args.domains or ())}")
     return 0
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
-    from invman.tasks.config import load_task
-    from invman.tasks.search import task_folders
-
-    tasks: list[dict[str, Any]] = []
-    for name, folder in task_folders(args.domains or ()).items():
-        config = load_task(folder)
-        tasks.append(
-            {
-                "name": name,
-                "env_id": config.env_id,
-                "objects": [o.name for o in config.objects],
-                "skills": sorted(config.skills),
-                "path": str(folder),
-            }
-        )
+    found = api.list_tasks(args.domains or ())
     rows = [
         [str(t["name"]), str(t["env_id"]), ", ".join(t["objects"]), ", ".join(t["skills"]), str(t["path"])]
-        for t in tasks
+        for t in found
     ]
-    _print({"tasks": tasks}, args.json, _aligned(rows, ["task", "env", "objects", "skills", "folder"]))
+    _print({"tasks": found}, args.json, _aligned(rows, ["task", "env", "objects", "skills", "folder"]))
     return 0

@@ -82,11 +82,18 @@ def _count(what: str, highest: int = MAX_EPISODES) -> Any:
 
 def _reward(value: str) -> str:
     """A reward variant's name, checked where given: the parser of every command loads no numpy."""
-    from invman.residual.reward import REWARDS
+    from invman.api import reward_names
 
-    if value not in REWARDS:
-        raise argparse.ArgumentTypeError(f"unknown reward {value!r}; valid are {', '.join(sorted(REWARDS))}")
+    if value not in reward_names():
+        raise argparse.ArgumentTypeError(f"unknown reward {value!r}; valid are {', '.join(reward_names())}")
     return value
+
+
+def _output(p: argparse.ArgumentParser, *flags: str, folder: bool = False, **options: Any) -> None:
+    """An option (or positional) naming where the command writes: marked, so that the test of the
+    output rule (tests/bad_input/test_outputs.py) finds every one the parser declares."""
+    action = p.add_argument(*flags, **options)
+    action.invman_output = "folder" if folder else "file"  # type: ignore[attr-defined]
 
 
 def _add_task_options(p: argparse.ArgumentParser, required: bool = True) -> None:
@@ -130,7 +137,7 @@ def _symbolic_commands(sub: Any) -> None:
     p.add_argument("-n", type=_count("-n", 10_000), required=True)
     p.add_argument("--seed", type=SEED, required=True)
     p.add_argument("--skill", help="default: the task's forward skill")
-    p.add_argument("--out", required=True)
+    _output(p, "--out", required=True)
     p.set_defaults(func=commands.cmd_demos)
 
     p = sub.add_parser("extract", help="STRIPS operator + evidence from demos")
@@ -149,21 +156,21 @@ def _symbolic_commands(sub: Any) -> None:
         type=_count("--min-examples", 10_000),
         help="examples where a predicate holds, at least (default 3)",
     )
-    p.add_argument("--out", help="write the overlay here (for --config-overlay); default: print it")
+    _output(p, "--out", help="write the overlay here (for --config-overlay); default: print it")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_fit)
 
     p = sub.add_parser("emit", help="write domain.pddl, problem.pddl and bindings.json")
     _add_task_options(p)
     p.add_argument("--demos", help="default: the task's generated/demos.json")
-    p.add_argument("--out", required=True)
+    _output(p, "--out", folder=True, required=True)
     p.add_argument("--negations", default="compile", choices=["compile", "keep"])
     p.set_defaults(func=commands.cmd_emit)
 
 
 def _planning_commands(sub: Any) -> None:
     """planners, plan: the planners by name, on any PDDL files."""
-    from invman.planners.registry import NAME_FORMS
+    from invman.api import PLANNER_NAME_FORMS as NAME_FORMS
 
     p = sub.add_parser("planners", help="every planner name, available or why not")
     p.add_argument("--json", action="store_true")
@@ -175,7 +182,8 @@ def _planning_commands(sub: Any) -> None:
     p.add_argument("--planner", default="bfs", help=f"one of {', '.join(NAME_FORMS)}")
     p.add_argument("--timeout", type=TIMEOUT, default=60.0, help="seconds, > 0")
     p.add_argument("--json", action="store_true")
-    p.add_argument(
+    _output(
+        p,
         "--plan-file",
         metavar="PATH",
         help="also write the plan there as the IPC's plan format (one action a line, '; cost = N (unit cost)'; "
@@ -186,18 +194,18 @@ def _planning_commands(sub: Any) -> None:
 
 def _episode_commands(sub: Any) -> None:
     """run, train, eval, select: episodes in the simulator."""
-    from invman.evaluation.method_names import METHOD_NAMES
-    from invman.planners.registry import NAME_FORMS
+    from invman.api import METHOD_NAMES
+    from invman.api import PLANNER_NAME_FORMS as NAME_FORMS
 
     p = sub.add_parser("run", help="one plan-then-refine episode")
     _add_task_options(p)
     p.add_argument("--seed", type=SEED, required=True)
     p.add_argument("--planner", default="bfs", help=f"one of {', '.join(NAME_FORMS)}")
-    p.add_argument("--out", help="keep the emitted PDDL files here")
+    _output(p, "--out", folder=True, help="keep the emitted PDDL files here")
     p.add_argument("--policy", help="residual policy (.zip) to run after the plan")
     p.add_argument("--perturbation", type=PERTURBATION, help="handoff perturbation radius in m, [0, 0.2]")
-    p.add_argument("--video", metavar="FILE.mp4", help="record every step, captioned with its phase (software render)")
-    p.add_argument("--strip", metavar="FILE.png", help="with --video: the last frame of each phase in one row")
+    _output(p, "--video", metavar="FILE.mp4", help="record every step, captioned with its phase (software render)")
+    _output(p, "--strip", metavar="FILE.png", help="with --video: the last frame of each phase in one row")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_run)
 
@@ -210,7 +218,7 @@ def _episode_commands(sub: Any) -> None:
     _add_task_options(p)
     p.add_argument("--steps", type=_count("--steps", 10**8), required=True)
     p.add_argument("--seed", type=SEED, required=True)
-    p.add_argument("--out", required=True)
+    _output(p, "--out", folder=True, required=True)
     p.add_argument(
         "--reward",
         default="ours",
@@ -228,8 +236,8 @@ def _episode_commands(sub: Any) -> None:
     p.add_argument("--seeds", required=True, help="A:B means A, A+1, ..., B-1")
     p.add_argument("--policy")
     p.add_argument("--planner", default="bfs", help=f"one of {', '.join(NAME_FORMS)}")
-    p.add_argument("--out", help="also write per-episode results as JSON here")
-    p.add_argument("--videos", metavar="DIR", help="record the first episodes here, METHOD-seedS.mp4 each")
+    _output(p, "--out", help="also write per-episode results as JSON here")
+    _output(p, "--videos", folder=True, metavar="DIR", help="record the first episodes here, METHOD-seedS.mp4 each")
     p.add_argument("--video-episodes", type=_count("--video-episodes", 1000), default=1, metavar="N")
     _add_ray_options(p)
     p.add_argument("--json", action="store_true")
@@ -245,7 +253,7 @@ def _episode_commands(sub: Any) -> None:
     p.add_argument("--policies", nargs="+", required=True)
     p.add_argument("--episodes", type=_count("--episodes", 100_000), default=100)
     p.add_argument("--handoffs", help="a training run's handoffs.pt (skips making them)")
-    p.add_argument("--copy-to", help="copy the best policy here (e.g. domains/pushcube/policy.zip)")
+    _output(p, "--copy-to", help="copy the best policy here (e.g. runs/pushcube/policy.zip)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_select)
 
@@ -253,7 +261,7 @@ def _episode_commands(sub: Any) -> None:
 def _reporting_commands(sub: Any) -> None:
     """report, tasks."""
     p = sub.add_parser("report", help="RUN_DIR/REPORT.md + PNG figures from a run folder")
-    p.add_argument("run_dir")
+    _output(p, "run_dir", folder=True)
     p.set_defaults(func=commands.cmd_report)
 
     p = sub.add_parser("tasks", help="the task folders found (shipped and the user's)")

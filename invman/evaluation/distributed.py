@@ -18,7 +18,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from invman.errors import ConfigError, InvmanError
+from invman.errors import InvmanError
 from invman.evaluation.methods import EpisodeResult
 
 RETRIES = 1  # a crashed worker's episode runs once more, on a fresh worker, before it is reported
@@ -37,15 +37,6 @@ def require_ray() -> Any:
             "--workers > 1 and --address need Ray: pip install 'invman[distributed]' (or pip install ray)"
         ) from None
     return ray
-
-
-def parse_workers(text: str) -> int | None:
-    """``--workers``: a whole number >= 1, or ``auto`` (None: the CPUs Ray sees)."""
-    if text == "auto":
-        return None
-    if not text.isascii() or not text.isdigit() or int(text) < 1:
-        raise ConfigError(f"--workers must be a whole number >= 1 or 'auto', got {text!r}")
-    return int(text)
 
 
 def _check_reachable(address: str) -> None:

@@ -41,6 +41,7 @@ from invman.runtime import interrupt
 from invman.runtime.atomic import check_folder, write_json
 from invman.runtime.options import parse_count, parse_seeds
 from invman.tasks.config import load_task
+from invman.tasks.outputs import Output, check_outputs
 from invman.tasks.overrides import setting_overlay
 
 
@@ -167,6 +168,14 @@ def read_spec(path: str | Path, domains: Sequence[str] = ()) -> Spec:
     run = raw.get("run", "runs/sweep")
     if not isinstance(run, str) or not run.strip():
         raise ConfigError(f'sweep spec {path}: run must name a folder, e.g. "runs/sweep", got {run!r}')
+    # what the sweep writes in its run folder: per task (a folder each where there are several) its
+    # train/ and eval/, then the report
+    writes = ("train", "eval", "fit", "figures", "REPORT.md", "meta.json", *(tasks if len(tasks) > 1 else ()))
+    check_outputs(
+        [Output(f"sweep spec {path}: run", run, folder=True, writes=writes)],
+        [("the sweep spec", path)],
+        domains=domains,
+    )
     train_seeds, train_text = _seeds(f"sweep spec {path}: train_seeds", raw.get("train_seeds"), "0:3")
     eval_seeds, eval_text = _seeds(f"sweep spec {path}: eval_seeds", raw.get("eval_seeds"), "0:100")
     try:
@@ -191,7 +200,23 @@ def read_spec(path: str | Path, domains: Sequence[str] = ()) -> Spec:
         for method in spec.trained:
             config = load_task(task, domains=domains, overlay=setting_overlay(list(method.assignments)))
             base_controller(config.residual.base)
+    _one_folder_a_job(path, spec)
     return spec
+
+
+def _one_folder_a_job(path: Path, spec: Spec) -> None:
+    """Refuse labels that would put two jobs' files in one place (on a file system that ignores case too)."""
+    trainings, evaluations = jobs(spec)
+    seen: dict[str, Job] = {}
+    for job in [*trainings, *evaluations]:
+        for output in job.outputs:
+            key = str(output).casefold()
+            other = seen.setdefault(key, job)
+            if other is not job:
+                raise ConfigError(
+                    f"sweep spec {path}: {job.kind} {job.label!r} and {other.kind} {other.label!r} would both write "
+                    f"{output}; give them labels that differ beyond letter case"
+                )
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from invman.errors import ConfigError
-from invman.runtime.atomic import check_not_an_input, check_writable
+from invman.runtime.atomic import check_writable
 from invman.sim.world import World
 
 FPS = 20  # ManiSkill's control rate: the video plays in real time
@@ -33,7 +33,6 @@ def check_video_path(path: str | Path, suffix: str = ".mp4", option: str = "--vi
         raise ConfigError(
             f"{option} {str(path)!r}: it is written as {suffix[1:].upper()}; give a path ending in {suffix}"
         )
-    check_not_an_input(path, what=option)
     return check_writable(path)
 
 

@@ -40,16 +40,6 @@ def check_writable(path: str | Path) -> Path:
     return _check_ancestor(path, path.parent, "output")
 
 
-def check_not_an_input(output: str | Path, *inputs: str | Path | None, what: str = "output") -> Path:
-    """Refuse an output that is one of the same call's input files (also through a link): writing it
-    would replace what the call reads."""
-    target = Path(os.path.realpath(output))
-    for given in inputs:
-        if given is not None and Path(os.path.realpath(given)) == target:
-            raise ConfigError(f"{what} {str(output)!r} is the input {str(given)!r} of the same call; write elsewhere")
-    return Path(output)
-
-
 def check_folder(path: str | Path) -> Path:
     """Fail before any work when ``path`` cannot be an output folder (a file there, no permission)."""
     path = Path(path)

@@ -66,3 +66,12 @@ def parse_number(text: str | float, what: str, lowest: float, highest: float, in
         bracket = "[" if inclusive_low else "("
         raise ConfigError(f"{what} must lie in {bracket}{lowest:g}, {highest:g}], got {value:g}")
     return value
+
+
+def parse_workers(text: str) -> int | None:
+    """``--workers``: a whole number >= 1, or ``auto`` (None: the CPUs Ray sees)."""
+    if text == "auto":
+        return None
+    if not text.isascii() or not text.isdigit() or int(text) < 1:
+        raise ConfigError(f"--workers must be a whole number >= 1 or 'auto', got {text!r}")
+    return int(text)

@@ -68,6 +68,11 @@ class TaskConfig:
     primitives: PrimitiveSettings
     forward: Mapping[str, Any]  # [forward.SKILL]: a settings class of FORWARD_SETTINGS, or a task's own table
     residual: ResidualSettings = field(default_factory=ResidualSettings)
+    # how the task was loaded, for what a run records and for the output check (``outputs.py``): the
+    # overlay laid over task.toml, the files read (what each is, its path), the --domains searched
+    overlay: Mapping[str, Any] = field(default_factory=dict)
+    sources: tuple[tuple[str, Path], ...] = ()
+    domains: tuple[str, ...] = ()
 
     @property
     def forward_skill(self) -> str:
@@ -154,12 +159,16 @@ SEQUENCE_JOIN = "_then_"  # a sequence's name: its skills joined, in order
 
 
 def load_task(
-    name_or_path: str | Path, domains: Sequence[str | Path] = (), overlay: Mapping[str, Any] | None = None
+    name_or_path: str | Path,
+    domains: Sequence[str | Path] = (),
+    overlay: Mapping[str, Any] | None = None,
+    overlay_file: str | Path | None = None,
 ) -> TaskConfig:
     """Load a task by name (looked up on ``search_path``), by its folder or by its task.toml.
 
     ``overlay`` is a nested mapping laid over task.toml before it is parsed (``--set`` and
     ``--config-overlay``): variants are overlays, never edits of the task's own file.
+    ``overlay_file``: the ``--config-overlay`` file the overlay came from, recorded as an input.
     """
     path = Path(name_or_path)
     if path.is_dir():
@@ -175,13 +184,20 @@ def load_task(
     raw = read_toml(path)
     merged = merge_overlay(raw, overlay or {})
     try:
-        return _parse(merged, path.parent)
+        config = _parse(merged, path.parent)
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, GroundingError):
             raise ConfigError(f"{path}: {exc}") from exc
         raise ConfigError(f"{path}: missing or mistyped setting {exc}") from exc
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from exc
+    sources = [("the task's task.toml", path)]
+    if overlay_file is not None:
+        sources.append(("the --config-overlay", Path(overlay_file)))
+    object.__setattr__(config, "overlay", merge_overlay({}, overlay or {}))
+    object.__setattr__(config, "sources", tuple(sources))
+    object.__setattr__(config, "domains", tuple(str(d) for d in domains))
+    return config
 
 
 def _section(raw: Mapping[str, Any], name: str) -> Mapping[str, Any]:

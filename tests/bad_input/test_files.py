@@ -90,13 +90,13 @@ def test_an_output_that_is_an_input_of_the_same_call_is_refused(refused, tmp_pat
     shutil.copy(pushcube.directory / "generated" / "domain.pddl", domain)
     shutil.copy(pushcube.directory / "generated" / "problem.pddl", problem)
     before = domain.read_text()
-    refused(["plan", domain, problem, "--plan-file", domain], "is the input")
+    refused(["plan", domain, problem, "--plan-file", domain], "would overwrite")
     link = tmp_path / "link.pddl"
     link.symlink_to(problem)
-    refused(["plan", domain, problem, "--plan-file", link], "is the input")
+    refused(["plan", domain, problem, "--plan-file", link], "would overwrite")
     assert domain.read_text() == before and link.is_symlink()
     policy = pushcube.directory / "policy.zip"
-    refused(["select", "--task", "pushcube", "--policies", policy, "--copy-to", policy], "is the input")
+    refused(["select", "--task", "pushcube", "--policies", policy, "--copy-to", policy], "lies in the task folder")
 
 
 def test_an_output_through_a_link_writes_its_target_and_keeps_the_link(tmp_path):

@@ -16,7 +16,7 @@ def test_out_onto_its_own_demos_is_refused(tmp_path, capsys):
     demos.write_text((load_task("pushcube").directory / "generated" / "demos.json").read_text())
     before = demos.read_text()
     assert main(["fit", "--task", "pushcube", "--demos", str(demos), "--out", str(demos)]) == 2
-    assert "is the input" in capsys.readouterr().err
+    assert "would overwrite" in capsys.readouterr().err
     assert demos.read_text() == before
 
 

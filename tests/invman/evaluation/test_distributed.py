@@ -8,8 +8,9 @@ import pytest
 
 from invman.cli import main
 from invman.errors import ConfigError
-from invman.evaluation.distributed import evaluate_distributed, parse_workers
+from invman.evaluation.distributed import evaluate_distributed
 from invman.evaluation.methods import evaluate
+from invman.runtime.options import parse_workers
 
 ray = pytest.importorskip("ray")
 
