@@ -1,4 +1,6 @@
-"""Hindsight relabelling that reads the stored step infos instead of deep-copying them.
+"""The learner's replay buffers: each keeps its last sample (the batch of the gradient step under
+way, for the actor's penalty: ``learner.py``), and hindsight relabelling reads the stored step infos
+instead of deep-copying them.
 
 SB3's ``HerReplayBuffer`` with ``copy_info_dict`` deep-copies every sampled transition's info dict
 before recomputing its reward, a large share of a training step. The residual
@@ -12,10 +14,29 @@ from typing import Any
 
 import numpy as np
 from stable_baselines3 import HerReplayBuffer
+from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples
 
 
-class StoredInfoHerReplayBuffer(HerReplayBuffer):
+class LastSample:
+    """A replay buffer that keeps what its last ``sample`` returned."""
+
+    last_sample: DictReplayBufferSamples | None = None
+
+    def sample(self, batch_size: int, env: Any = None) -> DictReplayBufferSamples:
+        self.last_sample = super().sample(batch_size, env)  # type: ignore[misc]
+        return self.last_sample
+
+
+class LastSampleDictReplayBuffer(LastSample, DictReplayBuffer):  # type: ignore[misc]
+    """SB3's buffer for dict observations, without hindsight relabelling (``relabel_goals = 0``)."""
+
+
+class LastSampleReplayBuffer(LastSample, ReplayBuffer):  # type: ignore[misc]
+    """SB3's buffer for array observations."""
+
+
+class StoredInfoHerReplayBuffer(LastSample, HerReplayBuffer):  # type: ignore[misc]
     """HER ("future" goals) whose relabelled rewards see the stored infos, uncopied: compute_reward must not write to them."""
 
     def _get_virtual_samples(

@@ -16,23 +16,57 @@ squared residual of the policy's mean action. Near the goal the reward (Eq. 4) c
 step and millimetre, below the critic's noise: without the term the residual drifts there and the
 policy ends farther from the goal than its base (results/NOTES.md); with it the residual moves only
 where the critic's gain outweighs it. Nothing clones a script.
+Each change goes through what SB3 exposes, so its training loop (``SAC.train``) stays its own: the
+optimizers are Adam with a hold and a step hook (``HookedAdam``), made in ``_setup_model``; the
+penalty's batch is the replay buffer's last sample (``her.LastSample``); ``train`` sets the holds and
+calls SB3's. The critic's weights take no gradient from the actor's loss (frozen between the critic's
+step and the actor's), which SB3 would compute and discard. ``TESTED_SB3`` is the release line this
+was checked against: a test fails outside it, since a hook SB3 moves would change training silently.
 ``base``, ``residual_scale``, ``task``, ``reward`` and the observation shapes are saved with the model,
 so a policy file says how it acts and for what (``policy.RECORD``, ``policy.acting``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import torch as th
 from stable_baselines3 import SAC
 
+from invman.errors import PolicyError
 from invman.tasks.settings import ResidualSettings
 
 _SHIPPED = ResidualSettings()  # the defaults are the settings' own, written once (invman/tasks/settings.py)
 
 # the no-base policy's first mean gripper action: nearly open (the squashing never reaches 1)
 OPEN_FINGERS = 0.9
+
+TESTED_SB3 = "2.9"  # the stable-baselines3 release line whose SAC.train these hooks were checked against
+
+
+class HookedAdam(th.optim.Adam):
+    """Adam whose step can be held, with a call just before each step and one just after it."""
+
+    def __init__(self, params: Any, **options: Any) -> None:
+        super().__init__(params, **options)
+        self.held = False
+        self.before_step: Callable[[], None] | None = None
+        self.after_step: Callable[[], None] | None = None
+
+    def step(self, closure: Any = None) -> Any:  # type: ignore[override]
+        if self.before_step is not None:
+            self.before_step()
+        loss = None if self.held else super().step(closure)
+        if self.after_step is not None:
+            self.after_step()
+        return loss
+
+
+def _hooked(optimizer: th.optim.Optimizer) -> HookedAdam:
+    """A HookedAdam over ``optimizer``'s parameters with its settings (made before any step)."""
+    return HookedAdam([group["params"] for group in optimizer.param_groups][0], **optimizer.defaults)
 
 
 class ResidualSAC(SAC):
@@ -51,6 +85,7 @@ class ResidualSAC(SAC):
         settings_digest: str | None = None,
         **kwargs: Any,
     ) -> None:
+        self.residual_penalty = residual_penalty  # read by _setup_model's hooks
         super().__init__(*args, **kwargs)
         # the policy file's record of itself (``policy.RECORD``), saved as plain JSON in its data
         self.task = task
@@ -63,17 +98,38 @@ class ResidualSAC(SAC):
         self.base = base
         self.residual_scale = residual_scale
         self.critic_warmup = critic_warmup
-        self.residual_penalty = residual_penalty
         if kwargs.get("_init_setup_model", True):  # SB3's load builds the model later, then loads its weights
             # the gripper is the 4th entry of the pd_ee_delta_pos action
             self._start_at_hold(initial_std, open_fingers=base == "none" and self.action_space.shape == (4,))
+
+    def _setup_model(self) -> None:
+        from gymnasium import spaces
+
+        from invman.residual.her import LastSample, LastSampleDictReplayBuffer, LastSampleReplayBuffer
+
+        if self.replay_buffer_class is None:  # SB3's choice, keeping its last sample
+            dict_space = isinstance(self.observation_space, spaces.Dict)
+            self.replay_buffer_class = LastSampleDictReplayBuffer if dict_space else LastSampleReplayBuffer
+        if self.residual_penalty > 0 and not issubclass(self.replay_buffer_class, LastSample):
+            raise PolicyError(
+                f"ResidualSAC with residual_penalty {self.residual_penalty} needs a replay buffer that keeps its "
+                f"last sample (invman.residual.her.LastSample); {self.replay_buffer_class.__name__} does not"
+            )
+        super()._setup_model()
+        self.actor.optimizer = _hooked(self.actor.optimizer)
+        self.critic.optimizer = _hooked(self.critic.optimizer)
+        if self.ent_coef_optimizer is not None:
+            self.ent_coef_optimizer = _hooked(self.ent_coef_optimizer)
+        # the actor's loss reaches the critic's weights too: frozen from the critic's step to the
+        # actor's, those gradients (which the critic's next step would zero first) are not computed
+        self.critic.optimizer.after_step = lambda: self._critic_gradients(False)
+        self.actor.optimizer.before_step = self._add_penalty
+        self.actor.optimizer.after_step = lambda: self._critic_gradients(True)
 
     def _start_at_hold(self, std: float, open_fingers: bool) -> None:
         """Start the actor's mean at the action that holds the handoff: a zero residual over a base; with
         no base the arm still and the fingers open (the handoff's gripper_open fence), since the action
         0 would close them halfway."""
-        import torch as th
-
         mu, log_std = self.actor.mu, self.actor.log_std
         assert isinstance(mu, th.nn.Linear) and isinstance(log_std, th.nn.Linear)  # without gSDE both are layers
         with th.no_grad():
@@ -89,72 +145,23 @@ class ResidualSAC(SAC):
         return super()._sample_action(0, action_noise, n_envs)
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        """SAC's step (``SAC.train``'s order of draws and updates), the actor's loss plus
-        ``residual_penalty`` x the mean squared residual of the policy's mean; during the warm-up the
-        critic's part alone, the entropy coefficient held."""
-        import torch as th
-        import torch.nn.functional as F
-        from stable_baselines3.common.utils import polyak_update
-
-        self.policy.set_training_mode(True)
+        """SAC's own steps; during the warm-up the actor's and the entropy coefficient's held."""
         warm_up = self._n_updates < self.critic_warmup
-        optimizers = [self.critic.optimizer]
-        if not warm_up:
-            optimizers += [self.actor.optimizer, *([self.ent_coef_optimizer] if self.ent_coef_optimizer else [])]
-        self._update_learning_rate(optimizers)
-        critic_losses, actor_losses, penalties, ent_coefs = [], [], [], []
-        for gradient_step in range(gradient_steps):
-            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
-            actions_pi, log_prob = self.actor.action_log_prob(data.observations)
-            log_prob = log_prob.reshape(-1, 1)
-            ent_coef = self.ent_coef_now()
-            if not warm_up and self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
-                assert isinstance(self.target_entropy, float)
-                ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
-                self.ent_coef_optimizer.zero_grad()
-                ent_coef_loss.backward()
-                self.ent_coef_optimizer.step()
-            ent_coefs.append(float(ent_coef))
-            with th.no_grad():
-                next_actions, next_log_prob = self.actor.action_log_prob(data.next_observations)
-                next_q = th.min(
-                    th.cat(self.critic_target(data.next_observations, next_actions), dim=1), dim=1, keepdim=True
-                )[0]
-                next_q = next_q - ent_coef * next_log_prob.reshape(-1, 1)
-                target_q = data.rewards + (1 - data.dones) * self.gamma * next_q
-            critic_loss = 0.5 * sum(F.mse_loss(q, target_q) for q in self.critic(data.observations, data.actions))
-            assert isinstance(critic_loss, th.Tensor)
-            critic_losses.append(critic_loss.item())
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()
-            self.critic.optimizer.step()
-            if not warm_up:
-                # the actor's loss reaches the critic's own weights too; those gradients would be
-                # discarded (the critic's next step zeroes them first), so they are not computed
-                self._critic_gradients(False)
-                q_pi = th.min(th.cat(self.critic(data.observations, actions_pi), dim=1), dim=1, keepdim=True)[0]
-                actor_loss = (ent_coef * log_prob - q_pi).mean()
-                if self.residual_penalty > 0:
-                    mean_action = th.tanh(self.actor.get_action_dist_params(data.observations)[0])
-                    penalty = (mean_action**2).sum(dim=1).mean()
-                    penalties.append(penalty.item())
-                    actor_loss = actor_loss + self.residual_penalty * penalty
-                actor_losses.append(actor_loss.item())
-                self.actor.optimizer.zero_grad()
-                actor_loss.backward()
-                self._critic_gradients(True)
-                self.actor.optimizer.step()
-            if gradient_step % self.target_update_interval == 0:
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
-        self._n_updates += gradient_steps
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/ent_coef", float(np.mean(ent_coefs)))
-        self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
-        if actor_losses:
-            self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
-        if penalties:
-            self.logger.record("train/residual_penalty", float(np.mean(penalties)))
+        for optimizer in (self.actor.optimizer, self.ent_coef_optimizer):
+            if isinstance(optimizer, HookedAdam):
+                optimizer.held = warm_up
+        super().train(gradient_steps, batch_size)
+
+    def _add_penalty(self) -> None:
+        """Before the actor's step: the gradient of ``residual_penalty`` x the mean squared residual of the
+        policy's mean action on the step's batch, added to the actor's loss's."""
+        if self.residual_penalty <= 0 or getattr(self.actor.optimizer, "held", False):
+            return
+        observations = self.replay_buffer.last_sample.observations  # type: ignore[union-attr]
+        mean_action = th.tanh(self.actor.get_action_dist_params(observations)[0])
+        penalty = (mean_action**2).sum(dim=1).mean()
+        (self.residual_penalty * penalty).backward()
+        self.logger.record_mean("train/residual_penalty", penalty.item())
 
     def _critic_gradients(self, enabled: bool) -> None:
         """Whether the critic's optimised weights (not a features extractor it shares with the actor) take gradients."""
@@ -164,12 +171,8 @@ class ResidualSAC(SAC):
 
     def ent_coef_now(self) -> Any:
         """The entropy coefficient as it stands (tuned or fixed), without a gradient."""
-        import torch as th
-
         return th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
 
     def min_q(self, observations: Any, actions: Any) -> Any:
         """The smaller of the twin critics' Q values per row: SAC's pessimistic estimate."""
-        import torch as th
-
         return th.min(th.cat(self.critic(observations, actions), dim=1), dim=1).values

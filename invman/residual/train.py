@@ -66,7 +66,7 @@ def sac_arguments(settings: ResidualSettings) -> dict[str, Any]:
 def replay_buffer(relabel_goals: int) -> dict[str, Any]:
     """SAC's replay-buffer arguments: hindsight relabelling with ``relabel_goals`` future goals, or none."""
     if relabel_goals == 0:
-        return {}
+        return {}  # ResidualSAC's own buffer
     from invman.residual.her import StoredInfoHerReplayBuffer
 
     return {

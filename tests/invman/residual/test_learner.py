@@ -100,3 +100,22 @@ def test_the_penalty_keeps_the_residual_smaller():
     obs = np.random.default_rng(0).uniform(-1, 1, (256, 3)).astype(np.float32)
     size = [np.abs(m.predict(obs, deterministic=True)[0]).mean() for m in (free, held)]
     assert size[1] < 0.5 * size[0]
+
+
+def test_the_installed_sb3_is_the_release_line_the_hooks_were_checked_against():
+    import stable_baselines3
+
+    from invman.residual.learner import TESTED_SB3
+
+    # the learner changes SAC through its optimizers, buffers and train(): a new SB3 release may move
+    # them, so a release outside the tested line must be checked (test_learner.py) before it is allowed
+    assert stable_baselines3.__version__.split(".")[:2] == TESTED_SB3.split("."), stable_baselines3.__version__
+
+
+def test_the_learner_copies_no_training_loop():
+    import inspect
+
+    from invman.residual import learner
+
+    source = inspect.getsource(learner.ResidualSAC.train)
+    assert "super().train(" in source and "replay_buffer.sample" not in source
