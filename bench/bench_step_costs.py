@@ -84,7 +84,7 @@ def thread_comparison(task: str, blocks: int, steps: int, fill: int) -> None:
     world = World(config)
     with tempfile.TemporaryDirectory() as tmp:
         env = ResidualEnv(config, world, handoffs, target_for(config, forward_operator(config)))
-        model = build_model(config.residual, env, 0, Path(tmp))
+        model = build_model(config.residual, env, 0, Path(tmp) / "tb")
         model._setup_learn(fill + 2 * blocks * steps, None)
         venv = model.env
         obs = venv.reset()

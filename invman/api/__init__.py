@@ -9,6 +9,7 @@ stable-baselines3 are imported when a function needs them, never by ``import inv
 from invman.api.episodes import (
     evaluate,
     make_env,
+    make_learner,
     policies_act_as_set,
     report,
     reward_names,
@@ -43,6 +44,7 @@ __all__ = [
     "ground",
     "load_task",
     "make_env",
+    "make_learner",
     "plan",
     "list_planners",
     "policies_act_as_set",

@@ -271,6 +271,19 @@ def policies_act_as_set(task: TaskConfig, policies: Sequence[str | Path]) -> Non
                 )
 
 
+def make_learner(env: Any, seed: int = 0, tensorboard_log: str | Path | None = None) -> Any:
+    """The learner ``invman train`` trains (``ResidualSAC``: its start at the hold, critic warm-up,
+    residual penalty, HER), for a residual env from ``make_env`` or ``gymnasium.make``, with the settings
+    of the env's task; ``learner.learn(steps)`` then trains as ``invman train`` does, without its
+    periodic evaluation, checkpoints and choice of policy."""
+    from invman.residual.train import build_model
+
+    acting = env
+    while not hasattr(acting, "residual_env") and hasattr(acting, "env"):  # through gymnasium's wrappers
+        acting = acting.env
+    return build_model(acting.residual_env.config.residual, acting, seed, tensorboard_log)
+
+
 def reward_names() -> list[str]:
     """The reward variants' names (``REWARDS`` of ``invman.residual.reward``), for ``--reward``."""
     from invman.residual.reward import REWARDS

@@ -79,8 +79,9 @@ def replay_buffer(relabel_goals: int) -> dict[str, Any]:
     }
 
 
-def build_model(settings: ResidualSettings, env: ResidualActions, seed: int, out_dir: Path) -> Any:
-    """A fresh learner acting on the residual over ``settings.base`` in ``env`` (``make.residual_env``)."""
+def build_model(settings: ResidualSettings, env: ResidualActions, seed: int, tensorboard: str | Path | None) -> Any:
+    """A fresh learner acting on the residual over ``settings.base`` in ``env`` (``make.residual_env``),
+    logging to ``tensorboard`` (a folder; None: no logs)."""
     from invman.residual.learner import ResidualSAC
 
     return ResidualSAC(
@@ -88,7 +89,7 @@ def build_model(settings: ResidualSettings, env: ResidualActions, seed: int, out
         env,
         seed=seed,
         device="cpu",
-        tensorboard_log=str(out_dir / "tb"),
+        tensorboard_log=None if tensorboard is None else str(tensorboard),
         verbose=0,
         base=settings.base,
         residual_scale=settings.residual_scale,
@@ -454,7 +455,7 @@ def _start(run: TrainingRun, seed: int, resume_run: bool) -> Any:
             print(f"invman train: skipped a damaged checkpoint: {why}", file=sys.stderr)
         run.restart_clock()
         return model
-    model = build_model(settings, env, seed, run.out_dir)
+    model = build_model(settings, env, seed, run.out_dir / "tb")
     run.restart_clock()
     return model
 

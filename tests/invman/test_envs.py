@@ -62,7 +62,7 @@ def test_it_passes_gymnasiums_and_sb3s_checks_and_takes_overrides():
 def test_the_readmes_sb3_example_trains(monkeypatch):
     """The README's example, run as written with its step count cut to a few hundred."""
     code = _readme_example("## The residual env in gymnasium").replace("learn(5_000)", "learn(300)")
-    assert "HerReplayBuffer" in code and len(code.strip().splitlines()) <= 15
+    assert "make_learner" in code and len(code.strip().splitlines()) <= 15
     namespace: dict = {}
     exec(compile(code, "README.md", "exec"), namespace)
     model = namespace["model"]
