@@ -15,6 +15,7 @@ gradient steps per second are printed for SAC proper, with what 20 000 and 200 0
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import tempfile
 import tomllib
@@ -23,6 +24,8 @@ from pathlib import Path
 from invman.residual.train import train
 from invman.tasks.config import load_task
 from invman.tasks.overrides import setting_overlay
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def main() -> None:
@@ -67,6 +70,25 @@ def main() -> None:
         minutes = (warmup["wall_s"] + per_step * (total - warmup["steps"])) / 60
         print(
             f"  at this rate {total:,} steps take ~{minutes:.1f} min (critic_warmup {settings.critic_warmup} gradient steps)"
+        )
+    if args.method:
+        _first_98(args.method.rpartition(":")[2], warmup, per_step)
+
+
+def _first_98(label: str, warmup: dict, per_step: float) -> None:
+    """The minutes to the first >= 98 % periodic evaluation: the committed runs of ``label`` (their steps,
+    and their wall time where they ran), and those steps at the rate just measured."""
+    runs = sorted((ROOT / "results").glob(f"**/train/{label}-seed*/curve.json"))
+    for curve_file in runs:
+        curve = json.loads(curve_file.read_text())
+        first = next((point for point in curve if point["success"] >= 0.98), None)
+        if first is None:
+            print(f"  {curve_file.parent.name}: never >= 98 % in {curve[-1]['steps']:,} steps")
+            continue
+        here = (warmup["wall_s"] + per_step * max(0, first["steps"] - warmup["steps"])) / 60
+        print(
+            f"  {curve_file.parent.name}: first >= 98 % periodic evaluation at {first['steps']:,} steps, "
+            f"{first['wall_s'] / 60:.1f} min as it ran, ~{here:.1f} min at this rate"
         )
 
 

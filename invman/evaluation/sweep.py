@@ -200,8 +200,29 @@ def read_spec(path: str | Path, domains: Sequence[str] = ()) -> Spec:
         for method in spec.trained:
             config = load_task(task, domains=domains, overlay=setting_overlay(list(method.assignments)))
             base_controller(config.residual.base)
+            _can_learn(path, task, method, method.steps or spec.steps, config)
     _one_folder_a_job(path, spec)
     return spec
+
+
+def _can_learn(path: Path, task: str, method: Trained, steps: int, config: Any) -> None:
+    """Refuse an entry that cannot learn on ``task``: a budget that ends before the first periodic
+    evaluation, or a perturbation that displaces no object past at_pose's tolerance (then, as the
+    training's own check finds after making its pool, no literal is left to the residual)."""
+    settings = config.residual
+    where = f"sweep spec {path}: [trained.{method.label}] on {task}"
+    if steps < settings.eval_every:
+        raise ConfigError(
+            f"{where} trains {steps} steps, fewer than its first periodic evaluation at eval_every "
+            f"{settings.eval_every}; give steps >= {settings.eval_every} or a smaller residual.eval_every"
+        )
+    tau = config.predicate_config.get("at_pose", {}).get("tau")
+    # the corner of the perturbation's square is the farthest an object is moved: radius * sqrt(2)
+    if method.prefix and tau is not None and settings.perturbation * 2**0.5 <= tau:
+        raise ConfigError(
+            f"{where}: perturbation {settings.perturbation} moves no object beyond at_pose's tau {tau}, so no "
+            "literal is left to the residual; widen residual.perturbation"
+        )
 
 
 def _one_folder_a_job(path: Path, spec: Spec) -> None:

@@ -185,7 +185,7 @@ def test_a_sweep_into_a_task_folder_or_with_clashing_labels_is_refused(world, re
     spec.write_text(f'run = "{task}"\ntasks = ["pc"]\n')
     refused(["sweep", spec], "lies in the task folder")
     spec.write_text(
-        f'run = "{tmp_path / "sweep"}"\ntasks = ["pc"]\nsteps = 100\n[trained.Ours]\nreward = "ours"\n'
+        f'run = "{tmp_path / "sweep"}"\ntasks = ["pc"]\nsteps = 2500\n[trained.Ours]\nreward = "ours"\n'
         '[trained.ours]\nreward = "ours"\n'
     )
     refused(["sweep", spec], "would both write")

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from invman.errors import ConfigError
 from invman.evaluation.sweep import read_spec
 
-GOOD = {"run": "RUN", "tasks": ["pushcube"], "steps": 100, "train_seeds": "0:1", "eval_seeds": "0:2"}
+GOOD = {"run": "RUN", "tasks": ["pushcube"], "steps": 2500, "train_seeds": "0:1", "eval_seeds": "0:2"}
 
 
 def _toml(value) -> str:
@@ -95,3 +95,16 @@ def test_any_value_of_any_key_is_read_or_refused_with_a_config_error(tmp_path, k
         read_spec(_spec(tmp_path, **{key: value}))
     except ConfigError:
         pass
+
+
+@pytest.mark.parametrize(
+    ("entry", "message"),
+    [
+        ('steps = 1000\n[trained.short]\nreward = "ours"\n', "fewer than its first periodic evaluation"),
+        ('[trained.still]\nset = ["perturbation=0.005"]\n', "moves no object beyond at_pose's tau"),
+    ],
+)
+def test_an_entry_that_cannot_learn_is_refused_when_read(tmp_path, refused, entry, message):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f'run = "{tmp_path / "run"}"\ntasks = ["pushcube"]\n{entry}')
+    refused(["sweep", spec], message, "[trained.")
