@@ -58,7 +58,11 @@ TRAVEL = 0.3  # the largest xy action going to an object: a saturated step overs
 # ... and no more than the xy distance left (10 per metre: a target step as long as that distance): the
 # hand slows as it arrives instead of overshooting and coming down on the object's edge
 ARRIVE = 10.0
-SETTLE = 0.2  # the largest downward action in the last 3 cm over an object: the grasp closes at its centre, not below
+SETTLE = 0.2  # the largest downward action in the last SETTLE_ZONE over an object: the grasp closes at its centre, not below
+SETTLE_ZONE = 0.03  # the height over an object (within 2 NEAR in xy) where the descent is capped at SETTLE
+GRASP_HEIGHT = 0.004  # the TCP this close above the object's centre, and within NEAR of it in xy: close the fingers
+# a hand lower than this share of LIFT over another object is low enough to knock it: it rises first
+LOW_OVER_OTHER = 0.8
 
 
 def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
@@ -138,10 +142,10 @@ def _restore_several(obs: dict[str, np.ndarray]) -> np.ndarray:
         i = int(pending[np.argmin(xy[pending])])
         # low over another object, and nearer to it than to the one it goes to: rise off it first (a
         # neighbour nearer the goal than CLEAR would otherwise send the hand up at every descent)
-        over_other = (xy < CLEAR) & (xy < xy[i]) & (z < LIFT * 0.8)  # xy < xy[i] leaves out i itself
+        over_other = (xy < CLEAR) & (xy < xy[i]) & (z < LIFT * LOW_OVER_OTHER)  # xy < xy[i] leaves out i itself
         if over_other.any():
             move = np.array([0.0, 0.0, LIFT - z[int(np.argmax(over_other))]])
-        elif xy[i] < NEAR and z[i] < 0.004:
+        elif xy[i] < NEAR and z[i] < GRASP_HEIGHT:
             gripper = -1.0
         else:
             return np.array([*_approach(relative[i]), gripper], dtype=np.float32)
@@ -155,7 +159,7 @@ def _approach(relative: np.ndarray) -> np.ndarray:
     xy, z = float(np.linalg.norm(relative[:2])), float(relative[2])
     height = min(LIFT, CONE * max(0.0, xy - NEAR / 2))
     action = np.clip(np.array([-relative[0], -relative[1], height - z]) * GAIN, -1.0, 1.0)
-    if xy < 2 * NEAR and z < 0.03:
+    if xy < 2 * NEAR and z < SETTLE_ZONE:
         action[2] = max(action[2], -SETTLE)
     limit = min(TRAVEL, ARRIVE * xy)
     action[:2] *= min(1.0, limit / max(float(np.linalg.norm(action[:2])), 1e-9))

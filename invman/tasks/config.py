@@ -369,7 +369,7 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
         predicate_config=MappingProxyType(predicate_config),
         extraction_theta=check_number("extraction", "theta", _section(raw, "extraction")["theta"], float, ABOVE_ZERO),
         handoff=handoff,
-        primitives=_dataclass_from(PrimitiveSettings, _section(raw, "primitives"), "primitives"),
+        primitives=_dataclass_from(PrimitiveSettings, raw.get("primitives", {}), "primitives"),
         forward=MappingProxyType(_forward(raw.get("forward", {}))),
         residual=_dataclass_from(ResidualSettings, residual, "residual"),
     )

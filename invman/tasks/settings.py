@@ -12,18 +12,19 @@ from invman.errors import ConfigError
 
 @dataclass(frozen=True)
 class PrimitiveSettings:
-    """Gains and limits of the scripted TCP controller (see ``invman.sim.arm``)."""
+    """Gains and limits of the scripted TCP controller (see ``invman.sim.arm``), the same for every
+    shipped task: a task.toml's ``[primitives]`` says only what its task changes."""
 
-    speed: float
-    gain: float
-    position_tolerance: float
-    motion_steps: int
-    approach_height: float
-    lift_height: float
-    tilt_from_x: float
-    tilt_per_m: float
-    max_tilt: float
-    settle_steps: int
+    speed: float = 0.5  # largest |a[:3]| per step (0.05 m of TCP target)
+    gain: float = 4.0  # proportional gain on the TCP error, per 0.1 m
+    position_tolerance: float = 0.004  # a motion ends within 4 mm of its target
+    motion_steps: int = 150  # step limit of one motion
+    approach_height: float = 0.10  # TCP height above a cube's centre before descending
+    lift_height: float = 0.06
+    tilt_from_x: float = 0.15  # beyond this x the wrist pitches forward to reach (ENVIRONMENT.md)
+    tilt_per_m: float = 6.0  # radians of pitch per metre beyond tilt_from_x
+    max_tilt: float = 0.75
+    settle_steps: int = 8
 
 
 @dataclass(frozen=True)

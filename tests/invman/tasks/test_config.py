@@ -105,6 +105,18 @@ def test_no_shipped_task_restates_a_residual_default():
             assert value != getattr(sac_defaults, name), f"{path}: [residual.sac] {name} is its default"
 
 
+def test_no_shipped_task_restates_a_primitive_default():
+    import tomllib
+
+    from invman.tasks.search import SHIPPED_DOMAINS
+    from invman.tasks.settings import PrimitiveSettings
+
+    defaults = PrimitiveSettings()
+    for path in sorted(SHIPPED_DOMAINS.glob("*/task.toml")):
+        for name, value in tomllib.loads(path.read_text()).get("primitives", {}).items():
+            assert value != getattr(defaults, name), f"{path}: [primitives] {name} is its default"
+
+
 def test_the_settings_digest_follows_what_a_policy_sees_not_how_it_learned(pushcube):
     """A SAC-alone policy (no base, its own reach and spread) loads under the task's default
     settings without a notice; other predicate numbers or another episode length change the digest."""
