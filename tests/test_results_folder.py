@@ -30,3 +30,9 @@ def test_run_artefacts_are_ignored_under_results():
         path = f"results/train/ours-seed0/{artefact}"
         check = subprocess.run(["git", "check-ignore", "-q", path], cwd=ROOT)
         assert check.returncode == 0, f"{path} is not ignored by .gitignore"
+
+
+def test_the_decision_records_stay_records():
+    """results/NOTES.md holds decisions with their evidence, superseded ones deleted: at most 300 lines."""
+    notes = Path(__file__).resolve().parent.parent / "results" / "NOTES.md"
+    assert len(notes.read_text().splitlines()) <= 300

@@ -4,10 +4,10 @@ Residual policy learning (Silver et al. 2018, Johannink et al. 2019): the action
 ``clip(base(obs) + residual_scale * pi(obs))``; SAC learns ``pi`` on the derived reward and nothing
 clones a script. With a base the residual's reach is small (0.1) and the arm
 starts from a controller that already restores; without one (``none``) SAC learns the whole action
-from the reward, with its own levers (results/NOTES.md, "SAC from the reward alone learns"). The residual acts where the base closes the
+from the reward, with its own levers (results/NOTES.md, "SAC alone ships without the curriculum"). The residual acts where the base closes the
 hand (grasping, carrying); where it opens it (approaching, letting go, backing off) the base acts
 alone: a few millimetres of residual there change where the fingers meet or leave the object
-(results/NOTES.md, "the residual where the hand is closed").
+(results/NOTES.md, "The several-object base").
 
 The base ``restore`` serves any task whose I(o) restores an ``at_pose(object, pose)`` literal: a
 function of the observation alone, it grasps the object where it is (``achieved_goal``), carries it to
@@ -44,7 +44,7 @@ CLEAR = 0.05
 LET_GO = 0.2
 
 # With several objects the hand travels between them, past neighbours its fingers can knock
-# (results/NOTES.md, "the base with several objects"):
+# (results/NOTES.md, "The several-object base"):
 # each object within this of its goal is placed on a first pass: the budget goes to every object first;
 # then, every object that close, the hand goes back for those beyond PLACED (as the one-object rules do)
 PLACED_SEVERAL = 0.003
