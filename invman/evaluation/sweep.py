@@ -262,7 +262,8 @@ def jobs(spec: Spec) -> tuple[list[Job], list[Job]]:
     for task in spec.tasks:
         folder = spec.folder(task)
         for method in spec.trained:
-            flags = "".join(f" --set {a}" for a in method.assignments) + ("" if method.prefix else " --no-prefix")
+            settings = "".join(f" --set {a}" for a in method.assignments)
+            flags = settings + ("" if method.prefix else " --no-prefix")
             for seed in spec.train_seeds:
                 out = folder / "train" / f"{method.label}-seed{seed}"
                 trainings.append(
@@ -276,16 +277,23 @@ def jobs(spec: Spec) -> tuple[list[Job], list[Job]]:
                         f"--reward {method.reward}{flags}",
                     )
                 )
-                evaluations.append(_evaluation(spec, task, method.label, seed, method.method, out / "policy.zip"))
+                evaluations.append(
+                    _evaluation(spec, task, method.label, seed, method.method, out / "policy.zip", settings)
+                )
         evaluations += [_evaluation(spec, task, name, None, name, None) for name in spec.untrained]
     return trainings, evaluations
 
 
-def _evaluation(spec: Spec, task: str, label: str, seed: int | None, method: str, policy: Path | None) -> Job:
-    """The evaluation job of ``label`` (``label-seedK`` for a trained method's seed K)."""
+def _evaluation(
+    spec: Spec, task: str, label: str, seed: int | None, method: str, policy: Path | None, flags: str = ""
+) -> Job:
+    """The evaluation job of ``label`` (``label-seedK`` for a trained method's seed K), under the
+    trained method's settings (``flags``: its ``--set``s; its episode length, for one)."""
     path = spec.folder(task) / "eval" / (f"{label}-seed{seed}.json" if seed is not None else f"{label}.json")
     policy_flag = f" --policy {policy}" if policy else ""
-    command = f"invman eval --task {task} --method {method} --seeds {spec.eval_seeds_text}{policy_flag} --out {path}"
+    command = (
+        f"invman eval --task {task} --method {method} --seeds {spec.eval_seeds_text}{policy_flag}{flags} --out {path}"
+    )
     return Job("eval", task, label, seed, (path,), command)
 
 
@@ -314,11 +322,14 @@ def run_job(spec: Spec, job: Job) -> str:
         return (
             f"{job.label}-seed{job.seed}: {summary['steps']} steps, {summary['wall_s']} s, final {final.get('success')}"
         )
-    config = load_task(job.task, domains=spec.domains)
-    if job.label in trained:
+    if job.label in trained:  # evaluated under its own settings, as it was trained
+        config = load_task(
+            job.task, domains=spec.domains, overlay=setting_overlay(list(trained[job.label].assignments))
+        )
         method_name = trained[job.label].method
         policy = spec.folder(job.task) / "train" / f"{job.label}-seed{job.seed}" / "policy.zip"
     else:
+        config = load_task(job.task, domains=spec.domains)
         method_name, policy = job.label, None
     results = evaluate(config, method_name, spec.eval_seeds, policy=policy, progress=False)
     summary = write_evaluation(job.outputs[0], method_name, results)

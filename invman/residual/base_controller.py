@@ -58,7 +58,9 @@ TRAVEL = 0.3  # the largest xy action going to an object: a saturated step overs
 # ... and no more than the xy distance left (10 per metre: a target step as long as that distance): the
 # hand slows as it arrives instead of overshooting and coming down on the object's edge
 ARRIVE = 10.0
-SETTLE = 0.2  # the largest downward action in the last SETTLE_ZONE over an object: the grasp closes at its centre, not below
+SETTLE = (
+    0.2  # the largest downward action in the last SETTLE_ZONE over an object: the grasp closes at its centre, not below
+)
 SETTLE_ZONE = 0.03  # the height over an object (within 2 NEAR in xy) where the descent is capped at SETTLE
 GRASP_HEIGHT = 0.004  # the TCP this close above the object's centre, and within NEAR of it in xy: close the fingers
 # a hand lower than this share of LIFT over another object is low enough to knock it: it rises first
