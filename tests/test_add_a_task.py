@@ -125,3 +125,9 @@ def test_a_task_folder_without_predicate_numbers_is_fitted_and_runs(mytask, tmp_
     assert main([*domains, "run", "--task", "mypush", *fitted, "--seed", "3", "--json"]) == 0
     run = json.loads(capsys.readouterr().out)
     assert run["valid"] and run["success"]
+    # without the overlay, run fits the numbers itself (once: cached) and says so in one line
+    assert main([*domains, "run", "--task", "mypush", "--seed", "3", "--json"]) == 0
+    ran = capsys.readouterr()
+    assert json.loads(ran.out)["success"] and "fitted them from its demos" in ran.err
+    assert main([*domains, "run", "--task", "mypush", "--seed", "4", "--json"]) == 0
+    assert "using the fit made before" in capsys.readouterr().err

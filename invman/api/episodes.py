@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from invman.api.symbolic import EMITTED, check_task_outputs
+from invman.api.symbolic import EMITTED, check_task_outputs, with_fitted_predicates
 from invman.tasks.outputs import Output
 
 if TYPE_CHECKING:
@@ -43,6 +43,7 @@ def run_episode(
     check_task_outputs(task, outputs, ("the policy", policy))
     if policy is not None:
         policies_act_as_set(task, [policy])
+    task = with_fitted_predicates(task)
     if workdir is not None:
         check_folder(workdir)
     extraction = forward_operator(task)
@@ -133,6 +134,7 @@ def evaluate(
     check_task_outputs(task, outputs, ("the policy", policy))
     if policy is not None:
         policies_act_as_set(task, [policy])
+    task = with_fitted_predicates(task)
     if out is not None:
         check_writable(out)
     distributed = workers != 1 or address is not None
@@ -194,6 +196,7 @@ def train(
     from invman.residual.train import train as run
 
     check_task_outputs(task, [Output("--out", out, folder=True, writes=RUN_LAYOUT)])
+    task = with_fitted_predicates(task)
     summary = run(
         task,
         steps,

@@ -40,6 +40,39 @@ def load_task(
     return load(task, domains=domains, overlay=layers, overlay_file=config_overlay)
 
 
+def with_fitted_predicates(task: TaskConfig, progress: bool = False) -> TaskConfig:
+    """``task`` itself where it has every predicate number; else ``task`` with the missing ones fitted
+    from its demos (``fit``), laid under its own overlay. The fit is made once and cached in the user's
+    cache beside its recorded demos, keyed by the task.toml it fits; a line on stderr says so."""
+    import hashlib
+    import sys
+
+    from invman.errors import ConfigError
+    from invman.pipeline import cache_dir
+    from invman.runtime.atomic import write_text
+    from invman.tasks.config import load_task as load
+    from invman.tasks.overrides import merge_overlay, read_overlay
+
+    try:
+        task.predicates  # noqa: B018 (building them is the check)
+        return task
+    except ConfigError:
+        pass
+    toml = task.directory / "task.toml"
+    key = hashlib.sha256(str(toml.resolve()).encode() + toml.read_bytes()).hexdigest()[:12]
+    cached = cache_dir() / f"{task.name}-fit-{key}" / "fitted.toml"
+    if not cached.is_file():
+        write_text(cached, fit(task, progress=progress).overlay())
+        said = "fitted them from its demos"
+    else:
+        said = "using the fit made before"
+    print(f"invman: task {task.name} gives no predicate numbers: {said} ({cached})", file=sys.stderr)
+    overlay_file = next((path for what, path in task.sources if what == "the --config-overlay"), None)
+    return load(
+        task.directory, task.domains, merge_overlay(read_overlay(cached), task.overlay), overlay_file=overlay_file
+    )
+
+
 def list_tasks(domains: Sequence[str | Path] = ()) -> list[dict[str, Any]]:
     """The task folders found (``domains``, ``$INVMAN_DOMAINS``, the shipped ones): each task's name, env,
     objects, skills and folder (the ``invman tasks --json`` shape)."""
