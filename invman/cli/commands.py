@@ -165,8 +165,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
+    if args.no_prefix:  # the old spelling, accepted for one release
+        print("invman train: --no-prefix is now spelled --rl-only", file=sys.stderr)
+    rl_only = args.rl_only or args.no_prefix
     summary = api.train(
-        _task(args), args.steps, args.seed, args.out, reward=args.reward, resume=args.resume, prefix=not args.no_prefix
+        _task(args), args.steps, args.seed, args.out, reward=args.reward, resume=args.resume, prefix=not rl_only
     )
     summary.pop("curve")
     choice, steps = summary.get("choice"), summary["chosen_eval"]["steps"]

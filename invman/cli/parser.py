@@ -226,7 +226,10 @@ def _episode_commands(sub: Any) -> None:
         help="a variant of REWARDS in invman/residual/reward.py: ours (default), two_sided, unbounded, or one added there",
     )
     p.add_argument("--resume", action="store_true")
-    p.add_argument("--no-prefix", action="store_true", help="rl_only baseline: start from the post-forward state")
+    p.add_argument(
+        "--rl-only", action="store_true", help="RL only: no plan, start where the forward skill leaves the scene"
+    )
+    p.add_argument("--no-prefix", action="store_true", help=argparse.SUPPRESS)  # --rl-only's old spelling
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_train)
 

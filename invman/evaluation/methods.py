@@ -164,7 +164,7 @@ METHODS: dict[str, Method] = {
     "scripted": Method(_scripted, False, "prefix, then the base controller of ours alone, for the same budget"),
     "replan": Method(_replan, False, "prefix, then I(o) planned again from the object's current place"),
     "rewind": Method(_rewind, False, "the forward skill's recorded actions replayed reversed and negated"),
-    "rl_only": Method(_rl_only, True, "no prefix: a policy trained with --no-prefix from the post-forward state"),
+    "rl_only": Method(_rl_only, True, "RL only: a policy trained with --rl-only, from the post-forward state, no plan"),
 }
 
 

@@ -14,7 +14,7 @@ The spec is a TOML file (``sweeps/pushcube.toml`` is the report's)::
     set = ["base=none", "residual_scale=1"]  # --set assignments, recorded in train.json
     steps = 200000               # this method's budget (default: the sweep's)
     [trained.rl_only]
-    prefix = false               # start after the forward skill: evaluated as rl_only
+    rl_only = true               # start after the forward skill, no plan: evaluated as rl_only
 
 Every job writes its own files atomically and is skipped when they exist (a training's policy.zip
 and train.json, an evaluation's JSON); a training with a checkpoint resumes from it. With more than
@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 import time
 import tomllib
 from collections.abc import Callable, Sequence
@@ -130,16 +131,22 @@ def _trained(path: Path, raw: Any) -> tuple[Trained, ...]:
         if not LABEL.fullmatch(label) or ".." in label:
             raise ConfigError(f"{where}: a label names files, so letters, digits, _ . - only (no path), got {label!r}")
         if not isinstance(table, dict):
-            raise ConfigError(f"{where} must be a table (reward, prefix, set, steps), got {table!r}")
-        extra = sorted(set(table) - {"reward", "prefix", "set", "steps"})
+            raise ConfigError(f"{where} must be a table (reward, rl_only, set, steps), got {table!r}")
+        extra = sorted(set(table) - {"reward", "rl_only", "prefix", "set", "steps"})
         if extra:
-            raise ConfigError(f"{where} has unknown key(s) {extra}; valid are prefix, reward, set, steps")
+            raise ConfigError(f"{where} has unknown key(s) {extra}; valid are reward, rl_only, set, steps")
+        if "prefix" in table:  # the old spelling, accepted for one release
+            if "rl_only" in table:
+                raise ConfigError(f"{where} gives both rl_only and prefix (its old spelling); keep rl_only")
+            print(f"invman sweep: {where}: prefix = false is now spelled rl_only = true", file=sys.stderr)
+            table = {**table, "rl_only": not _flag(f"{where} prefix", table["prefix"], True)}
         reward = table.get("reward", "ours")
         if reward not in REWARDS:
             raise ConfigError(f"{where} reward {reward!r}; valid are {sorted(REWARDS)}")
         steps = _count(f"{where} steps", table["steps"], 1) if "steps" in table else None
         assignments = _strings(f"{where} set", table.get("set"), [])
-        trained.append(Trained(label, reward, _flag(f"{where} prefix", table.get("prefix"), True), assignments, steps))
+        rl_only = _flag(f"{where} rl_only", table.get("rl_only"), False)
+        trained.append(Trained(label, reward, not rl_only, assignments, steps))
     return tuple(trained)
 
 
@@ -263,7 +270,7 @@ def jobs(spec: Spec) -> tuple[list[Job], list[Job]]:
         folder = spec.folder(task)
         for method in spec.trained:
             settings = "".join(f" --set {a}" for a in method.assignments)
-            flags = settings + ("" if method.prefix else " --no-prefix")
+            flags = settings + ("" if method.prefix else " --rl-only")
             for seed in spec.train_seeds:
                 out = folder / "train" / f"{method.label}-seed{seed}"
                 trainings.append(

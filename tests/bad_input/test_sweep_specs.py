@@ -108,3 +108,10 @@ def test_an_entry_that_cannot_learn_is_refused_when_read(tmp_path, refused, entr
     spec = tmp_path / "spec.toml"
     spec.write_text(f'run = "{tmp_path / "run"}"\ntasks = ["pushcube"]\n{entry}')
     refused(["sweep", spec], message, "[trained.")
+
+
+def test_the_old_spelling_of_rl_only_is_read_with_a_notice(tmp_path, capsys):
+    old = read_spec(_spec(tmp_path, trained={"no_plan": {"prefix": False}}))
+    assert "now spelled rl_only = true" in capsys.readouterr().err
+    new = read_spec(_spec(tmp_path, trained={"no_plan": {"rl_only": True}}))
+    assert old.trained == new.trained and not new.trained[0].prefix and new.trained[0].method == "rl_only"
