@@ -59,8 +59,12 @@ RECENT_EPISODES = 50  # training episodes the progress line averages over
 
 
 def sac_arguments(settings: ResidualSettings) -> dict[str, Any]:
-    """SAC's keyword arguments: task.toml's ``[residual.sac]``."""
-    return settings.sac.sb3_kwargs()
+    """SAC's keyword arguments: task.toml's ``[residual.sac]``, the first gradient step no earlier than
+    the end of the first episode where goals are relabelled (HER samples whole episodes only)."""
+    arguments = settings.sac.sb3_kwargs()
+    if settings.relabel_goals > 0:
+        arguments["learning_starts"] = max(arguments["learning_starts"], settings.episode_steps)
+    return arguments
 
 
 def replay_buffer(relabel_goals: int) -> dict[str, Any]:

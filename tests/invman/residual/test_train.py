@@ -212,3 +212,12 @@ def test_a_penalty_on_the_whole_action_is_named_at_the_start():
     assert "residual_penalty 10.0" in notice and "--set residual_penalty=0" in notice
     assert settings_notices(ResidualSettings(base="none", residual_scale=1.0, residual_penalty=0.0)) == []
     assert settings_notices(ResidualSettings()) == []  # over a base it keeps the residual near the base
+
+
+def test_hers_first_gradient_step_waits_for_the_first_whole_episode():
+    from invman.residual.train import sac_arguments
+    from invman.tasks.settings import ResidualSettings
+
+    assert sac_arguments(ResidualSettings())["learning_starts"] == 100  # the setting, past a 50-step episode
+    assert sac_arguments(ResidualSettings(episode_steps=130))["learning_starts"] == 130
+    assert sac_arguments(ResidualSettings(episode_steps=130, relabel_goals=0))["learning_starts"] == 100
