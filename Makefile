@@ -15,6 +15,9 @@ $(STAMP): pyproject.toml scripts/setup_vulkan.sh
 	$(PY) -m pip install -q torch==2.13.0
 	$(PY) -m pip install -q -e '.[dev,fast-downward,distributed]'
 	bash scripts/setup_vulkan.sh $(PY)
+	# byte-compile the sources once: where PYTHONDONTWRITEBYTECODE is set, every command would
+	# otherwise compile its modules anew (~0.15 s of a 0.2 s invman plan)
+	$(PY) -m compileall -q invman grounding
 	touch $(STAMP)
 
 # ruff, mypy and the layer contract (import-linter, pyproject.toml [tool.importlinter])

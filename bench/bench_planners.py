@@ -20,6 +20,7 @@ expansions and 2x the wall time).
 from __future__ import annotations
 
 import argparse
+import compileall
 import json
 import re
 import shutil
@@ -177,6 +178,10 @@ def main() -> None:
     parser.add_argument("--fixed-only", action="store_true", help="print the fixed cost and stop")
     parser.add_argument("--parity-only", action="store_true", help="print the fixed cost and the parity table")
     args = parser.parse_args()
+    # an installed invman's modules are byte-compiled, as pip compiles pyperplan's: so are these
+    # (where PYTHONDONTWRITEBYTECODE is set, each fresh process would compile them again)
+    compileall.compile_dir(ROOT / "invman", quiet=1)
+    compileall.compile_dir(ROOT / "grounding", quiet=1)
     gripper = ROOT / "tests/fixtures/ipc/gripper"
     fixed_cost(gripper / "domain.pddl", gripper / "task01.pddl", args.repeat_fixed)
     if args.fixed_only:
