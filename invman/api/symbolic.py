@@ -47,17 +47,13 @@ def with_fitted_predicates(task: TaskConfig, progress: bool = False) -> TaskConf
     import hashlib
     import sys
 
-    from invman.errors import ConfigError
     from invman.pipeline import cache_dir
     from invman.runtime.atomic import write_text
     from invman.tasks.config import load_task as load
     from invman.tasks.overrides import merge_overlay, read_overlay
 
-    try:
-        task.predicates  # noqa: B018 (building them is the check)
-        return task
-    except ConfigError:
-        pass
+    if not task.missing_predicate_numbers():
+        return task  # complete, or invalid: then the task's own error says which number
     toml = task.directory / "task.toml"
     key = hashlib.sha256(str(toml.resolve()).encode() + toml.read_bytes()).hexdigest()[:12]
     cached = cache_dir() / f"{task.name}-fit-{key}" / "fitted.toml"

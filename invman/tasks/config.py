@@ -13,7 +13,7 @@ from typing import Any
 
 from grounding import GroundingError, SoftPredicate, build_repertoire
 from grounding.maniskill import ObjectBinding
-from grounding.repertoire import REPERTOIRE, check_predicate_tables
+from grounding.repertoire import COMMON_PARAMS, REPERTOIRE, check_predicate_tables
 from invman.errors import ConfigError
 from invman.tasks.overrides import TABLES, merge_overlay, read_toml
 from invman.tasks.search import search_path, task_folders
@@ -117,6 +117,17 @@ class TaskConfig:
                     f"task {self.name}: [handoff] check {check!r} uses {name}, which has no thresholds; {self._fit_hint}"
                 )
         return predicates
+
+    def missing_predicate_numbers(self) -> list[str]:
+        """The predicates the task names (its [predicates] tables, its handoff check) whose numbers are
+        not all given: what ``invman fit`` would fill in. Numbers given but invalid are not missing."""
+        missing = []
+        for name, values in self.predicate_config.items():
+            needed = (*COMMON_PARAMS, *REPERTOIRE[name][2]) if name in REPERTOIRE else ()
+            if isinstance(values, Mapping) and any(p not in values for p in needed):
+                missing.append(name)
+        missing += [n for n in self.handoff.checked_predicates if n not in self.predicate_config and n not in missing]
+        return missing
 
     @property
     def _fit_hint(self) -> str:
