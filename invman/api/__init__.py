@@ -13,6 +13,7 @@ from invman.api.episodes import (
     policies_act_as_set,
     report,
     reward_names,
+    reward_variant,
     run_episode,
     select,
     sweep,
@@ -30,7 +31,7 @@ from invman.api.symbolic import (
     plan,
     record_demos,
 )
-from invman.evaluation.method_names import METHOD_NAMES
+from invman.evaluation.method_names import METHOD_NAMES, method_name
 from invman.planners.registry import NAME_FORMS as PLANNER_NAME_FORMS
 
 __all__ = [
@@ -45,12 +46,14 @@ __all__ = [
     "load_task",
     "make_env",
     "make_learner",
+    "method_name",
     "plan",
     "list_planners",
     "policies_act_as_set",
     "record_demos",
     "report",
     "reward_names",
+    "reward_variant",
     "run_episode",
     "select",
     "sweep",

@@ -182,7 +182,7 @@ def train(
     steps: int,
     seed: int,
     out: str | Path,
-    reward: str = "ours",
+    reward: str = "one_sided",
     resume: bool = False,
     prefix: bool = True,
     progress: bool = True,
@@ -292,6 +292,13 @@ def reward_names() -> list[str]:
     from invman.residual.reward import REWARDS
 
     return sorted(REWARDS)
+
+
+def reward_variant(name: str) -> str:
+    """A reward variant's name as it is now (an old one read with a notice)."""
+    from invman.residual.reward import reward_variant as current
+
+    return current(name)
 
 
 def make_env(task: str | Path, **kwargs: Any) -> Any:

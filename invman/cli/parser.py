@@ -82,11 +82,11 @@ def _count(what: str, highest: int = MAX_EPISODES) -> Any:
 
 def _reward(value: str) -> str:
     """A reward variant's name, checked where given: the parser of every command loads no numpy."""
-    from invman.api import reward_names
+    from invman.api import reward_names, reward_variant
 
-    if value not in reward_names():
+    if reward_variant(value) not in reward_names():
         raise argparse.ArgumentTypeError(f"unknown reward {value!r}; valid are {', '.join(reward_names())}")
-    return value
+    return reward_variant(value)
 
 
 def _output(p: argparse.ArgumentParser, *flags: str, folder: bool = False, **options: Any) -> None:
@@ -94,6 +94,15 @@ def _output(p: argparse.ArgumentParser, *flags: str, folder: bool = False, **opt
     output rule (tests/bad_input/test_outputs.py) finds every one the parser declares."""
     action = p.add_argument(*flags, **options)
     action.invman_output = "folder" if folder else "file"  # type: ignore[attr-defined]
+
+
+def _method(value: str) -> str:
+    """An evaluation method's name (an old one read with a notice), checked where given."""
+    from invman.api import METHOD_NAMES, method_name
+
+    if method_name(value) not in METHOD_NAMES:
+        raise argparse.ArgumentTypeError(f"unknown method {value!r}; valid are {', '.join(METHOD_NAMES)}")
+    return method_name(value)
 
 
 def _add_task_options(p: argparse.ArgumentParser, required: bool = True) -> None:
@@ -221,9 +230,9 @@ def _episode_commands(sub: Any) -> None:
     _output(p, "--out", folder=True, required=True)
     p.add_argument(
         "--reward",
-        default="ours",
+        default="one_sided",
         type=_reward,
-        help="a variant of REWARDS in invman/residual/reward.py: ours (default), two_sided, unbounded, or one added there",
+        help="a variant of REWARDS in invman/residual/reward.py: one_sided (Eq. 4, default), two_sided, unbounded, or one added there",
     )
     p.add_argument("--resume", action="store_true")
     p.add_argument(
@@ -235,7 +244,7 @@ def _episode_commands(sub: Any) -> None:
 
     p = sub.add_parser("eval", help="evaluate a method on held-out seeds")
     _add_task_options(p)
-    p.add_argument("--method", required=True, choices=list(METHOD_NAMES))
+    p.add_argument("--method", required=True, type=_method, metavar="{" + ",".join(METHOD_NAMES) + "}")
     p.add_argument("--seeds", required=True, help="A:B means A, A+1, ..., B-1")
     p.add_argument("--policy")
     p.add_argument("--planner", default="bfs", help=f"one of {', '.join(NAME_FORMS)}")

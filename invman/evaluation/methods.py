@@ -19,6 +19,7 @@ import numpy as np
 from tqdm import tqdm
 
 from invman.errors import ConfigError
+from invman.evaluation.method_names import method_name
 from invman.pipeline import forward_operator, replan, run_prefix, target_for
 from invman.planners.base import Planner, PlanStatus
 from invman.planners.builtin import BfsPlanner
@@ -160,7 +161,7 @@ class Method:
 METHODS: dict[str, Method] = {
     "prefix": Method(_prefix, False, "the symbolic prefix alone"),
     "random": Method(_random, False, "prefix, then uniform random actions in the full action box for the budget"),
-    "ours": Method(_policy, True, "prefix, then the trained residual policy"),
+    "policy": Method(_policy, True, "prefix, then the trained policy (a residual over its base, or alone)"),
     "scripted": Method(_scripted, False, "prefix, then the base controller of ours alone, for the same budget"),
     "replan": Method(_replan, False, "prefix, then I(o) planned again from the object's current place"),
     "rewind": Method(_rewind, False, "the forward skill's recorded actions replayed reversed and negated"),
@@ -169,7 +170,8 @@ METHODS: dict[str, Method] = {
 
 
 def get_method(name: str) -> Method:
-    """The method called ``name``; unknown names list the valid ones."""
+    """The method called ``name`` (an old name read with a notice); unknown names list the valid ones."""
+    name = method_name(name)
     if name not in METHODS:
         raise ConfigError(f"unknown method {name!r}; valid are {list(METHODS)}")
     return METHODS[name]
@@ -247,6 +249,7 @@ def evaluate(
 
     extraction = forward_operator(config)
     target = target_for(config, extraction)
+    method = method_name(method)
     act = check_evaluation(config, method, seeds, policy, target)
     spec = get_method(method)
     if videos is not None:
@@ -273,7 +276,7 @@ def summarise(method: str, results: Sequence[EpisodeResult]) -> dict[str, Any]:
     """The ``invman eval --json`` shape."""
     distances = np.array([r.distance_mm for r in results])
     return {
-        "method": method,
+        "method": method_name(method),
         "n": len(results),
         "distance_mm_mean": round(float(distances.mean()), 3),
         "distance_mm_std": round(float(distances.std()), 3),

@@ -9,7 +9,7 @@ The spec is a TOML file (``sweeps/pushcube.toml`` is the report's)::
     eval_seeds = "0:100"
     untrained = ["prefix", "random", "rewind", "replan", "scripted"]
     [trained.ours]               # a label: reward, start and overlay
-    reward = "ours"
+    reward = "one_sided"
     [trained.reward_alone]
     set = ["base=none", "residual_scale=1"]  # --set assignments, recorded in train.json
     steps = 200000               # this method's budget (default: the sweep's)
@@ -37,7 +37,7 @@ from typing import Any
 from invman.errors import ConfigError, InvmanError
 from invman.evaluation.methods import METHODS, check_seeds
 from invman.residual.base_controller import base_controller
-from invman.residual.reward import REWARDS
+from invman.residual.reward import REWARDS, reward_variant
 from invman.runtime import interrupt
 from invman.runtime.atomic import check_folder, write_json
 from invman.runtime.options import parse_count, parse_seeds
@@ -51,7 +51,7 @@ class Trained:
     """A trained method of the sweep: its label, reward, start, settings overlay and budget (None: the sweep's)."""
 
     label: str
-    reward: str = "ours"
+    reward: str = "one_sided"
     prefix: bool = True
     assignments: tuple[str, ...] = ()
     steps: int | None = None
@@ -59,7 +59,7 @@ class Trained:
     @property
     def method(self) -> str:
         """The evaluation method of its policies."""
-        return "ours" if self.prefix else "rl_only"
+        return "policy" if self.prefix else "rl_only"
 
 
 @dataclass(frozen=True)
@@ -140,7 +140,7 @@ def _trained(path: Path, raw: Any) -> tuple[Trained, ...]:
                 raise ConfigError(f"{where} gives both rl_only and prefix (its old spelling); keep rl_only")
             print(f"invman sweep: {where}: prefix = false is now spelled rl_only = true", file=sys.stderr)
             table = {**table, "rl_only": not _flag(f"{where} prefix", table["prefix"], True)}
-        reward = table.get("reward", "ours")
+        reward = reward_variant(table.get("reward", "one_sided"))
         if reward not in REWARDS:
             raise ConfigError(f"{where} reward {reward!r}; valid are {sorted(REWARDS)}")
         steps = _count(f"{where} steps", table["steps"], 1) if "steps" in table else None

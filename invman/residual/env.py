@@ -21,7 +21,7 @@ from grounding.predicates import SceneArrays, sigmoid
 from invman.errors import ConfigError
 from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_posture, snapshot
 from invman.residual.observation import ObservationLayout, recomputed_from_goals
-from invman.residual.reward import ResidualReward
+from invman.residual.reward import ResidualReward, reward_variant
 from invman.sim.world import World
 from invman.symbolic.inverse import InverseTarget, restored_placements
 from invman.tasks.config import TaskConfig
@@ -38,7 +38,7 @@ class ResidualEnv(gym.Env):
         world: World,
         handoffs: list[HandoffSnapshot],
         target: InverseTarget,
-        reward: str = "ours",
+        reward: str = "one_sided",
     ) -> None:
         if not handoffs:
             raise ConfigError("the residual env needs at least one valid handoff snapshot")
@@ -66,7 +66,7 @@ class ResidualEnv(gym.Env):
             raise ConfigError(f"unknown pose {unknown[0]!r}; poses are {sorted(pose_radii)}")
         self._actors = [actors[obj] for obj in self.objects]
         self._footprints = {o.name: float(np.hypot(*o.size[:2])) / 2 for o in config.objects}
-        self.reward_name = reward
+        self.reward_name = reward_variant(reward)
         predicates = config.predicates
         self.literal_names = [str(t.literal) for t in target.literals]  # I(o) order, as in info["literals_hold"]
         self._terms = [(predicates[t.literal.atom.predicate], t.literal.atom.args) for t in target.literals]

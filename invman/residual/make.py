@@ -34,7 +34,7 @@ class OwnWorldResidualActions(ResidualActions):
 
 
 def residual_env(
-    config: TaskConfig, handoffs: list[HandoffSnapshot], reward: str = "ours", target: InverseTarget | None = None
+    config: TaskConfig, handoffs: list[HandoffSnapshot], reward: str = "one_sided", target: InverseTarget | None = None
 ) -> ResidualActions:
     """A residual env of ``config`` over a pool of handoffs, in a world of its own, acting on the residual;
     ``target`` (I(o)) is derived from the task's demos when not given."""
@@ -56,7 +56,7 @@ def pool_cache(config: TaskConfig, kind: str = "handoff") -> Path:
 
 def make_residual_env(
     task: str | Path,
-    reward: str = "ours",
+    reward: str = "one_sided",
     overrides: Sequence[str] | Mapping[str, Any] = (),
     domains: Sequence[str | Path] = (),
     handoffs: str | Path | None = None,

@@ -1,12 +1,13 @@
 """The residual reward (paper Eq. 3-4) and its ablation variants, vectorised over literals and states.
 
-``ours``:      R = sum_A sigma tanh(m / c) + sum_F min(0, sigma tanh(m / c))
+``one_sided``: R = sum_A sigma tanh(m / c) + sum_F min(0, sigma tanh(m / c))    (Eq. 4: a kept fence pays nothing)
 ``two_sided``: R = sum_A sigma tanh(m / c) + sum_F sigma tanh(m / c)      (fences saturate: do-nothing pays)
 ``unbounded``: R = sum_A sigma m / c      + sum_F min(0, sigma m / c)     (no tanh: unbounded active term)
 """
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -15,7 +16,7 @@ import numpy as np
 from invman.errors import ConfigError
 
 
-def _ours(active: np.ndarray, fence: np.ndarray) -> np.ndarray:
+def _one_sided(active: np.ndarray, fence: np.ndarray) -> np.ndarray:
     return np.tanh(active).sum(-1) + np.minimum(0.0, np.tanh(fence)).sum(-1)
 
 
@@ -28,10 +29,26 @@ def _unbounded(active: np.ndarray, fence: np.ndarray) -> np.ndarray:
 
 
 REWARDS: dict[str, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
-    "ours": _ours,
+    "one_sided": _one_sided,
     "two_sided": _two_sided,
     "unbounded": _unbounded,
 }
+
+
+# the names the variants had, read for one release with a notice: "ours" also named a method, a sweep
+# label and a report row
+RENAMED = {"ours": "one_sided"}
+_SAID: set[str] = set()
+
+
+def reward_variant(name: str) -> str:
+    """The variant's name as it is now: an old name is read, with a one-line notice (once a process)."""
+    if name in RENAMED:
+        if name not in _SAID:
+            _SAID.add(name)
+            print(f"invman: the reward {name!r} is now named {RENAMED[name]!r}", file=sys.stderr)
+        return RENAMED[name]
+    return name
 
 
 @dataclass(frozen=True)
@@ -45,6 +62,7 @@ class ResidualReward:
     counted_mask: np.ndarray | None = None  # (..., n) False where the episode waives the literal; None: none waived
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "variant", reward_variant(self.variant))
         if self.variant not in REWARDS:
             raise ConfigError(f"unknown reward {self.variant!r}; valid are {sorted(REWARDS)}")
 

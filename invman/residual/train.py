@@ -48,7 +48,7 @@ from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import HandoffSnapshot, training_pool
 from invman.residual.make import residual_env
 from invman.residual.policy import evaluate_policy_on
-from invman.residual.reward import REWARDS
+from invman.residual.reward import REWARDS, reward_variant
 from invman.residual.selection import rank_key, validate_on
 from invman.runtime.atomic import check_folder, run_lock, write_bytes_via, write_json
 from invman.tasks.config import TaskConfig
@@ -309,7 +309,7 @@ def learner_threads() -> int:
 
 
 def _check_arguments(config: TaskConfig, steps: int, reward: str) -> None:
-    if reward not in REWARDS:
+    if reward_variant(reward) not in REWARDS:
         raise ConfigError(f"unknown reward {reward!r}; valid are {sorted(REWARDS)}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps <= 0:
         raise ConfigError(f"--steps must be a whole number > 0, got {steps!r}")
@@ -352,7 +352,7 @@ def train(
     steps: int,
     seed: int,
     out: str | Path,
-    reward: str = "ours",
+    reward: str = "one_sided",
     resume_run: bool = False,
     progress: bool = True,
     prefix: bool = True,
@@ -370,6 +370,7 @@ def train(
     saves a checkpoint that ``resume_run`` continues from.
     """
     _check_arguments(config, steps, reward)
+    reward = reward_variant(reward)
     for notice in settings_notices(config.residual):
         print(f"invman train: {notice}", file=sys.stderr)
     out_dir = check_folder(out)
@@ -391,7 +392,8 @@ def _check_resumable(out_dir: Path, task: str, reward: str) -> None:
         if model.is_file():
             data = stored_data(model)
             for what, given in (("task", task), ("reward", reward)):
-                if data.get(what) not in (None, given):
+                stored = data.get(what)
+                if stored is not None and (reward_variant(stored) if what == "reward" else stored) != given:
                     raise PolicyError(
                         f"--resume: the run in {out_dir} trains {what} {data[what]!r}, this call gives {given!r}; "
                         f"resume it with its own {what}, or train into another --out"

@@ -20,7 +20,7 @@ def test_folders_where_files_belong(refused, tmp_path):
     refused(["extract", tmp_path, "--skill", "push"], "is a folder")
     refused(["emit", "--task", "pushcube", "--demos", tmp_path, "--out", tmp_path / "out"], "is a folder")
     refused(["plan", tmp_path, PDDL / "hanoi-3.pddl"], "is a folder")
-    refused(["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:1", "--policy", tmp_path], "is a folder")
+    refused(["eval", "--task", "pushcube", "--method", "policy", "--seeds", "0:1", "--policy", tmp_path], "is a folder")
     refused(["run", "--task", "pushcube", "--seed", "0", "--policy", tmp_path], "is a folder")
     refused(["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "0:1", "--out", tmp_path], "is a folder")
     refused(["--domains", tmp_path, "ground", "--task", tmp_path / "missing", "--seed", "0"], "unknown task")

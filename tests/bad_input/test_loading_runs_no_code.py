@@ -111,7 +111,7 @@ def test_a_file_that_is_no_policy_is_refused(setup, tmp_path, content):
 
 def test_settings_that_ask_a_policy_to_act_otherwise_are_refused_naming_both(refused, pushcube):
     policy = pushcube.directory / "policy_reward_alone.zip"
-    eval_argv = ["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:1", "--policy", policy]
+    eval_argv = ["eval", "--task", "pushcube", "--method", "policy", "--seeds", "0:1", "--policy", policy]
     refused([*eval_argv, "--set", "base=restore"], "acts with base 'none', the settings ask for 'restore'")
     shipped = pushcube.directory / "policy.zip"
     refused(["run", "--task", "pushcube", "--seed", "0", "--policy", shipped, "--set", "residual_scale=0.5"], "0.1")

@@ -24,11 +24,11 @@ def test_policies_are_checked_first(refused, not_a_policy, tmp_path):
     _quick(refused, ["run", "--task", "pushcube", "--seed", "0", "--policy", not_a_policy], "cannot load policy")
     _quick(
         refused,
-        ["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:3", "--policy", not_a_policy],
+        ["eval", "--task", "pushcube", "--method", "policy", "--seeds", "0:3", "--policy", not_a_policy],
         "cannot load policy",
     )
     _quick(refused, ["select", "--task", "pushcube", "--policies", not_a_policy], "cannot load policy")
-    _quick(refused, ["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:3"], "needs --policy")
+    _quick(refused, ["eval", "--task", "pushcube", "--method", "policy", "--seeds", "0:3"], "needs --policy")
 
 
 def test_planners_and_rewards_are_checked_first(refused, tmp_path):

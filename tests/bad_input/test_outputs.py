@@ -76,7 +76,7 @@ def _argv(name: str, command: argparse.ArgumentParser, task: Path, files: dict[s
         "seed": "0",
         "n": "1",
         "steps": "1",
-        "method": "ours",
+        "method": "policy",
         "seeds": "888001:888002",
         "policies": str(files["policy"]),
         "domain": str(files["domain"]),
@@ -185,8 +185,8 @@ def test_a_sweep_into_a_task_folder_or_with_clashing_labels_is_refused(world, re
     spec.write_text(f'run = "{task}"\ntasks = ["pc"]\n')
     refused(["sweep", spec], "lies in the task folder")
     spec.write_text(
-        f'run = "{tmp_path / "sweep"}"\ntasks = ["pc"]\nsteps = 2500\n[trained.Ours]\nreward = "ours"\n'
-        '[trained.ours]\nreward = "ours"\n'
+        f'run = "{tmp_path / "sweep"}"\ntasks = ["pc"]\nsteps = 2500\n[trained.Ours]\nreward = "one_sided"\n'
+        '[trained.ours]\nreward = "one_sided"\n'
     )
     refused(["sweep", spec], "would both write")
 

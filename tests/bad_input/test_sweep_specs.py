@@ -100,7 +100,7 @@ def test_any_value_of_any_key_is_read_or_refused_with_a_config_error(tmp_path, k
 @pytest.mark.parametrize(
     ("entry", "message"),
     [
-        ('steps = 1000\n[trained.short]\nreward = "ours"\n', "fewer than its first periodic evaluation"),
+        ('steps = 1000\n[trained.short]\nreward = "one_sided"\n', "fewer than its first periodic evaluation"),
         ('[trained.still]\nset = ["perturbation=0.005"]\n', "moves no object beyond at_pose's tau"),
     ],
 )

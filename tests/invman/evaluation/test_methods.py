@@ -9,8 +9,8 @@ from invman.evaluation.methods import METHODS, evaluate, get_method, summarise
 
 
 def test_the_registry_names_every_method_and_refuses_others():
-    assert set(METHODS) == {"prefix", "random", "ours", "scripted", "replan", "rewind", "rl_only"}
-    assert {name for name, m in METHODS.items() if m.needs_policy} == {"ours", "rl_only"}
+    assert set(METHODS) == {"prefix", "random", "policy", "scripted", "replan", "rewind", "rl_only"}
+    assert {name for name, m in METHODS.items() if m.needs_policy} == {"policy", "rl_only"}
     with pytest.raises(ConfigError, match=r"unknown method 'nope'; valid are \['prefix'"):
         get_method("nope")
 
@@ -33,8 +33,8 @@ def test_evaluation_methods_on_one_held_out_seed(pushcube):
 def test_an_episode_does_not_depend_on_the_episodes_before_it(pushcube):
     """The same held-out seed gives the same outcome alone and after another episode in the process."""
     policy = pushcube.directory / "policy.zip"
-    alone = evaluate(pushcube, "ours", [25], policy=policy, progress=False)[0]
-    after = evaluate(pushcube, "ours", [24, 25], policy=policy, progress=False)[1]
+    alone = evaluate(pushcube, "policy", [25], policy=policy, progress=False)[0]
+    after = evaluate(pushcube, "policy", [24, 25], policy=policy, progress=False)[1]
     assert after.seed == alone.seed == 25
     assert after.distance_mm == alone.distance_mm
 
@@ -44,3 +44,17 @@ def test_the_command_lines_method_names_are_the_registrys():
     from invman.evaluation.methods import METHODS
 
     assert tuple(METHODS) == METHOD_NAMES
+
+
+def test_the_old_names_are_read_with_a_notice(capsys, monkeypatch):
+    import numpy as np
+
+    from invman.evaluation import method_names
+    from invman.residual import reward
+
+    monkeypatch.setattr(method_names, "_SAID", set())  # said once a process: this test's process too
+    monkeypatch.setattr(reward, "_SAID", set())
+    assert get_method("ours") is METHODS["policy"]
+    assert reward.ResidualReward("ours", np.ones(1), np.ones(1), np.ones(1, bool)).variant == "one_sided"
+    err = capsys.readouterr().err
+    assert "the method 'ours' is now named 'policy'" in err and "the reward 'ours' is now named 'one_sided'" in err

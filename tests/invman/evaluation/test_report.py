@@ -50,10 +50,10 @@ def test_report_needs_an_eval_folder(tmp_path):
 
 def test_eval_and_train_bad_input(capsys, tmp_path):
     cases = [
-        ["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:10"],  # no policy
+        ["eval", "--task", "pushcube", "--method", "policy", "--seeds", "0:10"],  # no policy
         ["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "1000000:1000010"],  # training seeds
         ["eval", "--task", "pushcube", "--method", "prefix", "--seeds", "5:5"],
-        ["eval", "--task", "pushcube", "--method", "ours", "--seeds", "0:2", "--policy", str(tmp_path / "none.zip")],
+        ["eval", "--task", "pushcube", "--method", "policy", "--seeds", "0:2", "--policy", str(tmp_path / "none.zip")],
         ["train", "--task", "pushcube", "--steps", "0", "--seed", "0", "--out", str(tmp_path / "t")],
         ["train", "--task", "pushcube", "--steps", "10000", "--seed", "0", "--out", str(tmp_path / "t"), "--resume"],
         [

@@ -31,7 +31,7 @@ def test_run_with_a_policy_and_a_mismatched_policy(pushcube, handoff_setup, tmp_
         base="none",
         residual_scale=1.0,
         task="pushcube",
-        reward="ours",
+        reward="one_sided",
         **replay_buffer(4),
     )
     model.save(tmp_path / "policy.zip")
