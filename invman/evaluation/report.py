@@ -39,13 +39,13 @@ _PAPER = json.loads((Path(__file__).with_name("paper.json")).read_text(encoding=
 PAPER_TABLE1: dict[str, tuple[str, str]] = {label: (d, s) for label, (d, s) in _PAPER["table1"].items()}
 PAPER_TABLE2: dict[str, str] = dict(_PAPER["table2"])
 ABLATION_ROWS = ("two_sided", "unbounded", "ours")
-PAIRED_ROWS = ("ours", "two_sided", "unbounded", "rl_only")  # trained over the base controller
+PAIRED_ROWS = ("ours", "two_sided", "unbounded")  # trained over the base controller
 NAMES = {
     "prefix": "Symbolic prefix (no RL)",
     "random": "Symbolic + random action",
     "ours": "**Symbolic + SAC residual over the restore base (shipped)**",
     "rewind": "Trajectory rewind",
-    "rl_only": "RL only (no prefix)",
+    "rl_only": "RL only (no plan: SAC alone from where the forward skill leaves the scene)",
     "replan": "Symbolic + replan (invman, beyond the paper)",
     "scripted": "Symbolic + the base controller alone (ours without its residual)",
     "two_sided": "Fences with tanh (two-sided)",
@@ -432,9 +432,10 @@ def _reward_alone(
     meta: dict[str, Any],
     chosen: dict[str, int],
 ) -> list[str]:
-    """SAC from the reward alone: its learning curves seed by seed and success by how far the cube moved."""
-    runs = {name: curve for name, curve in curves.items() if method_of(name) == "reward_alone"}
-    if not runs:
+    """SAC from the reward alone: its learning curves seed by seed (RL only's on the same axes, where
+    it was trained) and success by how far the cube moved."""
+    runs = {name: curve for name, curve in curves.items() if method_of(name) in ("reward_alone", "rl_only")}
+    if not any(method_of(name) == "reward_alone" for name in runs):
         return []
     seed_curves_png(runs, figures / "reward_alone_curves.png", {n: chosen[n] for n in runs if n in chosen})
     lines = [
@@ -443,7 +444,12 @@ def _reward_alone(
         "",
         "Periodic evaluation (20 fixed episodes from the training handoffs at ±2 cm) of each seed, the "
         "policy holding still at step 0 dashed; a star: the evaluation whose policy the run yields (its "
-        "best, or its last where the validation chose that).",
+        "best, or its last where the validation chose that)"
+        + (
+            "; RL only's runs (rl_only-seedK: no plan, the cube where the forward skill left it) on the same axes."
+            if any(method_of(name) == "rl_only" for name in runs)
+            else "."
+        ),
         "",
         "![SAC alone, learning curves per seed](figures/reward_alone_curves.png)",
     ]
