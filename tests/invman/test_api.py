@@ -69,7 +69,7 @@ def test_train_evaluate_and_report_from_python_alone_give_what_the_cli_gives(tmp
     ours, theirs = weights(trained / "policy_last.zip"), weights(tmp_path / "cli" / "policy_last.zip")
     assert ours.keys() == theirs.keys() and all(torch.equal(ours[k], theirs[k]) for k in ours)
     result = invman.evaluate(
-        task, "ours", [888001], policy=trained / "policy.zip", out=run / "eval" / "sac_alone-seed0.json"
+        task, "policy", [888001], policy=trained / "policy.zip", out=run / "eval" / "sac_alone-seed0.json"
     )
     assert result["n"] == 1 and (run / "eval" / "sac_alone-seed0.json").is_file()
     invman.evaluate(task, "prefix", [888001], out=run / "eval" / "prefix.json")
