@@ -40,10 +40,7 @@ def run_episode(
     chosen = get_planner(planner)  # the name looked up once, here at the edge
     outputs = [Output("--out", workdir, folder=True, writes=EMITTED)] if workdir is not None else []
     outputs += [Output(option, path) for option, path in (("--video", video), ("--strip", strip)) if path is not None]
-    check_task_outputs(task, outputs, ("the policy", policy))
-    if policy is not None:
-        policies_act_as_set(task, [policy])
-    task = with_fitted_predicates(task)
+    task = _ready(task, outputs, policy)
     if workdir is not None:
         check_folder(workdir)
     extraction = forward_operator(task)
@@ -131,10 +128,7 @@ def evaluate(
     outputs = [Output("--out", out)] if out is not None else []
     if videos is not None:
         outputs.append(Output("--videos", videos, folder=True, writes=("*.mp4",)))
-    check_task_outputs(task, outputs, ("the policy", policy))
-    if policy is not None:
-        policies_act_as_set(task, [policy])
-    task = with_fitted_predicates(task)
+    task = _ready(task, outputs, policy)
     if out is not None:
         check_writable(out)
     distributed = workers != 1 or address is not None
@@ -253,6 +247,15 @@ def report(run_dir: str | Path, domains: Sequence[str | Path] = ()) -> Path:
 
     check_outputs([Output("RUN_DIR", run_dir, folder=True, writes=("REPORT.md", "figures"))], domains=domains)
     return write_report(run_dir)
+
+
+def _ready(task: TaskConfig, outputs: Sequence[Output], policy: str | Path | None) -> TaskConfig:
+    """Before an episode's work: the outputs checked, the policy checked against the settings asked,
+    the task's missing predicate numbers fitted."""
+    check_task_outputs(task, outputs, ("the policy", policy))
+    if policy is not None:
+        policies_act_as_set(task, [policy])
+    return with_fitted_predicates(task)
 
 
 def policies_act_as_set(task: TaskConfig, policies: Sequence[str | Path]) -> None:

@@ -84,9 +84,10 @@ def _reward(value: str) -> str:
     """A reward variant's name, checked where given: the parser of every command loads no numpy."""
     from invman.api import reward_names, reward_variant
 
-    if reward_variant(value) not in reward_names():
+    variant = reward_variant(value)
+    if variant not in reward_names():
         raise argparse.ArgumentTypeError(f"unknown reward {value!r}; valid are {', '.join(reward_names())}")
-    return reward_variant(value)
+    return variant
 
 
 def _output(p: argparse.ArgumentParser, *flags: str, folder: bool = False, **options: Any) -> None:
@@ -100,9 +101,10 @@ def _method(value: str) -> str:
     """An evaluation method's name (an old one read with a notice), checked where given."""
     from invman.api import METHOD_NAMES, method_name
 
-    if method_name(value) not in METHOD_NAMES:
+    method = method_name(value)
+    if method not in METHOD_NAMES:
         raise argparse.ArgumentTypeError(f"unknown method {value!r}; valid are {', '.join(METHOD_NAMES)}")
-    return method_name(value)
+    return method
 
 
 def _add_task_options(p: argparse.ArgumentParser, required: bool = True) -> None:

@@ -1,7 +1,7 @@
 """The evaluation methods' names: what the command line offers without importing the methods (and the
 simulator, torch and SB3 behind them) on every call. ``methods.METHODS`` is keyed by exactly these."""
 
-import sys
+from invman.runtime.options import current_name
 
 METHOD_NAMES = ("prefix", "random", "policy", "scripted", "replan", "rewind", "rl_only")
 
@@ -12,10 +12,5 @@ _SAID: set[str] = set()
 
 
 def method_name(name: str) -> str:
-    """The method's name as it is now: an old name is read, with a one-line notice (once a process)."""
-    if name in RENAMED_METHODS:
-        if name not in _SAID:
-            _SAID.add(name)
-            print(f"invman: the method {name!r} is now named {RENAMED_METHODS[name]!r}", file=sys.stderr)
-        return RENAMED_METHODS[name]
-    return name
+    """The method's name as it is now (an old name read with a notice)."""
+    return current_name("method", name, RENAMED_METHODS, _SAID)

@@ -117,6 +117,7 @@ class Planner:
 
     name = "planner"
     needs_files = False  # search reads PDDL files rather than the grounded task
+    searches_grounded = False  # search reads the grounded task: it is given the task's relevant part
     supports_negations = True
     features: frozenset[str] = FRAGMENT
     # the planners that take what this one lacks, for its refusal; the registry, which knows every
@@ -166,7 +167,8 @@ class Planner:
                 # the user's files as they are, unless goals were split off or negations compiled
                 unchanged = not unreachable and (self.supports_negations or not task.has_negations)
                 files = (Path(domain), Path(problem)) if unchanged else _rewritten(search_task, Path(workdir))
-            plan = self.search(search_task, relevant_part(ground_reduced), files, _remaining(self.name, deadline))
+            searched = relevant_part(ground_reduced) if self.searches_grounded else ground_reduced
+            plan = self.search(search_task, searched, files, _remaining(self.name, deadline))
         elapsed = time.monotonic() - started
         if plan is None:
             return PlanResult(self.name, PlanStatus.UNSOLVABLE, (), tuple(unreachable), elapsed)

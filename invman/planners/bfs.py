@@ -112,28 +112,30 @@ def breadth_first_search(
     parents: dict[int, tuple[int, int] | None] = {compact.init: None}
     frontier = deque([compact.init])
     expanded = 0
-    counts = stats if stats is not None else {}
-    while frontier:
-        state = frontier.popleft()
-        expanded += 1
-        counts.update(expanded=expanded, generated=len(parents))
-        for count, index in enumerate(compact.candidates(state)):
-            if count % 256 == 255:
+    try:
+        while frontier:
+            state = frontier.popleft()
+            expanded += 1
+            for count, index in enumerate(compact.candidates(state)):
+                if count % 256 == 255:
+                    _within_limits(start, timeout_s, len(parents), compact.facts, state_bytes)
+                needed = pre[index]
+                if state & needed != needed or state & absent[index]:
+                    continue
+                successor = (state & keep[index]) | add[index]
+                if successor in parents:
+                    continue
+                parents[successor] = (state, index)
+                if compact.satisfied(successor):
+                    return _plan(parents, successor, compact.names)
+                frontier.append(successor)
+            if expanded % 1024 == 0:
+                interrupt.check()  # a safe point for Ctrl-C and SIGTERM in a long search
                 _within_limits(start, timeout_s, len(parents), compact.facts, state_bytes)
-            needed = pre[index]
-            if state & needed != needed or state & absent[index]:
-                continue
-            successor = (state & keep[index]) | add[index]
-            if successor in parents:
-                continue
-            parents[successor] = (state, index)
-            if compact.satisfied(successor):
-                return _plan(parents, successor, compact.names)
-            frontier.append(successor)
-        if expanded % 1024 == 0:
-            interrupt.check()  # a safe point for Ctrl-C and SIGTERM in a long search
-            _within_limits(start, timeout_s, len(parents), compact.facts, state_bytes)
-    return None
+        return None
+    finally:
+        if stats is not None:  # counted once, at the end: not on the search's hot path
+            stats.update(expanded=expanded, generated=len(parents) - 1)
 
 
 def _plan(parents: dict[int, tuple[int, int] | None], state: int, names: list[str]) -> list[str]:

@@ -14,6 +14,7 @@ class BfsPlanner(Planner):
     """Shortest plans by breadth-first search; reads typed STRIPS with negative preconditions."""
 
     name = "bfs"
+    searches_grounded = True
 
     def search(
         self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float

@@ -7,13 +7,13 @@
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from invman.errors import ConfigError
+from invman.runtime.options import current_name
 
 
 def _one_sided(active: np.ndarray, fence: np.ndarray) -> np.ndarray:
@@ -42,13 +42,8 @@ _SAID: set[str] = set()
 
 
 def reward_variant(name: str) -> str:
-    """The variant's name as it is now: an old name is read, with a one-line notice (once a process)."""
-    if name in RENAMED:
-        if name not in _SAID:
-            _SAID.add(name)
-            print(f"invman: the reward {name!r} is now named {RENAMED[name]!r}", file=sys.stderr)
-        return RENAMED[name]
-    return name
+    """The variant's name as it is now (an old name read with a notice)."""
+    return current_name("reward", name, RENAMED, _SAID)
 
 
 @dataclass(frozen=True)

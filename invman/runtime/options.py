@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 
 from invman.errors import ConfigError
 
@@ -75,3 +76,14 @@ def parse_workers(text: str) -> int | None:
     if not text.isascii() or not text.isdigit() or int(text) < 1:
         raise ConfigError(f"--workers must be a whole number >= 1 or 'auto', got {text!r}")
     return int(text)
+
+
+def current_name(kind: str, name: str, renamed: dict[str, str], said: set[str]) -> str:
+    """``name`` as it is called now: an old name of ``renamed`` is read, with a one-line notice on
+    stderr, once a process (``said`` holds the names already noticed)."""
+    if name not in renamed:
+        return name
+    if name not in said:
+        said.add(name)
+        print(f"invman: the {kind} {name!r} is now named {renamed[name]!r}", file=sys.stderr)
+    return renamed[name]
