@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml scripts/setup_vulkan.sh
 	$(PY) -m pip install -q -e '.[dev,fast-downward,distributed]'
 	bash scripts/setup_vulkan.sh $(PY)
 	# byte-compile the sources once: where PYTHONDONTWRITEBYTECODE is set, every command would
-	# otherwise compile its modules anew (~0.15 s of a 0.2 s invman plan)
+	# otherwise compile its modules anew, most of a short invman plan (results/NOTES.md)
 	$(PY) -m compileall -q invman grounding
 	touch $(STAMP)
 

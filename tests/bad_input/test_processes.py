@@ -82,7 +82,7 @@ def test_many_objects_are_read_in_linear_time_and_a_wide_expansion_keeps_the_tim
 
     domain, problem = write_problem(tmp_path, 20_000)  # the problem bench_many_objects.py times
     started = time.monotonic()
-    # bfs solves it in ~2.4 s since it searches the relevant part only: the timeout is below that
+    # bfs, searching the relevant part only, solves it in a few seconds: the timeout is below that
     with pytest.raises(PlannerError, match="timed out|--timeout|gave up"):
         get_planner("bfs").solve(domain, problem, timeout_s=1.5)
     assert time.monotonic() - started < 30  # the bound is 1.5 s; the margin is for a loaded machine's teardown
