@@ -7,6 +7,7 @@ here: the env is read through its public attributes only.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -14,27 +15,41 @@ from typing import Any
 import numpy as np
 
 from grounding.errors import GroundingError
-from grounding.predicates import SceneArrays
+from grounding.predicates import SceneArrays, yaw_of
 from grounding.scene import POSE_TYPE, ObjectState, RobotState, SceneGraph, Vec3
 
 
 @dataclass(frozen=True)
 class ObjectBinding:
-    """Which env actor (attribute of ``env.unwrapped``) stands for a named scene object."""
+    """Which env actor (attribute of ``env.unwrapped``) stands for a named scene object, and its shape."""
 
     name: str
     type: str
     actor: str
     size: Vec3
+    shape: str = "box"  # one of SHAPES
+
+    @property
+    def yaw_symmetry(self) -> float | None:
+        """The smallest turn about z (rad) that leaves the shape as it was: a box with a square footprint a
+        quarter turn, another box a half turn; None where a turn shows nothing (a cylinder, a sphere)."""
+        if self.shape != "box":
+            return None
+        return math.pi / 2 if math.isclose(self.size[0], self.size[1], rel_tol=1e-6) else math.pi
+
+
+SHAPES = ("box", "cylinder", "sphere")
 
 
 @dataclass(frozen=True)
 class PoseBinding:
-    """A named reference pose: fixed coordinates and a tolerance radius (0: the predicate's own)."""
+    """A named reference pose: fixed coordinates, a tolerance radius (0: the predicate's own) and its turn
+    about z (rad; None: it has no orientation, as a goal marker)."""
 
     name: str
     position: Vec3
     radius: float = 0.0
+    yaw: float | None = None
 
 
 def _first_row(tensor: Any) -> list[float]:
@@ -80,7 +95,18 @@ def scene_from_env(
         states.append(ObjectState(binding.name, binding.type, position, orientation, binding.size))
     for pose in poses:
         diameter = 2.0 * pose.radius
-        states.append(ObjectState(pose.name, POSE_TYPE, pose.position, size=(diameter, diameter, 0.0)))
+        turn = 0.0 if pose.yaw is None else pose.yaw
+        orientation = (math.cos(turn / 2), 0.0, 0.0, math.sin(turn / 2))
+        states.append(
+            ObjectState(
+                pose.name,
+                POSE_TYPE,
+                pose.position,
+                orientation,
+                (diameter, diameter, 0.0),
+                has_yaw=pose.yaw is not None,
+            )
+        )
     return SceneGraph(objects=tuple(states), robot=robot_state(env), meta=dict(meta or {}))
 
 
@@ -89,23 +115,28 @@ def scene_arrays(
     objects: Sequence[ObjectBinding],
     pose_positions: Mapping[str, Vec3],
     pose_radii: Mapping[str, float],
+    pose_yaws: Mapping[str, float] | None = None,
 ) -> SceneArrays:
     """Read the env straight into the arrays margins take, without building a scene graph.
 
     The residual reward reads the scene every step; this skips the graph's Python objects. Positions
-    are the simulator's float32 values widened to float64, the gripper width their float32 sum.
+    are the simulator's float32 values widened to float64, the gripper width their float32 sum. Yaws are
+    read only where an orientation predicate needs them (``pose_yaws`` given): the poses' and every object's.
     """
     unwrapped = env.unwrapped
     positions = {name: np.asarray(p, dtype=np.float64) for name, p in pose_positions.items()}
     sizes = {name: np.array([2 * radius, 2 * radius, 0.0]) for name, radius in pose_radii.items()}
+    yaws = {name: np.float64(yaw) for name, yaw in (pose_yaws or {}).items()}
     for binding in objects:
         actor = getattr(unwrapped, binding.actor, None)
         if actor is None or not hasattr(actor, "pose"):
             raise GroundingError(f"env {type(unwrapped).__name__} has no actor attribute {binding.actor!r}")
         positions[binding.name] = actor.pose.p[0].numpy().astype(np.float64)
         sizes[binding.name] = np.asarray(binding.size)
+        if pose_yaws is not None:
+            yaws[binding.name] = np.float64(yaw_of(actor.pose.q[0].numpy()))
     agent = unwrapped.agent
     qpos = agent.robot.get_qpos()[0].numpy()
     return SceneArrays(
-        positions, sizes, agent.tcp.pose.p[0].numpy().astype(np.float64), np.float64(qpos[-1] + qpos[-2])
+        positions, sizes, agent.tcp.pose.p[0].numpy().astype(np.float64), np.float64(qpos[-1] + qpos[-2]), yaws
     )

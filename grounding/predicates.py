@@ -7,8 +7,9 @@ states in one call.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,9 @@ class SceneArrays:
     sizes: Mapping[str, Array]  # name -> (..., 3)
     tcp_position: Array  # (..., 3)
     gripper_width: Array  # (...)
+    # name -> (...) turn about world z (rad), for the objects and the poses that have an orientation
+    # (a pose taken from an actor, such as a goal marker, has none: ``ObjectState.has_yaw``)
+    yaws: Mapping[str, Array] = field(default_factory=dict)
 
     @classmethod
     def from_scene(cls, scene: SceneGraph) -> SceneArrays:
@@ -36,6 +40,7 @@ class SceneArrays:
             sizes={o.name: np.asarray(o.size, dtype=np.float64) for o in scene.objects},
             tcp_position=np.asarray(scene.robot.tcp_position, dtype=np.float64),
             gripper_width=np.asarray(scene.robot.gripper_width, dtype=np.float64),
+            yaws={o.name: np.float64(yaw_of(o.orientation)) for o in scene.objects if o.has_yaw},
         )
 
     @classmethod
@@ -49,6 +54,11 @@ class SceneArrays:
             sizes={n: np.stack([np.asarray(s.get(n).size) for s in scenes]) for n in names},
             tcp_position=np.stack([np.asarray(s.robot.tcp_position) for s in scenes]),
             gripper_width=np.asarray([s.robot.gripper_width for s in scenes]),
+            yaws={
+                o.name: np.asarray([yaw_of(s.get(o.name).orientation) for s in scenes])
+                for o in scenes[0].objects
+                if o.has_yaw
+            },
         )
 
     def position(self, name: str) -> Array:
@@ -57,6 +67,12 @@ class SceneArrays:
             return self.positions[name]
         except KeyError:
             raise GroundingError(f"no object {name!r}; objects are {sorted(self.positions)}") from None
+
+
+def yaw_of(quaternion: Any) -> float:
+    """The turn about world z (rad, in [-pi, pi]) of a wxyz quaternion: the z of its z-y-x Euler angles."""
+    w, x, y, z = (float(v) for v in quaternion)
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def is_torch(value: Array) -> bool:

@@ -87,6 +87,34 @@ def clear_margin(state: SceneArrays, args: tuple[str, ...], params: Mapping[str,
     return margin
 
 
+def oriented_margin(state: SceneArrays, args: tuple[str, ...], params: Mapping[str, float]) -> Array:
+    """``tol - |yaw_o - yaw_p|``, the difference folded into the shape's symmetry (``symmetry``, rad: a
+    cube's faces repeat every quarter turn), in radians. A pose with no orientation (a goal marker) is
+    never matched: the margin is ``tol - symmetry / 2``, the farthest a folded turn can be."""
+    obj, pose = args
+    if pose not in state.yaws:
+        return params["tol"] - params["symmetry"] / 2 + 0.0 * state.position(obj)[..., 0]
+    return params["tol"] - yaw_error(state, args, params["symmetry"])
+
+
+def yaw_error(state: SceneArrays, args: tuple[str, ...], symmetry: float) -> Array:
+    """|the object's turn about z from the pose's|, folded into [0, symmetry / 2] (rad)."""
+    obj, pose = args
+    if obj not in state.yaws:
+        raise GroundingError(f"object {obj!r} has no orientation in this scene; an orientation predicate needs one")
+    difference = state.yaws[obj] - state.yaws[pose]
+    folded = (difference + symmetry / 2) % symmetry - symmetry / 2
+    return (folded * folded) ** 0.5
+
+
+def signed_yaw_error(state: SceneArrays, args: tuple[str, ...], symmetry: float) -> Array:
+    """The object's turn about z from the pose's, folded into [-symmetry / 2, symmetry / 2) (rad): which
+    way to turn it back, as well as how far."""
+    obj, pose = args
+    difference = state.yaws[obj] - state.yaws[pose]
+    return (difference + symmetry / 2) % symmetry - symmetry / 2
+
+
 def _max(value: Any) -> float:
     return float(value.max()) if hasattr(value, "max") else float(value)
 
@@ -100,12 +128,18 @@ REPERTOIRE: dict[str, tuple[tuple[str, ...], MarginFn, tuple[str, ...]]] = {
     "on": (("block", "block"), on_margin, ("tau_xy", "tau_z")),
     "next_to": (("block", "block"), next_to_margin, ("d_max", "tau_z")),
     "clear": (("block",), clear_margin, ("tau_xy", "tau_z")),
+    "oriented": (("block", "pose"), oriented_margin, ("tol", "symmetry")),
 }
+
+# the predicates that read an orientation (SceneArrays.yaws) rather than positions alone: HER, which
+# relabels goal positions, keeps their stored margins (invman.residual.observation)
+READS_YAW = frozenset({"oriented"})
 
 COMMON_PARAMS = ("temperature", "scale", "tolerance")
 
-# what a user states rather than what demos show: at_pose's tau is the success tolerance itself
-REQUIREMENTS: dict[str, tuple[str, ...]] = {"at_pose": ("tau",)}
+# what a user states rather than what demos show: at_pose's tau is the success tolerance itself, as
+# oriented's tol is; oriented's symmetry is the objects' shape's (the task's load checks it)
+REQUIREMENTS: dict[str, tuple[str, ...]] = {"at_pose": ("tau",), "oriented": ("tol", "symmetry")}
 
 
 def gripper_width(state: SceneArrays, args: tuple[str, ...]) -> Array:
@@ -226,7 +260,19 @@ def _checked_table(name: str, values: Any) -> tuple[tuple[str, ...], dict[str, f
     types = tuple(str(t) for t in raw_types)
     if len(types) != len(default_types):
         raise GroundingError(f"predicate {name} takes {len(default_types)} argument(s), types lists {list(types)}")
-    return types, {key: _threshold(name, key, value) for key, value in values.items() if key != "types"}
+    numbers = {key: _threshold(name, key, value) for key, value in values.items() if key != "types"}
+    if name in READS_YAW and {"tol", "symmetry"} <= set(numbers):
+        if not 0 < numbers["symmetry"] <= 2 * math.pi:
+            raise GroundingError(
+                f"predicate {name}: symmetry must be a turn in (0, 2 pi] rad (a cube's is pi/2 = 1.5708), "
+                f"got {numbers['symmetry']!r}"
+            )
+        if numbers["tol"] >= numbers["symmetry"] / 2:
+            raise GroundingError(
+                f"predicate {name}: tol {numbers['tol']:g} rad is at or beyond half its symmetry "
+                f"({numbers['symmetry'] / 2:g} rad), so every orientation would hold; give a tol below that"
+            )
+    return types, numbers
 
 
 def _threshold(predicate: str, key: str, value: Any) -> float:

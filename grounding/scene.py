@@ -20,7 +20,8 @@ class ObjectState:
     """One named thing: a physical object, or a reference pose (type ``pose``).
 
     ``size`` is the full extent in metres; for a pose, ``size[0] / 2`` is its tolerance radius
-    (0 means "use the predicate's own tolerance").
+    (0 means "use the predicate's own tolerance"). ``has_yaw``: whether its turn about z means anything;
+    a pose taken from an actor (a goal marker) has none, so no orientation predicate holds at it.
     """
 
     name: str
@@ -28,6 +29,7 @@ class ObjectState:
     position: Vec3
     orientation: Quat = (1.0, 0.0, 0.0, 0.0)
     size: Vec3 = (0.0, 0.0, 0.0)
+    has_yaw: bool = True
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,7 @@ class SceneGraph:
                     "position": list(o.position),
                     "orientation": list(o.orientation),
                     "size": list(o.size),
+                    **({} if o.has_yaw else {"has_yaw": False}),  # written only where false: older files stay the same
                 }
                 for o in self.objects
             ],
@@ -96,6 +99,7 @@ class SceneGraph:
                     position=_vec(o["position"], 3, f"objects[{i}].position"),
                     orientation=_vec(o.get("orientation", [1.0, 0.0, 0.0, 0.0]), 4, f"objects[{i}].orientation"),
                     size=_vec(o.get("size", [0.0, 0.0, 0.0]), 3, f"objects[{i}].size"),
+                    has_yaw=_flag(o.get("has_yaw", True), f"objects[{i}].has_yaw"),
                 )
                 for i, o in enumerate(data["objects"])
             )
@@ -135,6 +139,12 @@ def _number(value: Any, where: str) -> float:
     if not math.isfinite(number):
         raise GroundingError(f"{where} must be finite, got {value!r}")
     return number
+
+
+def _flag(value: Any, where: str) -> bool:
+    if not isinstance(value, bool):
+        raise GroundingError(f"{where} must be true or false, got {value!r}")
+    return value
 
 
 def _vec(values: Any, length: int, where: str) -> Any:

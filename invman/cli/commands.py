@@ -206,7 +206,12 @@ def cmd_eval(args: argparse.Namespace) -> int:
     table = (
         f"{summary['method']}: n={summary['n']}  distance {summary['distance_mm_mean']:.2f} ± {summary['distance_mm_std']:.2f} mm  "
         f"success@1cm {summary['success_at_1cm'] * 100:.1f} %  fence violations {summary['fence_violations'] * 100:.1f} %  "
-        f"wall {summary['wall_s']:.0f} s"
+        + (
+            f"yaw error {summary['yaw_error_deg_mean']:.1f} ± {summary['yaw_error_deg_std']:.1f} deg  "
+            if "yaw_error_deg_mean" in summary
+            else ""
+        )
+        + f"wall {summary['wall_s']:.0f} s"
     )
     _print(summary, args.json, table)
     return 0

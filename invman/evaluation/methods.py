@@ -48,6 +48,7 @@ class EpisodeResult:
     steps: int
     wall_s: float
     failing: list[str]  # the literals of I(o) that do not hold at the end
+    yaw_error_deg: float | None = None  # a task with an orientation literal: the largest turn left (degrees)
 
 
 @dataclass
@@ -103,7 +104,7 @@ def _random(run: Evaluation, seed: int) -> Outcome:
     env, obs, _ = run.after_prefix(seed)
     run.world.narrate("random actions in the whole box")
     rng = np.random.default_rng(seed)
-    info, steps = rollout(env, obs, lambda _: rng.uniform(-1.0, 1.0, 4), run.budget)
+    info, steps = rollout(env, obs, lambda _: rng.uniform(-1.0, 1.0, env.action_space.shape), run.budget)
     return env, info, steps
 
 
@@ -133,7 +134,7 @@ def _rewind(run: Evaluation, seed: int) -> Outcome:
     forward_actions: list[np.ndarray] = []
     _, target = run.after_forward(seed, forward_actions)
     # nothing was handed off: rewind starts where the push ended, unperturbed
-    env, _, info = episode_from_here(run.config, run.world, target, np.zeros(2), settle=False)
+    env, _, info = episode_from_here(run.config, run.world, target, np.zeros(2), settle=False, turn=np.zeros(1))
     held = np.asarray(info["literals_hold"]) & np.asarray(info["counted"])
     steps = Primitives(run.world).arm.rewind(forward_actions)
     info = env.status()
@@ -206,6 +207,7 @@ def run_episode(spec: Method, run: Evaluation, seed: int) -> EpisodeResult:
         steps,
         time.monotonic() - started,
         failing,
+        info.get("yaw_error_deg"),
     )
 
 
@@ -284,7 +286,16 @@ def summarise(method: str, results: Sequence[EpisodeResult]) -> dict[str, Any]:
         "fence_violations": round(float(np.mean([r.fence_violations > 0 for r in results])), 4),
         "steps_mean": round(float(np.mean([r.steps for r in results])), 1),
         "wall_s": round(float(sum(r.wall_s for r in results)), 2),
+        **_turns(results),
     }
+
+
+def _turns(results: Sequence[EpisodeResult]) -> dict[str, float]:
+    """The orientation error left, where the task has one: mean and spread (degrees)."""
+    turns = np.array([r.yaw_error_deg for r in results if r.yaw_error_deg is not None])
+    if not len(turns):
+        return {}
+    return {"yaw_error_deg_mean": round(float(turns.mean()), 3), "yaw_error_deg_std": round(float(turns.std()), 3)}
 
 
 def write_evaluation(path: str | Path, method: str, results: Sequence[EpisodeResult]) -> dict[str, Any]:

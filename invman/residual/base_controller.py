@@ -247,14 +247,19 @@ class ResidualActions(gym.Wrapper):
 
 def composed_action_for(controller: Act | None, scale: float, obs: dict[str, np.ndarray], residual: Any) -> np.ndarray:
     """One composed action: the base's for ``obs`` plus ``scale`` x ``residual``, clipped to the box;
-    where the base opens its hand (approaching, letting go, backing off) the base acts alone."""
-    action = scale * np.asarray(residual, dtype=np.float64).reshape(-1)
+    where the base opens its hand (approaching, letting go, backing off) the base acts alone.
+
+    A residual longer than the base's four entries (``[residual] action = "position_yaw"``) turns the
+    wrist with its fifth, whole and everywhere: no base turns the wrist, so there is nothing to stay
+    near, and ManiSkill's largest turn a step (0.1 rad) is already small."""
+    residual = np.asarray(residual, dtype=np.float64).reshape(-1)
+    action = scale * residual[:4]
     if controller is None:
         if action.shape == (4,):
             # no base: ``scale`` is the reach of one step of the TCP; the gripper's entry is an absolute
             # finger target, and scaling it would only narrow the fingers around half closed
-            action[3] = float(np.asarray(residual, dtype=np.float64).reshape(-1)[3])
+            action[3] = float(residual[3])
     else:
         base = controller(obs)
         action = base if base[3] > 0 else action + base
-    return np.clip(action, -1.0, 1.0).astype(np.float32)
+    return np.clip(np.concatenate([action, residual[4:]]), -1.0, 1.0).astype(np.float32)

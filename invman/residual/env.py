@@ -18,6 +18,7 @@ import numpy as np
 
 from grounding.maniskill import scene_arrays
 from grounding.predicates import SceneArrays, sigmoid
+from grounding.repertoire import READS_YAW, signed_yaw_error, yaw_error
 from invman.errors import ConfigError
 from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_posture, snapshot
 from invman.residual.observation import ObservationLayout, recomputed_from_goals
@@ -82,9 +83,17 @@ class ResidualEnv(gym.Env):
         self._pose_sizes = np.array([[2 * pose_radii[p], 2 * pose_radii[p], 0.0] for p in self.poses])
         self._pose_radii = pose_radii
         ResidualReward(reward, self._signs, self._scales, np.zeros(len(self._signs), bool))  # validate the name
-        self.layout = ObservationLayout(int((~self._goal_terms).sum()), len(self.objects))
+        # each orientation literal's signed error, which way to turn as well as how far (its literal term
+        # gives only how far)
+        self._turns = [
+            (predicates[t.literal.atom.predicate].params["symmetry"], t.literal.atom.args)
+            for t in target.literals
+            if t.literal.atom.predicate in READS_YAW
+        ]
+        self.layout = ObservationLayout(int((~self._goal_terms).sum()), len(self.objects), len(self._turns))
         self.observation_space = self.layout.space()
-        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(self.settings.action_size,), dtype=np.float32)
+        self._pose_yaws = self.settings.action != "position" or bool(self._turns)
         self.active_mask = np.zeros(len(self._signs), dtype=bool)
         self.counted_mask = np.ones(len(self._signs), dtype=bool)  # False: the episode waives the literal
         self._start = np.zeros((len(self.objects), 3))
@@ -92,11 +101,13 @@ class ResidualEnv(gym.Env):
         self._steps = 0
         self._rng = np.random.default_rng()
         self.offset = np.zeros((len(self.objects), 2))
+        self.turn = np.zeros(len(self.objects))  # each object's turn about z at the handoff (rad)
         self.handoff_index = 0
 
     # -- state reading -------------------------------------------------------------------------
     def _arrays(self) -> SceneArrays:
-        return scene_arrays(self.world.env, self.config.objects, self.world.pose_positions, self._pose_radii)
+        yaws = self.world.pose_yaws if self._pose_yaws else None
+        return scene_arrays(self.world.env, self.config.objects, self.world.pose_positions, self._pose_radii, yaws)
 
     def margins(self, arrays: SceneArrays | None = None) -> np.ndarray:
         """Raw margins m_p of every literal of I(o) now (sign not applied)."""
@@ -116,6 +127,7 @@ class ResidualEnv(gym.Env):
             velocity_xy=velocity,
             time_left=1.0 - self._steps / self.settings.episode_steps,
             literal_terms=np.tanh(self._signs[fixed] * margins[fixed] / self._scales[fixed]),
+            turns=[signed_yaw_error(arrays, args, symmetry) / symmetry * 2 * np.pi for symmetry, args in self._turns],
             objects=objects,
             goals=self._positions(arrays, self.poses),
             frame=self._frame,
@@ -169,10 +181,15 @@ class ResidualEnv(gym.Env):
         offset = options.get("offset")
         k, radius = len(self.objects), self.settings.perturbation
         offset = offset if offset is not None else self._rng.uniform(-radius, radius, 2 * k)
+        turn = options.get("turn")
+        if turn is None:  # drawn only where turns are perturbed: the other tasks' episodes stay as they were
+            bound = self.settings.yaw_perturbation
+            turn = self._rng.uniform(-bound, bound, k) if bound > 0 else np.zeros(k)
         snap = self.handoffs[self.handoff_index]
         restore(self.world, snap, self.config.control_mode)
         self.counted_mask = np.array([t.literal not in snap.waived for t in self.target.literals], dtype=bool)
-        self.offset = self._perturb(np.asarray(offset, dtype=np.float64).reshape(k, 2))
+        self.turn = np.asarray(turn, dtype=np.float64).reshape(k)
+        self.offset = self._perturb(np.asarray(offset, dtype=np.float64).reshape(k, 2), self.turn)
         # F and A are split at the perturbed handoff
         arrays = self._arrays()
         margins = self.margins(arrays)
@@ -184,10 +201,10 @@ class ResidualEnv(gym.Env):
         self._steps = 0
         return self._observe(margins, arrays), self._info(margins, arrays)
 
-    def _perturb(self, offsets: np.ndarray) -> np.ndarray:
-        """Displace each restored object by its offset; an offset that would set it into another object
-        is halved until the two stand apart (their footprints' circles), so no perturbation starts
-        in contact. Returns the offsets applied."""
+    def _perturb(self, offsets: np.ndarray, turns: np.ndarray) -> np.ndarray:
+        """Displace each restored object by its offset (and turn it by its turn); an offset that would set
+        it into another object is halved until the two stand apart (their footprints' circles), so no
+        perturbation starts in contact. Returns the offsets applied."""
         applied = []
         for i, (obj, actor) in enumerate(zip(self.objects, self._actors, strict=True)):
             here = self.world.position(obj)[:2]
@@ -202,12 +219,19 @@ class ResidualEnv(gym.Env):
                 if all(np.linalg.norm(moved - at) > self._footprints[obj] + r + CLEARANCE for at, r in others):
                     break
                 offset = offset / 2
-            perturb(self.world, actor, offset)
+            perturb(self.world, actor, offset, float(turns[i]))
             applied.append(offset)
         return np.stack(applied)
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
-        self.world.step(np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0))
+        action = np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0)
+        if self.settings.action == "position_yaw":
+            # ManiSkill's pd_ee_delta_pose: translation, rotation (its z: the turn about world z), fingers;
+            # no roll or pitch, so the wrist keeps the tilt it was handed. A base's own action (the
+            # scripted method's: four entries) turns nothing.
+            dx, dy, dz, gripper, dyaw = action if action.shape == (5,) else (*action, 0.0)
+            action = np.array([dx, dy, dz, 0.0, 0.0, dyaw, gripper], dtype=np.float32)
+        self.world.step(action)
         self._steps += 1
         arrays = self._arrays()
         margins = self.margins(arrays)
@@ -230,10 +254,12 @@ class ResidualEnv(gym.Env):
         counted = self.counted_mask
         fence = ~self.active_mask & counted
         offsets = self._positions(arrays, self.objects) - self._positions(arrays, self.poses)
+        turned = [float(np.degrees(yaw_error(arrays, args, symmetry))) for symmetry, args in self._turns]
         return {
             "success": bool(holds[counted].all()),
             # the farthest restored object from its pose, in xy (the one object of single-object tasks)
             "distance_mm": float(np.linalg.norm(offsets[:, :2], axis=1).max() * 1000.0),
+            **({"yaw_error_deg": max(turned)} if turned else {}),  # the largest orientation error
             "fence_violations": int((fence & ~holds).sum()),
             "literals_hold": holds.tolist(),  # every literal of I(o), waived or not
             "counted": counted.copy(),
@@ -249,14 +275,34 @@ CLEARANCE = 0.001
 
 
 def episode_from_here(
-    config: TaskConfig, world: World, target: InverseTarget, offset: np.ndarray, settle: bool = True
+    config: TaskConfig,
+    world: World,
+    target: InverseTarget,
+    offset: np.ndarray,
+    settle: bool = True,
+    turn: np.ndarray | None = None,
 ) -> tuple[ResidualEnv, dict[str, np.ndarray], dict[str, Any]]:
-    """A residual episode from the world's current state: (settle the posture,) snapshot, perturb by ``offset``.
+    """A residual episode from the world's current state: (settle the posture,) snapshot, perturb by ``offset``
+    (and turn each restored object by ``turn``, rad; by default the episode's own: ``episode_turn``).
 
     ``target`` is the episode's I(o) (``inverse.episode_target``): what it waives goes into the snapshot.
     """
+    objects = [obj for obj, _ in restored_placements(target)]
     if settle:
-        settle_posture(world, config.residual.handoff_height, [obj for obj, _ in restored_placements(target)])
+        settle_posture(world, config.residual.handoff_height, objects)
+    if turn is None:
+        turn = episode_turn(int(world.seed or 0), config.residual.yaw_perturbation, len(objects))
     env = ResidualEnv(config, world, [snapshot(world, target)], target)
-    obs, info = env.reset(options={"handoff": 0, "offset": offset})
+    obs, info = env.reset(options={"handoff": 0, "offset": offset, "turn": turn})
     return env, obs, info
+
+
+def episode_turn(seed: int, bound: float, objects: int) -> np.ndarray:
+    """The held-out turn of episode ``seed``'s restored objects, uniform in +-``bound`` (rad): a stream of
+    its own, so the xy offsets of ``evaluation.methods.episode_offset`` are those of a task that turns nothing."""
+    if bound == 0:
+        return np.zeros(objects)
+    return np.random.default_rng([seed, TURN_STREAM]).uniform(-bound, bound, objects)
+
+
+TURN_STREAM = 90  # the second word of the held-out turns' seed

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import signal
 from collections.abc import Callable, Iterable
-from dataclasses import asdict, dataclass, is_dataclass
+from dataclasses import asdict, dataclass, field, is_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +42,7 @@ class HandoffSnapshot:
     state: dict[str, Any]
     pose_positions: dict[str, tuple[float, float, float]]
     waived: tuple[Literal, ...] = ()  # the literals of I(o) its episode does not ask for (``episode_target``)
+    pose_yaws: dict[str, float] = field(default_factory=dict)  # the poses' turns about z, where they have one
 
 
 def settle_posture(world: World, height: float, objects: list[str]) -> None:
@@ -57,7 +58,12 @@ def settle_posture(world: World, height: float, objects: list[str]) -> None:
     primitives = Primitives(world)
     position = world.position(objects[0])
     reach = max(float(world.position(obj)[0]) for obj in objects) + np.sqrt(2) * world.config.residual.perturbation
-    primitives.arm.yaw = primitives.hand_yaw_for(objects)
+    if world.config.residual.action == "position_yaw":
+        # a residual that turns the wrist takes the object as it lies: fingers square to its faces, so the
+        # grasp turns nothing and what is left to turn is the object's own error
+        primitives.arm.yaw = primitives.face_yaw(objects[0])
+    else:
+        primitives.arm.yaw = primitives.hand_yaw_for(objects)
     primitives.arm.move_to(
         position + [0.0, 0.0, height], gripper=1.0, pitch=primitives.arm.pitch_for(reach), tolerance=0.003
     )
@@ -66,12 +72,14 @@ def settle_posture(world: World, height: float, objects: list[str]) -> None:
 
 def snapshot(world: World, target: InverseTarget) -> HandoffSnapshot:
     """Capture the current scene as a handoff snapshot of an episode whose I(o) is ``target``."""
-    return HandoffSnapshot(int(world.seed or 0), world.state(), dict(world.pose_positions), target.waived)
+    return HandoffSnapshot(
+        int(world.seed or 0), world.state(), dict(world.pose_positions), target.waived, dict(world.pose_yaws)
+    )
 
 
 def restore(world: World, snap: HandoffSnapshot, base_mode: str) -> None:
     """Restore a snapshot and put the arm under the base control mode with a fresh controller."""
-    world.restore(snap.state, snap.pose_positions)
+    world.restore(snap.state, snap.pose_positions, snap.pose_yaws)
     world.seed = snap.seed
     agent = world.unwrapped.agent
     if agent.control_mode != base_mode:
@@ -268,6 +276,7 @@ def _to_stored(snap: HandoffSnapshot) -> dict[str, Any]:
         "state": snap.state,
         "pose_positions": {name: [float(v) for v in xyz] for name, xyz in snap.pose_positions.items()},
         "waived": [str(literal) for literal in snap.waived],
+        **({"pose_yaws": {name: float(yaw) for name, yaw in snap.pose_yaws.items()}} if snap.pose_yaws else {}),
     }
 
 
@@ -278,6 +287,7 @@ def _from_stored(cache: Path, item: Any) -> HandoffSnapshot:
             dict(item["state"]),
             {str(name): (float(x), float(y), float(z)) for name, (x, y, z) in item["pose_positions"].items()},
             tuple(Literal.parse(text) for text in item["waived"]),
+            {str(name): float(yaw) for name, yaw in item.get("pose_yaws", {}).items()},
         )
     except (KeyError, TypeError, ValueError, AttributeError, InvmanError) as exc:
         raise ConfigError(
@@ -308,8 +318,9 @@ def training_handoffs(config: TaskConfig, cache: Path | None, progress: bool = T
     )
 
 
-def perturb(world: World, obj_actor: str, offset_xy: np.ndarray) -> None:
-    """Displace an object by ``offset_xy`` on the table and zero its velocities."""
+def perturb(world: World, obj_actor: str, offset_xy: np.ndarray, turn: float = 0.0) -> None:
+    """Displace an object by ``offset_xy`` on the table, turn it by ``turn`` (rad) about world z, and
+    zero its velocities."""
     import torch
 
     actor = getattr(world.unwrapped, obj_actor)
@@ -319,6 +330,11 @@ def perturb(world: World, obj_actor: str, offset_xy: np.ndarray) -> None:
     p[..., 1] += float(offset_xy[1])
     from mani_skill.utils.structs.pose import Pose
 
-    actor.set_pose(Pose.create_from_pq(p, pose.q))
+    q = pose.q
+    if turn:
+        w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+        c, s = float(np.cos(turn / 2)), float(np.sin(turn / 2))  # (c, 0, 0, s) * q: a turn about world z
+        q = torch.stack([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w], dim=-1)
+    actor.set_pose(Pose.create_from_pq(p, q))
     actor.set_linear_velocity(torch.zeros_like(p))
     actor.set_angular_velocity(torch.zeros_like(p))

@@ -36,7 +36,9 @@ import torch as th
 from stable_baselines3 import SAC
 
 from invman.errors import PolicyError
-from invman.tasks.settings import ResidualSettings
+from invman.tasks.settings import ACTIONS, ResidualSettings
+
+BASE_ENTRIES = 4  # dx, dy, dz, gripper: the entries of every action layout that a base controller sets
 
 _SHIPPED = ResidualSettings()  # the defaults are the settings' own, written once (invman/tasks/settings.py)
 
@@ -98,9 +100,11 @@ class ResidualSAC(SAC):
         self.base = base
         self.residual_scale = residual_scale
         self.critic_warmup = critic_warmup
+        shape = getattr(getattr(self, "action_space", None), "shape", None)
+        self.action_layout = next((name for name, entries in ACTIONS.items() if shape == (len(entries),)), None)
         if kwargs.get("_init_setup_model", True):  # SB3's load builds the model later, then loads its weights
-            # the gripper is the 4th entry of the pd_ee_delta_pos action
-            self._start_at_hold(initial_std, open_fingers=base == "none" and self.action_space.shape == (4,))
+            # the gripper is the 4th entry of every layout (ACTIONS)
+            self._start_at_hold(initial_std, open_fingers=base == "none" and self.action_layout is not None)
 
     def _setup_model(self) -> None:
         from gymnasium import spaces
@@ -158,7 +162,9 @@ class ResidualSAC(SAC):
         if self.residual_penalty <= 0 or getattr(self.actor.optimizer, "held", False):
             return
         observations = self.replay_buffer.last_sample.observations  # type: ignore[union-attr]
-        mean_action = th.tanh(self.actor.get_action_dist_params(observations)[0])
+        # the entries a base drives (the first four of every layout, ACTIONS): a wrist's turn has no base
+        # to stay near, so it is the residual's whole (``composed_action_for``) and costs nothing here
+        mean_action = th.tanh(self.actor.get_action_dist_params(observations)[0])[:, :BASE_ENTRIES]
         penalty = (mean_action**2).sum(dim=1).mean()
         (self.residual_penalty * penalty).backward()
         self.logger.record_mean("train/residual_penalty", penalty.item())

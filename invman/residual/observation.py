@@ -4,11 +4,13 @@ relabels a goal (``recomputed_from_goals``) and so enter as positions rather tha
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from grounding.repertoire import READS_YAW
 from invman.symbolic.inverse import InverseTarget, restored_placements
 from invman.tasks.config import TaskConfig
 
@@ -20,7 +22,17 @@ def recomputed_from_goals(target: InverseTarget) -> list[bool]:
     placements = restored_placements(target)
     poses = {pose for _, pose in placements}
     restored = {name for placement in placements for name in placement}
-    return [bool(set(t.literal.atom.args) & poses) and set(t.literal.atom.args) <= restored for t in target.literals]
+    return [
+        bool(set(t.literal.atom.args) & poses)
+        and set(t.literal.atom.args) <= restored
+        and t.literal.atom.predicate not in READS_YAW  # the goals are positions; a turn keeps its stored margin
+        for t in target.literals
+    ]
+
+
+def turn_count(target: InverseTarget) -> int:
+    """How many literals of I(o) compare an orientation (each adds its signed error to the observation)."""
+    return sum(t.literal.atom.predicate in READS_YAW for t in target.literals)
 
 
 class ObservationLayout:
@@ -38,6 +50,9 @@ class ObservationLayout:
                                     Pardo et al. 2018)
                      5k+2 ..        sigma_p tanh(m_p / c_p) of every literal of I(o) that is not
                                     recomputed from the goals, in I(o) order (Eq. 3)
+                     then           sin and cos of each orientation literal's signed error, as a share
+                                    of its symmetry's full turn: which way to turn, which the literal's
+                                    term (how far only) does not say
     ``achieved_goal``  (x_obj_i - x_pose0_i) / GOAL_SCALE, object after object: what the at_pose
                        literals compare ...
     ``desired_goal``   (x_pose_i - x_pose0_i) / GOAL_SCALE ... with this (x_pose0_i: pose i at the
@@ -52,14 +67,15 @@ class ObservationLayout:
     WIDTH_SCALE = 0.08
     VELOCITY_SCALE = 0.1
 
-    def __init__(self, literal_count: int, objects: int = 1) -> None:
+    def __init__(self, literal_count: int, objects: int = 1, turns: int = 0) -> None:
         self.literal_count = literal_count
         self.objects = objects
+        self.turns = turns
 
     @property
     def size(self) -> int:
         """Length of the ``observation`` vector."""
-        return self.literals_at(self.objects) + self.literal_count
+        return self.literals_at(self.objects) + self.literal_count + 2 * self.turns
 
     @staticmethod
     def width_at(objects: int) -> int:
@@ -97,14 +113,17 @@ class ObservationLayout:
         objects: np.ndarray,
         goals: np.ndarray,
         frame: np.ndarray,
+        turns: Sequence[float] = (),
     ) -> dict[str, np.ndarray]:
-        """Lay the quantities out as the observation dict (positions (k, 3) in metres, world frame)."""
+        """Lay the quantities out as the observation dict (positions (k, 3) in metres, world frame;
+        ``turns``: each orientation literal's signed error as an angle of a full turn, rad)."""
         parts: list[Any] = [
             np.reshape(tool_relative, -1) / self.TOOL_SCALE,
             [gripper_width / self.WIDTH_SCALE],
             np.reshape(velocity_xy, -1) / self.VELOCITY_SCALE,
             [time_left],
             literal_terms,
+            *([np.sin(angle), np.cos(angle)] for angle in turns),
         ]
         return {
             "observation": np.concatenate(parts).astype(np.float32),
@@ -147,4 +166,6 @@ class ObservationLayout:
 def observation_space_for(config: TaskConfig, target: InverseTarget) -> gym.spaces.Dict:
     """The observation space a residual env of ``target`` has, without a simulator (to check policies early)."""
     recomputed = sum(recomputed_from_goals(target))
-    return ObservationLayout(len(target.literals) - recomputed, len(restored_placements(target))).space()
+    return ObservationLayout(
+        len(target.literals) - recomputed, len(restored_placements(target)), turn_count(target)
+    ).space()

@@ -17,9 +17,10 @@ from invman.residual.env import ResidualEnv
 from invman.residual.observation import observation_space_for
 from invman.symbolic.structs import InverseTarget
 from invman.tasks.config import TaskConfig
+from invman.tasks.settings import ACTIONS
 
 # what a policy file says of itself (ResidualSAC's attributes, saved in its data as plain JSON)
-RECORD = ("task", "reward", "base", "residual_scale", "observation_shapes", "settings_digest")
+RECORD = ("task", "reward", "base", "residual_scale", "observation_shapes", "settings_digest", "action_layout")
 
 
 def _space_shapes(space: Any) -> Any:
@@ -93,13 +94,20 @@ def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> 
     observation_space = observation_space_for(config, target)
     data = stored_data(path)
     try:
-        replacements = _replacements(data, observation_space, (4,))
+        replacements = _replacements(data, observation_space, (config.residual.action_size,))
     except PolicyError as exc:
         raise PolicyError(f"cannot load policy {str(path)!r}: {exc}") from None
     recorded = {key: data.get(key) for key in RECORD if key in data}
     shapes = {key: list(shape) for key, shape in _space_shapes(observation_space).items()}
     if recorded.get("task") not in (None, config.name):
         raise PolicyError(f"policy {path} was trained for task {recorded['task']!r}, not for {config.name!r}")
+    layout, trained = config.residual.action, recorded.get("action_layout") or "position"  # older: position only
+    if trained != layout:
+        raise PolicyError(
+            f"policy {path} acts with action layout {trained!r} ({', '.join(ACTIONS.get(str(trained), ()))}), "
+            f"task {config.name}'s env takes {layout!r} ({', '.join(ACTIONS[layout])}); train one for it, or set "
+            "[residual] action to the policy's"
+        )
     if recorded.get("observation_shapes") not in (None, shapes):
         raise PolicyError(
             f"policy {path} expects observations {recorded['observation_shapes']}, task {config.name}'s env gives {shapes}"

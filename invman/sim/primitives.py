@@ -123,6 +123,12 @@ class Primitives:
         chosen = other if _alignment(other, directions) < _alignment(face, directions) - 1e-6 else face
         return self._nearest_turn(chosen)
 
+    def face_yaw(self, obj: str) -> float:
+        """The wrist yaw whose fingers close square on ``obj``'s faces, however little it is turned (its yaw
+        folded into +-45 degrees), as the turn nearest the wrist's present one."""
+        quarter = np.pi / 2
+        return self._nearest_turn(float((self.world.yaw(obj) + quarter / 2) % quarter - quarter / 2))
+
     def hand_yaw_for(self, objects: list[str]) -> float:
         """A wrist yaw for grasping each of ``objects`` with the wrist unturned afterwards (the residual's
         4-D action cannot turn it): the one, in steps of 15 degrees, whose fingers point furthest from

@@ -10,6 +10,7 @@ import numpy as np
 
 from grounding import SceneGraph
 from grounding.maniskill import PoseBinding, actor_pose, scene_from_env
+from grounding.predicates import yaw_of
 from invman.errors import ConfigError
 from invman.runtime import interrupt
 from invman.tasks.config import TaskConfig
@@ -99,6 +100,7 @@ class World:
         self.config = config
         self.env = env if env is not None else make_env(config, render=render)
         self.pose_positions: dict[str, tuple[float, float, float]] = {}
+        self.pose_yaws: dict[str, float] = {}  # the poses taken from an object: its turn about z at reset
         self.seed: int | None = None
 
     @property
@@ -115,11 +117,14 @@ class World:
         self.env.reset(seed=seed, options={"reconfigure": True})
         self.seed = seed
         self.pose_positions = {}
+        self.pose_yaws = {}
         for pose in self.config.poses:
             source = pose.actor if pose.actor is not None else self._object(pose.from_object).actor
-            position, _ = actor_pose(self.env, source)
+            position, orientation = actor_pose(self.env, source)
             z = pose.z if pose.z is not None else position[2]
             self.pose_positions[pose.name] = (position[0], position[1], z)
+            if pose.from_object is not None:  # an object's pose keeps its turn; a marker's has none
+                self.pose_yaws[pose.name] = yaw_of(orientation)
         return self.scene()
 
     def _object(self, name: str | None) -> Any:
@@ -134,7 +139,10 @@ class World:
         """Snapshot the current state as a scene graph."""
         # the task's poses, then any a plan's bindings named (the replanner's "here"), as points
         radii = {p.name: p.radius for p in self.config.poses}
-        poses = [PoseBinding(name, at, radii.get(name, 0.0)) for name, at in self.pose_positions.items()]
+        poses = [
+            PoseBinding(name, at, radii.get(name, 0.0), self.pose_yaws.get(name))
+            for name, at in self.pose_positions.items()
+        ]
         return scene_from_env(self.env, self.config.objects, poses, meta={"task": self.config.name, "seed": self.seed})
 
     def position(self, name: str) -> np.ndarray:
@@ -178,10 +186,16 @@ class World:
         """ManiSkill's state dict of the whole scene (for snapshots)."""
         return self.unwrapped.get_state_dict()  # type: ignore[no-any-return]
 
-    def restore(self, state: dict[str, Any], pose_positions: dict[str, tuple[float, float, float]]) -> None:
+    def restore(
+        self,
+        state: dict[str, Any],
+        pose_positions: dict[str, tuple[float, float, float]],
+        pose_yaws: dict[str, float] | None = None,
+    ) -> None:
         """Restore a snapshot taken with ``state()`` and the episode's reference poses."""
         self.unwrapped.set_state_dict(state)
         self.pose_positions = dict(pose_positions)
+        self.pose_yaws = dict(pose_yaws or {})
 
     def close(self) -> None:
         """Close the env."""

@@ -5,6 +5,7 @@ tables read and checked here; its numbers' settings in ``settings``, where tasks
 from __future__ import annotations
 
 import difflib
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -12,8 +13,8 @@ from types import MappingProxyType
 from typing import Any
 
 from grounding import GroundingError, SoftPredicate, build_repertoire
-from grounding.maniskill import ObjectBinding
-from grounding.repertoire import COMMON_PARAMS, REPERTOIRE, check_predicate_tables
+from grounding.maniskill import SHAPES, ObjectBinding
+from grounding.repertoire import COMMON_PARAMS, READS_YAW, REPERTOIRE, check_predicate_tables
 from invman.errors import ConfigError
 from invman.tasks.overrides import TABLES, merge_overlay, read_toml
 from invman.tasks.search import search_path, task_folders
@@ -68,6 +69,9 @@ class TaskConfig:
     primitives: PrimitiveSettings
     forward: Mapping[str, Any]  # [forward.SKILL]: a settings class of FORWARD_SETTINGS, or a task's own table
     residual: ResidualSettings = field(default_factory=ResidualSettings)
+    # the name as ids and reports spell it ([task] title; by default the env id's, PushCube for pushcube,
+    # where it is the task's name in another case, else the task's name)
+    title: str = ""
     # how the task was loaded, for what a run records and for the output check (``outputs.py``): the
     # overlay laid over task.toml, the files read (what each is, its path), the --domains searched
     overlay: Mapping[str, Any] = field(default_factory=dict)
@@ -97,6 +101,8 @@ class TaskConfig:
                 "predicates": {k: dict(v) for k, v in self.predicate_config.items()},
                 "handoff": dataclasses.asdict(self.handoff),
                 "episode": [residual.episode_steps, residual.handoff_height, residual.perturbation],
+                # only where set: the digests of the tasks that turn nothing stay what their policies recorded
+                **({"turn": [residual.yaw_perturbation, residual.action]} if residual.action != "position" else {}),
             },
             sort_keys=True,
             default=str,
@@ -270,13 +276,41 @@ def _objects(raw: Mapping[str, Any]) -> tuple[ObjectBinding, ...]:
             str(o["type"]),
             str(o["actor"]),
             tuple(check_number(f"objects.{name}", "size", v, float, ABOVE_ZERO) for v in o["size"]),  # type: ignore[arg-type]
+            o.get("shape", "box"),
         )
         for name, o in _section(raw, "objects").items()
     )
     for obj in objects:
         if len(obj.size) != 3:
             raise ConfigError(f"[objects.{obj.name}] size must be 3 numbers (x, y, z in m), got {list(obj.size)}")
+        if obj.shape not in SHAPES:
+            raise ConfigError(f"[objects.{obj.name}] shape must be one of {list(SHAPES)}, got {obj.shape!r}")
     return objects
+
+
+def _check_orientations(predicates: Mapping[str, Mapping[str, Any]], objects: tuple[ObjectBinding, ...]) -> None:
+    """An orientation predicate needs objects whose turn shows: each object of its first argument's type
+    must have a yaw symmetry (a box), and the predicate's ``symmetry`` must be that object's."""
+    for name in READS_YAW & set(predicates):
+        table = predicates[name]
+        kind = str(table.get("types", REPERTOIRE[name][0])[0])
+        for obj in (o for o in objects if o.type == kind):
+            own = obj.yaw_symmetry
+            if own is None:
+                raise ConfigError(
+                    f"[predicates.{name}] is over {kind} objects, and [objects.{obj.name}] is a {obj.shape}, whose "
+                    "turn about z shows nothing; an orientation predicate needs a box (or drop the predicate)"
+                )
+            stated = table.get("symmetry")
+            if (
+                isinstance(stated, int | float)
+                and not isinstance(stated, bool)
+                and not math.isclose(stated, own, abs_tol=1e-6)
+            ):
+                raise ConfigError(
+                    f"[predicates.{name}] symmetry {stated!r} rad is not that of [objects.{obj.name}] (a box of "
+                    f"footprint {obj.size[0]:g} x {obj.size[1]:g} m repeats every {own:.7f} rad); give symmetry = {own:.7f}"
+                )
 
 
 def _poses(raw: Mapping[str, Any]) -> tuple[PoseSpec, ...]:
@@ -360,6 +394,7 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
     predicate_config = {k: dict(v) for k, v in _section(raw, "predicates").items()}
     # fail early on unknown predicates or keys; thresholds left out are invman fit's (TaskConfig.predicates)
     check_predicate_tables(predicate_config)
+    _check_orientations(predicate_config, objects)
     handoff = _handoff(raw, {o.name for o in objects} | {p.name for p in poses})
     residual = raw.get("residual", {})
     if not isinstance(residual, Mapping):
@@ -383,4 +418,13 @@ def _parse(raw: Mapping[str, Any], directory: Path) -> TaskConfig:
         primitives=_dataclass_from(PrimitiveSettings, raw.get("primitives", {}), "primitives"),
         forward=MappingProxyType(_forward(raw.get("forward", {}))),
         residual=_dataclass_from(ResidualSettings, residual, "residual"),
+        title=_title(task),
     )
+
+
+def _title(task: Mapping[str, Any]) -> str:
+    stem = str(task["env_id"]).split("-")[0]
+    title = task.get("title", stem if stem.lower() == str(task["name"]).lower() else str(task["name"]))
+    if not isinstance(title, str) or not title.replace("_", "").isalnum():
+        raise ConfigError(f"[task] title must be a name of letters and digits (TurnCube), got {title!r}")
+    return title

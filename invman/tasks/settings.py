@@ -143,6 +143,9 @@ class ResidualSettings:
 
     episode_steps: int = 50  # the residual's step budget (2.5 s at 20 Hz)
     perturbation: float = 0.02  # +-2 cm uniform in x and y at the handoff
+    yaw_perturbation: float = 0.0  # +- this turn about z (rad), uniform, at the handoff (TurnCube: 10 degrees)
+    # what the residual's action moves (ACTIONS): the TCP and the fingers, or the wrist's turn about z as well
+    action: str = "position"
     relabel_goals: int = 4  # hindsight goals per real transition (HER "future"); 0 turns relabelling off
     base: str = "restore"  # the base controller the learned residual is added to; "none": the reward alone
     residual_scale: float = 0.1  # the residual's reach: 0.1 = 1 cm of TCP target per step, 0.1 of the gripper
@@ -172,6 +175,10 @@ class ResidualSettings:
                 if not isinstance(value, str):
                     raise ConfigError(f"[residual] base must be the name of a base controller, got {value!r}")
                 continue
+            if f.name == "action":
+                if value not in ACTIONS:
+                    raise ConfigError(f"[residual] action must be one of {sorted(ACTIONS)}, got {value!r}")
+                continue
             if f.name == "sac":
                 if not isinstance(value, SacSettings):
                     raise ConfigError(f"[residual] sac must be a [residual.sac] table, got {value!r}")
@@ -187,6 +194,24 @@ class ResidualSettings:
             raise ConfigError(
                 f"[residual] perturbation is a radius in metres on the table, at most 0.2, got {self.perturbation}"
             )
+        if self.yaw_perturbation > math.pi / 4:
+            raise ConfigError(
+                f"[residual] yaw_perturbation is a turn in rad, at most pi/4 (0.785: a cube's faces repeat every "
+                f"quarter turn), got {self.yaw_perturbation}"
+            )
+
+    @property
+    def action_size(self) -> int:
+        """The length of the residual's action."""
+        return len(ACTIONS[self.action])
+
+
+# the residual's action layouts, entry by entry: ManiSkill's pd_ee_delta_pos action, and the same with the
+# wrist's turn about z after it (sent through pd_ee_delta_pose, the wrist's tilt held level)
+ACTIONS: dict[str, tuple[str, ...]] = {
+    "position": ("dx", "dy", "dz", "gripper"),
+    "position_yaw": ("dx", "dy", "dz", "gripper", "dyaw"),
+}
 
 
 class _ForwardSettings:

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from grounding import ObjectState, RobotState, SceneGraph
 from grounding.predicates import SceneArrays
-from grounding.repertoire import BOUNDS, REPERTOIRE
+from grounding.repertoire import BOUNDS, REPERTOIRE, REQUIREMENTS
 
 coordinate = st.floats(-0.3, 0.3, allow_nan=False)
 position = st.tuples(coordinate, coordinate, st.floats(0.0, 0.3, allow_nan=False))
@@ -45,9 +45,9 @@ def test_a_margin_is_the_least_of_its_bounds(name, a, b, tcp, width, values):
 
 def test_every_threshold_but_the_requirements_has_a_bound():
     for name, (_, _, own) in REPERTOIRE.items():
-        if name in ("at_pose", "clear"):
+        if name == "clear":  # fitted as on's
             continue
-        assert set(BOUNDS[name]) == set(own), name
+        assert set(BOUNDS.get(name, {})) | set(REQUIREMENTS.get(name, ())) == set(own), name
 
 
 def test_bound_features_take_batches():

@@ -67,3 +67,18 @@ def test_the_shipped_policy_fits_the_env(pushcube, handoff_setup):
     model = load_policy(pushcube.directory / "policy.zip", pushcube, target)
     obs, _ = env.reset(options={"handoff": 0, "offset": [0.01, 0.0]})
     assert env.action_space.contains(model.predict(obs, deterministic=True)[0])
+
+
+def test_a_policy_of_another_action_layout_is_refused_naming_both():
+    from invman.errors import PolicyError
+    from invman.pipeline import forward_operator, target_for
+    from invman.tasks.config import load_task
+    from invman.tasks.overrides import setting_overlay
+
+    turning = load_task("pushcube", overlay=setting_overlay(["residual.action=position_yaw"]))
+    target = target_for(turning, forward_operator(turning))
+    with pytest.raises(
+        PolicyError,
+        match=r"acts with action layout 'position' \(dx, dy, dz, gripper\), task pushcube's env takes 'position_yaw' \(dx, dy, dz, gripper, dyaw\)",
+    ):
+        load_policy(turning.directory / "policy.zip", turning, target)
