@@ -25,9 +25,9 @@ NAMESPACE = "invman"
 
 
 def env_id(task: str) -> str:
-    """``pushcube`` -> ``invman/PushCube-Residual-v0`` (the task's env id, ``PushCube-v1``, gives the case)."""
-    shown = load_task(task).env_id.split("-")[0]
-    return f"{NAMESPACE}/{shown}-Residual-v0"
+    """``pushcube`` -> ``invman/PushCube-Residual-v0``: the task's title (``[task] title``; by default its
+    env id's spelling, ``PushCube-v1``, where that is the task's name)."""
+    return f"{NAMESPACE}/{load_task(task).title}-Residual-v0"
 
 
 def make(task: str | Path, **kwargs: Any) -> gym.Env:

@@ -22,7 +22,12 @@ def test_every_task_has_an_id():
     import invman.envs  # noqa: F401  (registers the ids)
 
     ids = {name for name in gym.registry if name.startswith("invman/")}
-    assert {"invman/Residual-v0", "invman/PushCube-Residual-v0", "invman/StackPyramid-Residual-v0"} <= ids
+    assert {
+        "invman/Residual-v0",
+        "invman/PushCube-Residual-v0",
+        "invman/StackPyramid-Residual-v0",
+        "invman/TurnCube-Residual-v0",
+    } <= ids
 
 
 def test_a_bad_task_or_override_is_gymnasiums_error_with_invmans_message():
@@ -54,6 +59,40 @@ def test_it_passes_gymnasiums_and_sb3s_checks_and_takes_overrides():
         np.testing.assert_array_equal(obs["observation"], again["observation"])
         reward = env.get_wrapper_attr("compute_reward")(obs["achieved_goal"], obs["desired_goal"], info)
         assert np.isfinite(reward)
+    finally:
+        env.close()
+
+
+@pytest.mark.sim
+def test_the_turning_env_passes_the_checks_with_a_five_entry_action(tmp_path, monkeypatch):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    from invman.residual.base_controller import ResidualActions
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))  # a small pool of its own
+    env = gym.make("invman.envs:invman/TurnCube-Residual-v0", overrides=["handoff_pool=2"])
+    try:
+        check_env(env.unwrapped, skip_render_check=True)
+        acting = env
+        while not isinstance(acting, ResidualActions):
+            acting = acting.env
+        sb3_check_env(acting, warn=True)
+        assert env.action_space.shape == (5,)
+        obs, info = env.reset(seed=1)
+        turn = env.unwrapped.turn[0]
+        assert 0 < abs(turn) <= np.radians(10) and info["yaw_error_deg"] > 5
+        # the observation's last two numbers: sin and cos of the signed turn left, as a share of a quarter turn
+        sin, cos = obs["observation"][-2:]
+        assert sin**2 + cos**2 == pytest.approx(1.0, abs=1e-5)
+        start = info["yaw_error_deg"]
+        sign = -1.0 if sin > 0 else 1.0
+        for _ in range(12):  # close on the cube, then turn the wrist the way the observation says
+            obs, _, _, _, info = env.step(np.array([0.0, 0.0, -0.5, -1.0, 0.0], dtype=np.float32))
+        closed_error = info["yaw_error_deg"]
+        for _ in range(3):
+            obs, _, _, _, info = env.step(np.array([0.0, 0.0, 0.0, -1.0, sign], dtype=np.float32))
+        assert start > 5 and info["yaw_error_deg"] != pytest.approx(closed_error, abs=0.5)
     finally:
         env.close()
 

@@ -107,3 +107,35 @@ def test_a_stackpyramid_start_with_the_cubes_already_beside_each_other_waives_no
     assert summary["waived"] == waived and not set(waived) & {*summary["fence"], *summary["active"]}
     goal = (tmp_path / "problem.pddl").read_text().split("(:goal")[1]
     assert "next_to" not in goal and "at_pose cubea srca" in goal
+
+
+@pytest.mark.sim
+def test_turncube_restores_the_place_and_leaves_the_turn_to_the_residual():
+    """The plan's pick and place put the cube back at src; none turns it, so the planner names the
+    orientation literal unreachable and the handoff hands it to the residual as active."""
+    import numpy as np
+
+    from invman.residual.env import episode_from_here
+    from invman.tasks.config import load_task
+
+    config = load_task("turncube")
+    world = World(config)
+    try:
+        extraction = forward_operator(config)
+        assert "oriented(?o,?from)" in {str(a) for a in extraction.operator.pre & extraction.operator.delete}
+        target = target_for(config, extraction)
+        for seed in (3, 4):
+            world.reset(seed)
+            start_yaw = world.yaw("cube")
+            prefix = run_prefix(config, world, seed, BfsPlanner(), extraction, target)
+            summary = prefix_summary(world, prefix, target)
+            assert summary["plan"] == ["(pick cube goal_)", "(place cube src)"]
+            assert summary["unreachable"] == ["oriented(cube,src)"]
+            assert summary["valid"] and summary["active"] == ["oriented(cube,src)"]
+            turned = np.degrees(abs((world.yaw("cube") - start_yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4))
+            assert 15 < turned <= 45, turned  # the forward turn (20-40 degrees) is still there
+            env, _, info = episode_from_here(config, world, prefix.target, np.zeros((1, 2)))
+            assert env.action_space.shape == (5,) and abs(env.turn[0]) <= config.residual.yaw_perturbation
+            assert not info["success"] and info["yaw_error_deg"] > 5
+    finally:
+        world.close()

@@ -134,3 +134,54 @@ def test_the_settings_digest_follows_what_a_policy_sees_not_how_it_learned(pushc
     first = next(iter(pushcube.predicate_config))
     other = {**pushcube.predicate_config, first: {**pushcube.predicate_config[first], "_probe": 1}}
     assert dataclasses.replace(pushcube, predicate_config=other).settings_digest != pushcube.settings_digest
+
+
+def _turncube_with(tmp_path, old: str, new: str):
+    text = (load_task("turncube").directory / "task.toml").read_text()
+    assert old in text
+    path = tmp_path / "task.toml"
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        (
+            'shape = "box"',
+            'shape = "cylinder"',
+            r"\[predicates.oriented\] is over block objects, and \[objects.cube\] is a cylinder",
+        ),
+        (
+            'shape = "box"',
+            'shape = "cone"',
+            r"\[objects.cube\] shape must be one of \['box', 'cylinder', 'sphere'\], got 'cone'",
+        ),
+        (
+            "symmetry = 1.5707963",
+            "symmetry = 3.1415927",
+            r"\[predicates.oriented\] symmetry 3.1415927 rad is not that of",
+        ),
+        ("tol = 0.0872665", "tol = 0.8", r"predicate oriented: tol 0.8 rad is at or beyond half its symmetry"),
+        (
+            'action = "position_yaw"',
+            'action = "pose"',
+            r"\[residual\] action must be one of \['position', 'position_yaw'\]",
+        ),
+        ("yaw_perturbation = 0.174533", "yaw_perturbation = 1.0", r"yaw_perturbation is a turn in rad, at most pi/4"),
+        ('title = "TurnCube"', 'title = "Turn Cube!"', r"\[task\] title must be a name of letters and digits"),
+    ],
+)
+def test_an_orientation_the_shape_cannot_show_is_refused_naming_it(tmp_path, old, new, message):
+    with pytest.raises(ConfigError, match=message):
+        _ = load_task(_turncube_with(tmp_path, old, new)).predicates
+
+
+def test_a_box_of_a_rectangular_footprint_repeats_every_half_turn(tmp_path):
+    path = _turncube_with(tmp_path, "size = [0.04, 0.04, 0.04]", "size = [0.06, 0.04, 0.04]")
+    with pytest.raises(ConfigError, match=r"repeats every 3.1415927 rad\); give symmetry = 3.1415927"):
+        load_task(path)
+
+
+def test_the_title_names_the_gym_id_and_defaults_to_the_env_ids_spelling(pushcube):
+    assert pushcube.title == "PushCube" and load_task("turncube").title == "TurnCube"

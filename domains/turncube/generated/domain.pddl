@@ -1,0 +1,25 @@
+(define (domain turncube_inverse)
+ (:requirements :strips :typing)
+ (:types block pose)
+ (:predicates 
+             (at_pose ?a0 - block ?a1 - pose)
+             (oriented ?a0 - block ?a1 - pose)
+             (gripper_open)
+             (tcp_near ?a0 - block)
+             (holding ?a0 - block)
+             (can_turn_to ?a0 - block ?a1 - pose ?a2 - pose)
+             (not_at_pose ?a0 - block ?a1 - pose)
+ )
+ (:action pick
+  :parameters ( ?o - block ?p - pose)
+  :precondition (and (at_pose ?o ?p) (gripper_open))
+  :effect (and (holding ?o) (not_at_pose ?o ?p) (tcp_near ?o) (not (at_pose ?o ?p)) (not (gripper_open))))
+ (:action place
+  :parameters ( ?o - block ?p - pose)
+  :precondition (and (holding ?o))
+  :effect (and (at_pose ?o ?p) (gripper_open) (tcp_near ?o) (not (holding ?o)) (not (not_at_pose ?o ?p))))
+ (:action turn_to
+  :parameters ( ?o - block ?from - pose ?to - pose)
+  :precondition (and (at_pose ?o ?from) (can_turn_to ?o ?from ?to) (gripper_open) (oriented ?o ?from) (tcp_near ?o))
+  :effect (and (at_pose ?o ?to) (not_at_pose ?o ?from) (not (at_pose ?o ?from)) (not (not_at_pose ?o ?to)) (not (oriented ?o ?from))))
+)
