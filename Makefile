@@ -55,6 +55,7 @@ reproduce: setup
 	$(VENV)/bin/invman sweep sweeps/pickcube.toml --workers auto
 	$(VENV)/bin/invman sweep sweeps/stackcube.toml --workers auto
 	$(VENV)/bin/invman sweep sweeps/stackpyramid.toml --workers auto
+	$(VENV)/bin/invman sweep sweeps/turncube.toml --workers auto
 	$(PY) analyses/critic_values.py --write $(foreach m,ours two_sided unbounded reward_alone two_sided_alone unbounded_alone,$(foreach k,0 1 2,results/train/$(m)-seed$(k)))
 	for task in pullcube pickcube stackcube stackpyramid; do $(VENV)/bin/invman report results/$$task; done
 	$(VENV)/bin/invman report results

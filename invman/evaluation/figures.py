@@ -130,6 +130,40 @@ def distance_histogram_png(distances: Mapping[str, Sequence[float]], path: str |
     return written
 
 
+def yaw_error_histogram_png(errors: Mapping[str, Sequence[float]], path: str | Path) -> Path:
+    """The turn about z left at the end (degrees, folded into the shape's symmetry), one panel per method:
+    share of its episodes in 1-degree bins up to 45 (a cube's farthest)."""
+    plt = _pyplot()
+    methods = [(label, np.asarray(values, dtype=float)) for label, values in errors.items() if len(values)]
+    if not methods:
+        raise ValueError(f"no orientation errors to plot: every method's list is empty ({sorted(errors)})")
+    bins = np.linspace(0.0, 45.0, 46)
+    shares = [distance_shares(v, bins) for _, v in methods]
+    top = 10 * np.ceil(max(s.max() for s in shares) / 10)
+    fig, axes = plt.subplots(
+        len(methods), 1, figsize=(6, 0.9 + 0.75 * len(methods)), dpi=120, sharex=True, squeeze=False
+    )
+    for ax, (label, values), share in zip(axes[:, 0], methods, shares, strict=True):
+        ax.stairs(share, bins, fill=True, color="tab:orange")
+        ax.set_ylim(0, top)
+        ax.set_yticks([0, top])
+        ax.tick_params(labelsize=7)
+        ax.text(
+            1.01,
+            0.5,
+            f"{label}\nn={len(values)}, median {np.median(values):.3g} deg",
+            transform=ax.transAxes,
+            fontsize=7,
+            va="center",
+        )
+    axes[len(methods) // 2, 0].set_ylabel("% of episodes", fontsize=8)
+    axes[-1, 0].set_xlabel("turn about z left at the end (degrees, folded into the cube's quarter turn)", fontsize=8)
+    fig.tight_layout()
+    written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
+    plt.close(fig)
+    return written
+
+
 def paired_scatter_png(base: Sequence[float] | np.ndarray, learned: Mapping[str, Any], path: str | Path) -> Path:
     """Per episode, the base controller's final distance (x) against each learned policy's (y) on the same
     seed, log axes; below the diagonal the learned policy ended closer."""

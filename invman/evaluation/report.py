@@ -28,6 +28,7 @@ from invman.evaluation.figures import (
     reward_shape_png,
     seed_curves_png,
     success_by_perturbation_png,
+    yaw_error_histogram_png,
 )
 from invman.evaluation.fit_report import fitted_section
 from invman.evaluation.run_files import read_json
@@ -489,6 +490,32 @@ def _figures(figures: Path, evals: dict[str, list[dict[str, Any]]], curves: dict
     return lines
 
 
+def _turns(figures: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
+    """A task with an orientation literal: the turn each method leaves, and how often the literal holds."""
+    errors = {
+        label: [e["yaw_error_deg"] for r in runs for e in r.get("episodes", []) if e.get("yaw_error_deg") is not None]
+        for label, runs in evals.items()
+    }
+    errors = {label: values for label, values in errors.items() if values}
+    if not errors:
+        return []
+    lines = [
+        "",
+        "## The turn left at the end (the orientation literal)",
+        "",
+        "| Method | turn left (degrees, mean ± std) | orientation literal holds | episodes |",
+        "|---|---|---|---|",
+    ]
+    for label, values in errors.items():
+        episodes = [e for r in evals[label] for e in r.get("episodes", []) if e.get("yaw_error_deg") is not None]
+        holds = np.mean([not any(name.startswith("oriented(") for name in e.get("failing", [])) for e in episodes])
+        lines.append(
+            f"| {NAMES.get(label, label)} | {np.mean(values):.2f} ± {np.std(values):.2f} | {100 * holds:.1f} % | {len(values)} |"
+        )
+    yaw_error_histogram_png({NAMES.get(k, k): v for k, v in errors.items()}, figures / "yaw_errors.png")
+    return [*lines, "", "![final turn left, per method](figures/yaw_errors.png)"]
+
+
 def _episode(run: Path, env_id: str) -> list[str]:
     """One episode phase by phase (``invman run --video ... --strip figures/episode_strip.png``), with its
     video where the repository keeps one (``media/<task>.mp4``; results/ tracks no videos)."""
@@ -564,6 +591,7 @@ def write_report(run: str | Path) -> Path:
         *training,
         *_reward_alone(run / "figures", evals, curves, meta, chosen),
         *_figures(run / "figures", evals, curves),
+        *_turns(run / "figures", evals),
         *_episode(run, str(meta.get("task", "PushCube-v1"))),
     ]
     commands = meta.get("commands", [])
