@@ -91,27 +91,33 @@ def oriented_margin(state: SceneArrays, args: tuple[str, ...], params: Mapping[s
     """``tol - |yaw_o - yaw_p|``, the difference folded into the shape's symmetry (``symmetry``, rad: a
     cube's faces repeat every quarter turn), in radians. A pose with no orientation (a goal marker) is
     never matched: the margin is ``tol - symmetry / 2``, the farthest a folded turn can be."""
-    obj, pose = args
-    if pose not in state.yaws:
-        return params["tol"] - params["symmetry"] / 2 + 0.0 * state.position(obj)[..., 0]
     return params["tol"] - yaw_error(state, args, params["symmetry"])
 
 
 def yaw_error(state: SceneArrays, args: tuple[str, ...], symmetry: float) -> Array:
-    """|the object's turn about z from the pose's|, folded into [0, symmetry / 2] (rad)."""
+    """|the object's turn about z from the pose's|, folded into [0, symmetry / 2] (rad); toward a pose
+    with no orientation the farthest, symmetry / 2."""
     obj, pose = args
-    if obj not in state.yaws:
-        raise GroundingError(f"object {obj!r} has no orientation in this scene; an orientation predicate needs one")
-    difference = state.yaws[obj] - state.yaws[pose]
+    if pose not in state.yaws:
+        return symmetry / 2 + 0.0 * _object_yaw(state, obj)
+    difference = _object_yaw(state, obj) - state.yaws[pose]
     folded = (difference + symmetry / 2) % symmetry - symmetry / 2
     return (folded * folded) ** 0.5
 
 
+def _object_yaw(state: SceneArrays, obj: str) -> Array:
+    if obj not in state.yaws:
+        raise GroundingError(f"object {obj!r} has no orientation in this scene; an orientation predicate needs one")
+    return state.yaws[obj]
+
+
 def signed_yaw_error(state: SceneArrays, args: tuple[str, ...], symmetry: float) -> Array:
     """The object's turn about z from the pose's, folded into [-symmetry / 2, symmetry / 2) (rad): which
-    way to turn it back, as well as how far."""
+    way to turn it back, as well as how far; 0 toward a pose with no orientation (nothing to turn to)."""
     obj, pose = args
-    difference = state.yaws[obj] - state.yaws[pose]
+    if pose not in state.yaws:
+        return 0.0 * state.position(obj)[..., 0]
+    difference = _object_yaw(state, obj) - state.yaws[pose]
     return (difference + symmetry / 2) % symmetry - symmetry / 2
 
 
