@@ -118,7 +118,9 @@ def _policy(run: Evaluation, seed: int) -> Outcome:
 def _scripted(run: Evaluation, seed: int) -> Outcome:
     env, obs, _ = run.after_prefix(seed)
     run.world.narrate("the base controller alone")
-    info, steps = rollout(env, obs, restoring_action, run.budget)
+    # the task's base (TurnCube's holds at the goal); a task trained with none is scored on restore's
+    controller = base_controller(run.config.residual.base) or restoring_action
+    info, steps = rollout(env, obs, controller, run.budget)
     return env, info, steps
 
 

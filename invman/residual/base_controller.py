@@ -86,7 +86,17 @@ def restoring_action(obs: dict[str, np.ndarray]) -> np.ndarray:
     return _restore_several(obs)
 
 
-def _restore_one(obs: dict[str, np.ndarray]) -> np.ndarray:
+def holding_action(obs: dict[str, np.ndarray]) -> np.ndarray:
+    """``restore``, but the carried object is held at its goal until the budget's release window
+    (``LET_GO``) instead of let go on arrival: a residual that turns what the hand holds (TurnCube's
+    wrist) has the budget's middle to turn it in. With several objects it is ``restore`` (each is let go
+    before the next is fetched)."""
+    if ObservationLayout.object_count(obs) == 1:
+        return _restore_one(obs, hold=True)
+    return _restore_several(obs)
+
+
+def _restore_one(obs: dict[str, np.ndarray], hold: bool = False) -> np.ndarray:
     obj = ObservationLayout.object_positions(obs)[0]
     goal = ObservationLayout.goal_positions(obs)[0]
     relative = ObservationLayout.tool_relative(obs)[0]
@@ -96,7 +106,7 @@ def _restore_one(obs: dict[str, np.ndarray]) -> np.ndarray:
     near = float(np.linalg.norm(relative)) < NEAR
     late = ObservationLayout.time_left(obs) < LET_GO
     if near and width < HOLD_WIDTH:  # open in place first: rising while closed would lift and drop it
-        release = late or off < AT_GOAL
+        release = late or (off < AT_GOAL and not hold)
         target, gripper = (tcp, 1.0) if release else (tcp + (goal - obj), -1.0)
     elif late or off < PLACED:  # back off upwards, once the fingers are open: a cube can slip past NEAR
         # in a closed grasp, and rising with the fingers still shut drags it off (results/NOTES.md)
@@ -171,7 +181,7 @@ def _approach(relative: np.ndarray) -> np.ndarray:
 Observation = dict[str, np.ndarray]
 Act = Callable[[Observation], np.ndarray]
 
-BASE_CONTROLLERS: dict[str, Act | None] = {"restore": restoring_action, "none": None}
+BASE_CONTROLLERS: dict[str, Act | None] = {"restore": restoring_action, "restore_hold": holding_action, "none": None}
 
 
 def base_controller(name: str) -> Act | None:

@@ -17,6 +17,7 @@ from invman.residual.base_controller import (
     ResidualActions,
     base_controller,
     composed,
+    holding_action,
     restoring_action,
 )
 from invman.residual.env import ResidualEnv
@@ -127,8 +128,29 @@ def test_the_residual_is_added_to_the_base_and_clipped_where_the_base_closes_the
     # with no base the scale is the TCP's reach; the gripper's absolute target is not narrowed by it
     reached = composed("none", 0.25, lambda _: np.array([1.0, -0.4, 0.2, 0.9]))(above)
     np.testing.assert_allclose(reached, [0.25, -0.1, 0.05, 0.9], atol=1e-6)
-    with pytest.raises(ConfigError, match=r"unknown base controller 'scripted'; valid are \['none', 'restore'\]"):
+    with pytest.raises(
+        ConfigError, match=r"unknown base controller 'scripted'; valid are \['none', 'restore', 'restore_hold'\]"
+    ):
         base_controller("scripted")
+
+
+def test_a_wrists_turn_is_the_residuals_whole_wherever_the_base_acts():
+    act = composed("restore", 0.1, lambda _: np.array([1.0, -1.0, 0.5, 1.0, -0.7]))
+    carrying = _obs((0.0, 0.0, 0.0), 0.5, (0.02, 0.0, 0.02))
+    above = _obs((0.0, 0.0, 0.05), 1.0, (0.02, 0.0, 0.02))
+    np.testing.assert_allclose(act(carrying)[:4], np.clip(restoring_action(carrying) + [0.1, -0.1, 0.05, 0.1], -1, 1))
+    np.testing.assert_array_equal(act(above)[:4], restoring_action(above))  # the base alone, open
+    assert act(carrying)[4] == pytest.approx(-0.7) and act(above)[4] == pytest.approx(-0.7)  # unscaled, everywhere
+
+
+def test_the_holding_base_keeps_the_object_at_its_goal_until_the_release_window():
+    at_goal = _obs((0.0, 0.0, 0.0), 0.5, (AT_GOAL / 2, 0.0, 0.02))
+    assert restoring_action(at_goal)[3] == 1.0  # restore lets go on arrival
+    assert holding_action(at_goal)[3] == -1.0  # restore_hold keeps hold of it ...
+    late = _obs((0.0, 0.0, 0.0), 0.5, (AT_GOAL / 2, 0.0, 0.02), time_left=LET_GO / 2)
+    assert holding_action(late)[3] == 1.0  # ... until the release window
+    carrying = _obs((0.0, 0.0, 0.0), 0.5, (0.02, 0.0, 0.02))
+    np.testing.assert_array_equal(holding_action(carrying), restoring_action(carrying))
 
 
 @pytest.mark.sim
