@@ -122,3 +122,13 @@ def test_plan_file_is_the_ipc_plan_format(capsys, tmp_path):
         main(["plan", str(PDDL / "hanoi-domain.pddl"), str(PDDL / "hanoi-3.pddl"), "--plan-file", str(tmp_path)]) == 2
     )
     assert "is a folder" in capsys.readouterr().err
+
+
+def test_turncubes_generated_problem_names_the_turn_unreachable(capsys):
+    from invman.tasks.config import load_task
+
+    generated = load_task("turncube").directory / "generated"
+    assert main(["plan", str(generated / "domain.pddl"), str(generated / "problem.pddl")]) == 0
+    out = capsys.readouterr().out
+    assert "(pick cube goal_)" in out and "(place cube src)" in out
+    assert "unreachable (left for the residual learner): oriented(cube,src)" in out
