@@ -516,12 +516,11 @@ def _turns(figures: Path, evals: dict[str, list[dict[str, Any]]]) -> list[str]:
     return [*lines, "", "![final turn left, per method](figures/yaw_errors.png)"]
 
 
-def _episode(run: Path, env_id: str) -> list[str]:
+def _episode(run: Path, task: str) -> list[str]:
     """One episode phase by phase (``invman run --video ... --strip figures/episode_strip.png``), with its
     video where the repository keeps one (``media/<task>.mp4``; results/ tracks no videos)."""
     if not (run / "figures" / "episode_strip.png").is_file():
         return []
-    task = env_id.split("-")[0].lower()
     video = Path(__file__).resolve().parents[2] / "media" / f"{task}.mp4"
     command = f"invman run --task {task} --seed 0 --policy domains/{task}/policy.zip --video media/{task}.mp4 --strip {run}/figures/episode_strip.png"
     lines = ["", "## One episode", "", "![the last frame of each phase](figures/episode_strip.png)", ""]
@@ -592,7 +591,8 @@ def write_report(run: str | Path) -> Path:
         *_reward_alone(run / "figures", evals, curves, meta, chosen),
         *_figures(run / "figures", evals, curves),
         *_turns(run / "figures", evals),
-        *_episode(run, str(meta.get("task", "PushCube-v1"))),
+        # the task's name: meta.json's task_name, or its env id's (PushCube-v1: pushcube)
+        *_episode(run, str(meta.get("task_name") or str(meta.get("task", "PushCube-v1")).split("-")[0].lower())),
     ]
     commands = meta.get("commands", [])
     if commands:
