@@ -76,7 +76,7 @@ def test_eval_and_train_bad_input(capsys, tmp_path):
         errors.append(capsys.readouterr().err)
         assert "error:" in errors[-1]
     assert "no checkpoint" in errors[-2]
-    assert "unknown base controller 'x'; valid are ['none', 'restore']" in errors[-1]
+    assert "unknown base controller 'x'; valid are ['none', 'restore', 'restore_hold']" in errors[-1]
 
 
 def test_a_task_without_residual_section_gets_the_shipped_settings(tmp_path, pushcube):
