@@ -100,8 +100,7 @@ def yaw_error(state: SceneArrays, args: tuple[str, ...], symmetry: float) -> Arr
     obj, pose = args
     if pose not in state.yaws:
         return symmetry / 2 + 0.0 * _object_yaw(state, obj)
-    difference = _object_yaw(state, obj) - state.yaws[pose]
-    folded = (difference + symmetry / 2) % symmetry - symmetry / 2
+    folded = signed_yaw_error(state, args, symmetry)
     return (folded * folded) ** 0.5
 
 

@@ -97,67 +97,74 @@ def distance_shares(values: Sequence[float] | np.ndarray, bins: Any) -> Any:
 def distance_histogram_png(distances: Mapping[str, Sequence[float]], path: str | Path) -> Path:
     """Final distance to src, one panel per method (share of its episodes, log-spaced bins from 0.1 mm
     to 1 m so that sub-millimetre restores and cubes knocked away both show; the ends collect the rest)."""
-    plt = _pyplot()
-    methods = [(label, np.asarray(values, dtype=float)) for label, values in distances.items() if len(values)]
-    if not methods:
-        raise ValueError(f"no final distances to plot: every method's list is empty ({sorted(distances)})")
-    bins = np.logspace(-1, 3, 41)
-    shares = [distance_shares(v, bins) for _, v in methods]
-    top = 10 * np.ceil(max(s.max() for s in shares) / 10)
-    fig, axes = plt.subplots(
-        len(methods), 1, figsize=(6, 0.9 + 0.75 * len(methods)), dpi=120, sharex=True, squeeze=False
+    return _shares_png(
+        distances,
+        path,
+        np.logspace(-1, 3, 41),
+        what="final distances",
+        unit="mm",
+        xlabel="final distance to src (mm, log; dashed: 10 mm = success)",
+        color="tab:blue",
+        log=True,
+        success_at=10,
     )
-    for ax, (label, values), share in zip(axes[:, 0], methods, shares, strict=True):
-        ax.stairs(share, bins, fill=True, color="tab:blue")
-        ax.axvline(10, color="grey", ls="--", lw=0.8)
-        ax.set_xscale("log")
-        ax.set_ylim(0, top)
-        ax.set_yticks([0, top])
-        ax.tick_params(labelsize=7)
-        ax.text(
-            1.01,
-            0.5,
-            f"{label}\nn={len(values)}, median {np.median(values):.3g} mm",
-            transform=ax.transAxes,
-            fontsize=7,
-            va="center",
-        )
-    axes[len(methods) // 2, 0].set_ylabel("% of episodes", fontsize=8)
-    axes[-1, 0].set_xlabel("final distance to src (mm, log; dashed: 10 mm = success)", fontsize=8)
-    fig.tight_layout()
-    written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
-    plt.close(fig)
-    return written
 
 
 def yaw_error_histogram_png(errors: Mapping[str, Sequence[float]], path: str | Path) -> Path:
     """The turn about z left at the end (degrees, folded into the shape's symmetry), one panel per method:
     share of its episodes in 1-degree bins up to 45 (a cube's farthest)."""
+    return _shares_png(
+        errors,
+        path,
+        np.linspace(0.0, 45.0, 46),
+        what="orientation errors",
+        unit="deg",
+        xlabel="turn about z left at the end (degrees, folded into the cube's quarter turn)",
+        color="tab:orange",
+    )
+
+
+def _shares_png(
+    values_by_method: Mapping[str, Sequence[float]],
+    path: str | Path,
+    bins: Any,
+    what: str,
+    unit: str,
+    xlabel: str,
+    color: str,
+    log: bool = False,
+    success_at: float | None = None,
+) -> Path:
+    """One panel per method: the share of its episodes in each bin, on a log axis where ``log``, a dashed
+    line at ``success_at`` where given."""
     plt = _pyplot()
-    methods = [(label, np.asarray(values, dtype=float)) for label, values in errors.items() if len(values)]
+    methods = [(label, np.asarray(values, dtype=float)) for label, values in values_by_method.items() if len(values)]
     if not methods:
-        raise ValueError(f"no orientation errors to plot: every method's list is empty ({sorted(errors)})")
-    bins = np.linspace(0.0, 45.0, 46)
+        raise ValueError(f"no {what} to plot: every method's list is empty ({sorted(values_by_method)})")
     shares = [distance_shares(v, bins) for _, v in methods]
     top = 10 * np.ceil(max(s.max() for s in shares) / 10)
     fig, axes = plt.subplots(
         len(methods), 1, figsize=(6, 0.9 + 0.75 * len(methods)), dpi=120, sharex=True, squeeze=False
     )
     for ax, (label, values), share in zip(axes[:, 0], methods, shares, strict=True):
-        ax.stairs(share, bins, fill=True, color="tab:orange")
+        ax.stairs(share, bins, fill=True, color=color)
+        if success_at is not None:
+            ax.axvline(success_at, color="grey", ls="--", lw=0.8)
+        if log:
+            ax.set_xscale("log")
         ax.set_ylim(0, top)
         ax.set_yticks([0, top])
         ax.tick_params(labelsize=7)
         ax.text(
             1.01,
             0.5,
-            f"{label}\nn={len(values)}, median {np.median(values):.3g} deg",
+            f"{label}\nn={len(values)}, median {np.median(values):.3g} {unit}",
             transform=ax.transAxes,
             fontsize=7,
             va="center",
         )
     axes[len(methods) // 2, 0].set_ylabel("% of episodes", fontsize=8)
-    axes[-1, 0].set_xlabel("turn about z left at the end (degrees, folded into the cube's quarter turn)", fontsize=8)
+    axes[-1, 0].set_xlabel(xlabel, fontsize=8)
     fig.tight_layout()
     written = write_bytes_via(path, lambda tmp: fig.savefig(tmp, format="png"))
     plt.close(fig)

@@ -26,6 +26,7 @@ import numpy as np
 from invman.errors import ConfigError
 from invman.residual.env import ResidualEnv
 from invman.residual.observation import ObservationLayout
+from invman.tasks.settings import BASE_ENTRIES
 
 GAIN = 30.0  # action per metre of TCP error (1.0 = a 10 cm target step)
 # the carried object is this close to the goal pose in xy: let go (closer than this, the carry's last
@@ -263,13 +264,13 @@ def composed_action_for(controller: Act | None, scale: float, obs: dict[str, np.
     wrist with its fifth, whole and everywhere: no base turns the wrist, so there is nothing to stay
     near, and ManiSkill's largest turn a step (0.1 rad) is already small."""
     residual = np.asarray(residual, dtype=np.float64).reshape(-1)
-    action = scale * residual[:4]
+    action = scale * residual[:BASE_ENTRIES]
     if controller is None:
-        if action.shape == (4,):
+        if action.shape == (BASE_ENTRIES,):  # an action of invman's layouts (make_learner takes any env)
             # no base: ``scale`` is the reach of one step of the TCP; the gripper's entry is an absolute
             # finger target, and scaling it would only narrow the fingers around half closed
             action[3] = float(residual[3])
     else:
         base = controller(obs)
         action = base if base[3] > 0 else action + base
-    return np.clip(np.concatenate([action, residual[4:]]), -1.0, 1.0).astype(np.float32)
+    return np.clip(np.concatenate([action, residual[BASE_ENTRIES:]]), -1.0, 1.0).astype(np.float32)

@@ -36,9 +36,7 @@ import torch as th
 from stable_baselines3 import SAC
 
 from invman.errors import PolicyError
-from invman.tasks.settings import ACTIONS, ResidualSettings
-
-BASE_ENTRIES = 4  # dx, dy, dz, gripper: the entries of every action layout that a base controller sets
+from invman.tasks.settings import ACTIONS, BASE_ENTRIES, ResidualSettings
 
 _SHIPPED = ResidualSettings()  # the defaults are the settings' own, written once (invman/tasks/settings.py)
 

@@ -212,6 +212,8 @@ ACTIONS: dict[str, tuple[str, ...]] = {
     "position": ("dx", "dy", "dz", "gripper"),
     "position_yaw": ("dx", "dy", "dz", "gripper", "dyaw"),
 }
+# the entries every layout starts with, the ones a base controller sets (the rest are the residual's whole)
+BASE_ENTRIES = len(ACTIONS["position"])
 
 
 class _ForwardSettings:
