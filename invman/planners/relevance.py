@@ -8,6 +8,10 @@ and Fast Downward's translator do, before the search:
 - a fact that holds initially and that no action deletes always holds: it leaves the states and the
   preconditions, and an action that needs it absent never applies; a fact that no action adds and
   that does not hold initially never holds: it leaves the negative preconditions;
+- an effect that changes nothing where its action applies leaves the action: adding one of its
+  preconditions, deleting a fact it also adds (as pyperplan's grounder: without it an action that
+  takes and gives back a resource, as rovers' ``communicate_*`` with ``channel_free``, stays
+  relevant through it);
 - backward relevance: the goal's facts are relevant, and so is every precondition of an action with
   a relevant effect, to a fixpoint; irrelevant effects are dropped, and then the actions left with
   no effect, which no shortest plan needs;
@@ -31,13 +35,15 @@ def relevant_part(task: GroundTask) -> GroundTask:
     always = {atom for atom in task.init if atom not in deleted}
     never = {atom for atom in task.goal_negative | {a for action in task.actions for a in action.pre_negative}}
     never = {atom for atom in never if atom not in added and atom not in task.init}
+    # an effect that changes nothing where the action applies is none: adding a precondition (it
+    # holds already), deleting what the action adds (STRIPS adds it)
     actions = [
         GroundAction(
             action.name,
             action.pre - always,
             action.pre_negative - never,
-            action.add - always,
-            action.delete,
+            action.add - always - action.pre,
+            action.delete - action.add,
         )
         for action in task.actions
         if not (action.pre_negative & always)

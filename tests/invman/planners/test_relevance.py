@@ -72,6 +72,27 @@ def test_the_lamp_and_the_static_table_leave_the_task():
     assert pruned.init == frozenset({Atom("clear", ("b",))})
 
 
+def test_an_action_that_takes_a_resource_and_gives_it_back_changes_only_what_it_really_changes():
+    """As rovers' communicate_* with channel_free: deleting and adding the same fact, and adding a
+    precondition, change nothing; what is left (a report no goal wants) is irrelevant."""
+    at, free, sent, goal = Atom("at", ("w",)), Atom("free", ()), Atom("sent", ()), Atom("done", ())
+    task = GroundTask(
+        init=frozenset({at, free}),
+        goal_positive=frozenset({goal}),
+        goal_negative=frozenset(),
+        actions=(
+            GroundAction("(finish)", frozenset({at, free}), frozenset(), frozenset({goal}), frozenset()),
+            GroundAction("(go)", frozenset({free}), frozenset(), frozenset(), frozenset({at})),
+            GroundAction(
+                "(report)", frozenset({at, free}), frozenset(), frozenset({sent, free, at}), frozenset({free})
+            ),
+        ),
+    )
+    pruned = relevant_part(task)
+    assert [action.name for action in pruned.actions] == ["(finish)", "(go)"]
+    assert breadth_first_search(pruned) == breadth_first_search(task) == ["(finish)"]
+
+
 def test_bfs_reports_its_expansions():
     stats: dict[str, int] = {}
     assert breadth_first_search(relevant_part(_blocks_with_a_lamp()), stats=stats) == ["(stack a b)"]
@@ -82,6 +103,7 @@ SHIPPED_PLANS = {
     "pushcube": ["(pick cube goal_)", "(place cube src)"],
     "pullcube": ["(pick cube goal_)", "(place cube src)"],
     "pickcube": ["(put cube goal_ src)"],
+    "turncube": ["(pick cube goal_)", "(place cube src)"],
     "stackcube": ["(unstack cubea cubeb)", "(place cubea srca)"],
     "stackpyramid": [
         "(lift_off_pair cubec cubea cubeb)",
