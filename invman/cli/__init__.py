@@ -33,7 +33,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from invman.cli.parser import build_parser
 
     _open_closed_streams()
-    parser = build_parser()
+    parser = build_parser(argv if argv is not None else sys.argv[1:])
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, or a bad option (one line already printed)

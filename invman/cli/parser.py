@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import re
+from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
 from invman.cli import commands
@@ -120,22 +121,35 @@ def _add_ray_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--address", help="a Ray cluster to run on (HOST:PORT of ray start --head)")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argparse tree of every subcommand."""
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The argparse tree: of every subcommand, or, where ``argv`` names one, of that one alone: its
+    options are all a call of it can give, and building every one is a tenth of a short ``invman plan``."""
     parser = _Parser(prog="invman", description="Learn to undo robot skills.", epilog=EXIT_CODES)
     parser.add_argument(
         "--domains", action="append", metavar="DIR", help="a folder of task folders, searched before the shipped ones"
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    _symbolic_commands(sub)
-    _planning_commands(sub)
-    _episode_commands(sub)
-    _reporting_commands(sub)
+    named = _command_named(argv)
+    for name, add in SUBCOMMANDS.items():
+        if named in (None, name):
+            add(sub)
     return parser
 
 
-def _symbolic_commands(sub: Any) -> None:
-    """ground, demos, extract, emit: from the scene to the PDDL files."""
+def _command_named(argv: Sequence[str] | None) -> str | None:
+    """The subcommand ``argv`` calls (None: none, --help before it, or one unknown: every one is built)."""
+    tokens = iter(argv if argv is not None else ())
+    for token in tokens:
+        if token == "--domains":
+            next(tokens, None)
+        elif not token.startswith("-"):
+            return token if token in SUBCOMMANDS else None
+        elif not token.startswith("--domains="):
+            return None
+    return None
+
+
+def _ground(sub: Any) -> None:
     p = sub.add_parser("ground", help="every ground atom with score and margin")
     _add_task_options(p)
     p.add_argument("--seed", type=SEED, required=True)
@@ -143,6 +157,8 @@ def _symbolic_commands(sub: Any) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_ground)
 
+
+def _demos(sub: Any) -> None:
     p = sub.add_parser("demos", help="record forward-skill demonstrations")
     _add_task_options(p)
     p.add_argument("-n", type=_count("-n", 10_000), required=True)
@@ -151,6 +167,8 @@ def _symbolic_commands(sub: Any) -> None:
     _output(p, "--out", required=True)
     p.set_defaults(func=commands.cmd_demos)
 
+
+def _extract(sub: Any) -> None:
     p = sub.add_parser("extract", help="STRIPS operator + evidence from demos")
     p.add_argument("demos")
     p.add_argument("--skill", help="default: the skill the demos record")
@@ -158,6 +176,8 @@ def _symbolic_commands(sub: Any) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_extract)
 
+
+def _fit(sub: Any) -> None:
     p = sub.add_parser("fit", help="predicate thresholds, temperatures, scales, tolerances fitted from demos")
     _add_task_options(p)
     p.add_argument("--demos", help="forward demos (default: the task's committed or recorded ones)")
@@ -171,6 +191,8 @@ def _symbolic_commands(sub: Any) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_fit)
 
+
+def _emit(sub: Any) -> None:
     p = sub.add_parser("emit", help="write domain.pddl, problem.pddl and bindings.json")
     _add_task_options(p)
     p.add_argument("--demos", help="default: the task's generated/demos.json")
@@ -179,13 +201,14 @@ def _symbolic_commands(sub: Any) -> None:
     p.set_defaults(func=commands.cmd_emit)
 
 
-def _planning_commands(sub: Any) -> None:
-    """planners, plan: the planners by name, on any PDDL files."""
-    from invman.api import PLANNER_NAME_FORMS as NAME_FORMS
-
+def _planners(sub: Any) -> None:
     p = sub.add_parser("planners", help="every planner name, available or why not")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_planners)
+
+
+def _plan(sub: Any) -> None:
+    from invman.api import PLANNER_NAME_FORMS as NAME_FORMS
 
     p = sub.add_parser("plan", help="validated plan for PDDL files", epilog=EXIT_CODES)
     p.add_argument("domain")
@@ -203,9 +226,7 @@ def _planning_commands(sub: Any) -> None:
     p.set_defaults(func=commands.cmd_plan)
 
 
-def _episode_commands(sub: Any) -> None:
-    """run, train, eval, select: episodes in the simulator."""
-    from invman.api import METHOD_NAMES
+def _run(sub: Any) -> None:
     from invman.api import PLANNER_NAME_FORMS as NAME_FORMS
 
     p = sub.add_parser("run", help="one plan-then-refine episode")
@@ -220,6 +241,8 @@ def _episode_commands(sub: Any) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_run)
 
+
+def _train(sub: Any) -> None:
     p = sub.add_parser(
         "train",
         help="train the residual policy",
@@ -244,6 +267,11 @@ def _episode_commands(sub: Any) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_train)
 
+
+def _eval(sub: Any) -> None:
+    from invman.api import METHOD_NAMES
+    from invman.api import PLANNER_NAME_FORMS as NAME_FORMS
+
     p = sub.add_parser("eval", help="evaluate a method on held-out seeds")
     _add_task_options(p)
     p.add_argument("--method", required=True, type=_method, metavar="{" + ",".join(METHOD_NAMES) + "}")
@@ -257,11 +285,15 @@ def _episode_commands(sub: Any) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_eval)
 
+
+def _sweep(sub: Any) -> None:
     p = sub.add_parser("sweep", help="trainings and evaluations of a spec (TOML), resumable, then the report")
     p.add_argument("spec", help="a sweep spec, e.g. sweeps/pushcube.toml")
     _add_ray_options(p)
     p.set_defaults(func=commands.cmd_sweep)
 
+
+def _select(sub: Any) -> None:
     p = sub.add_parser("select", help="rank trained policies on validation episodes from the training handoffs")
     _add_task_options(p)
     p.add_argument("--policies", nargs="+", required=True)
@@ -272,12 +304,34 @@ def _episode_commands(sub: Any) -> None:
     p.set_defaults(func=commands.cmd_select)
 
 
-def _reporting_commands(sub: Any) -> None:
-    """report, tasks."""
+def _report(sub: Any) -> None:
     p = sub.add_parser("report", help="RUN_DIR/REPORT.md + PNG figures from a run folder")
     _output(p, "run_dir", folder=True)
     p.set_defaults(func=commands.cmd_report)
 
+
+def _tasks(sub: Any) -> None:
     p = sub.add_parser("tasks", help="the task folders found (shipped and the user's)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_tasks)
+
+
+# the subcommands in the order ``invman --help`` lists them: from the scene to the PDDL files (ground,
+# demos, extract, fit, emit), the planners, episodes in the simulator (run, train, eval, sweep, select),
+# the report and the task folders
+SUBCOMMANDS: dict[str, Callable[[Any], None]] = {
+    "ground": _ground,
+    "demos": _demos,
+    "extract": _extract,
+    "fit": _fit,
+    "emit": _emit,
+    "planners": _planners,
+    "plan": _plan,
+    "run": _run,
+    "train": _train,
+    "eval": _eval,
+    "sweep": _sweep,
+    "select": _select,
+    "report": _report,
+    "tasks": _tasks,
+}

@@ -132,3 +132,22 @@ def test_turncubes_generated_problem_names_the_turn_unreachable(capsys):
     out = capsys.readouterr().out
     assert "(pick cube goal_)" in out and "(place cube src)" in out
     assert "unreachable (left for the residual learner): oriented(cube,src)" in out
+
+
+def test_the_parser_builds_the_named_subcommand_alone_and_every_one_otherwise(capsys):
+    from invman.cli.parser import SUBCOMMANDS, build_parser
+
+    def built(argv):
+        sub = next(a for a in build_parser(argv)._actions if a.dest == "command")
+        return sorted(sub.choices)
+
+    assert built(["plan", "d.pddl", "p.pddl"]) == ["plan"]
+    assert built(["--domains", "plan", "tasks"]) == ["tasks"]  # the value of --domains is no command
+    assert built(["--domains=extra", "eval"]) == ["eval"]
+    for argv in (None, [], ["--help"], ["nope"], ["-x", "plan"]):
+        assert built(argv) == sorted(SUBCOMMANDS), argv
+    # what a call of one subcommand parses is the same with every one built
+    argv = ["plan", "d.pddl", "p.pddl", "--planner", "pyperplan", "--timeout", "5"]
+    assert vars(build_parser(argv).parse_args(argv)) == vars(build_parser().parse_args(argv))
+    assert main(["bogus"]) == 2
+    assert "invalid choice: 'bogus' (choose from 'ground'" in capsys.readouterr().err
