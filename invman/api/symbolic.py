@@ -272,14 +272,17 @@ def plan(
     """A validated plan for the PDDL files with the planner of that name (``invman planners``), and the
     goal literals no action reaches; ``plan_file``: a solved plan also written there in IPC format."""
     from invman.planners.registry import get_planner
-    from invman.runtime.atomic import check_writable, write_text
-    from invman.tasks.outputs import check_outputs
 
     if plan_file is not None:  # before the search, not after it
+        from invman.runtime.atomic import check_writable
+        from invman.tasks.outputs import check_outputs
+
         check_outputs([Output("--plan-file", plan_file)], [("the domain", domain), ("the problem", problem)])
         check_writable(plan_file)
     result = get_planner(planner).solve(domain, problem, timeout_s=timeout_s)
     if plan_file is not None and result.status.value == "solved":
+        from invman.runtime.atomic import write_text
+
         write_text(plan_file, result.ipc_text())
     return result
 

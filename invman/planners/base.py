@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import enum
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -16,7 +15,6 @@ from invman.pddl.negation import compile_negations
 from invman.pddl.reader import FRAGMENT, read_files, read_task
 from invman.pddl.task import PlanningTask
 from invman.pddl.unified_planning_import import defer_configspace
-from invman.pddl.writer import to_up_problem, write_pddl
 from invman.planners.deadline import before
 from invman.planners.grounded import GroundTask, ground, simulate, unreachable_goals
 from invman.planners.relevance import relevant_part
@@ -90,6 +88,8 @@ def _up_validate(problem: Any, plan: list[str]) -> None:
 
 def validate_with_up(task: PlanningTask, plan: list[str]) -> None:
     """Check the plan with unified-planning's sequential plan validator; raise when it rejects."""
+    from invman.pddl.writer import to_up_problem
+
     _up_validate(to_up_problem(task), plan)
 
 
@@ -161,14 +161,18 @@ class Planner:
         reduced = task.with_goal(tuple(g for g in task.goal if g not in unreachable))
         ground_reduced = grounded.with_goal(reduced.goal)
         search_task = reduced if self.supports_negations else compile_negations(reduced)
-        with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:
-            files = None
-            if self.needs_files:
+        given = (Path(domain), Path(problem))
+        searched = relevant_part(ground_reduced) if self.searches_grounded else ground_reduced
+        if self.needs_files:
+            import tempfile  # only a planner that reads files needs a folder
+
+            with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:
                 # the user's files as they are, unless goals were split off or negations compiled
                 unchanged = not unreachable and (self.supports_negations or not task.has_negations)
-                files = (Path(domain), Path(problem)) if unchanged else _rewritten(search_task, Path(workdir))
-            searched = relevant_part(ground_reduced) if self.searches_grounded else ground_reduced
-            plan = self.search(search_task, searched, files, _remaining(self.name, deadline))
+                files = given if unchanged else _rewritten(search_task, Path(workdir))
+                plan = self.search(search_task, searched, files, _remaining(self.name, deadline))
+        else:
+            plan = self.search(search_task, searched, None, _remaining(self.name, deadline))
         elapsed = time.monotonic() - started
         if plan is None:
             return PlanResult(self.name, PlanStatus.UNSOLVABLE, (), tuple(unreachable), elapsed)
@@ -179,7 +183,8 @@ class Planner:
         validated_by: tuple[str, ...] = ("invman",)
         with before(deadline, "validating the plan"):
             if check == "replay":
-                replay(reduced, plan)
+                # pyperplan reads the user's files where they are the task planned on
+                replay(reduced, plan, given if not unreachable and not task.has_negations else None)
                 validated_by = ("invman", REPLAY)
             elif check == "up":
                 if has_either(reduced):  # unified-planning models no either types: validate the compiled task
@@ -211,6 +216,8 @@ def _remaining(name: str, deadline: float) -> float:
 
 def _rewritten(task: PlanningTask, directory: Path) -> tuple[Path, Path]:
     """Write the task invman planned on for a file-reading planner, and read it back before use."""
+    from invman.pddl.writer import write_pddl
+
     files = write_pddl(task, directory)
     back = read_task(*files)
     if back.operators != task.operators or back.init != task.init or set(back.goal) != set(task.goal):

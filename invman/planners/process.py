@@ -12,15 +12,16 @@ import json
 import os
 import select
 import signal
-import subprocess
 import time
-import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from invman.errors import PlannerError
 from invman.runtime import interrupt
+
+if TYPE_CHECKING:  # imported where a command runs: bfs and pyperplan never start one
+    import subprocess
 
 
 def _kill_group(process: subprocess.Popen[str]) -> None:
@@ -35,6 +36,8 @@ def run_in_group(
     command: str | Sequence[str], timeout_s: float, cwd: str | Path, what: str, shell: bool = False
 ) -> subprocess.CompletedProcess[str]:
     """Run ``command`` in a new process group; on timeout or interruption kill the whole group."""
+    import subprocess
+
     process = subprocess.Popen(
         command,
         shell=shell,
@@ -83,6 +86,8 @@ def call_forked(function: Callable[[], Any], timeout_s: float, cwd: str | Path, 
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
             message = json.dumps({"result": function()})
         except BaseException as exc:  # reported to the parent, whatever it was
+            import traceback
+
             last = traceback.format_exception_only(type(exc), exc)[-1].strip()
             message, code = json.dumps({"error": last}), 1
         try:
@@ -122,10 +127,14 @@ def call_forked(function: Callable[[], Any], timeout_s: float, cwd: str | Path, 
 
 
 def _kill_child(pid: int) -> None:
+    """Kill the child's group, or the child alone where it has not made its group yet."""
     try:
         os.killpg(pid, signal.SIGKILL)
     except (ProcessLookupError, PermissionError):
-        pass
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
     try:
         os.waitpid(pid, 0)
     except ChildProcessError:

@@ -8,9 +8,6 @@ the working directory: it runs in a forked child in a folder of its own, killed 
 from __future__ import annotations
 
 import importlib.util
-import logging
-import shutil
-import tempfile
 from pathlib import Path
 
 from invman.errors import PlannerError
@@ -24,6 +21,8 @@ HEURISTIC_SEARCHES = {"astar", "wastar", "gbf", "ehs"}
 
 def _plan_with_pyperplan(domain: str, problem: str, search: str, heuristic: str | None) -> list[str] | None:
     """pyperplan's own parse, grounding and search; the plan's action names (None: no plan)."""
+    import logging
+
     logging.disable(logging.CRITICAL)
     from pyperplan.planner import HEURISTICS, SEARCHES, search_plan
 
@@ -47,6 +46,8 @@ class PyperplanPlanner(Planner):
     def available(self) -> tuple[bool, str]:
         if importlib.util.find_spec("pyperplan") is None:
             return False, "pip install pyperplan"
+        import shutil
+
         if self.search_name == "sat" and shutil.which("minisat") is None:
             return False, "pyperplan's sat search needs the minisat executable on PATH (apt-get install minisat)"
         return True, "installed"
@@ -66,6 +67,8 @@ class PyperplanPlanner(Planner):
             raise PlannerError("pyperplan reads PDDL files; none were written")
         heuristic = self.heuristic if self.search_name in HEURISTIC_SEARCHES else None
         domain, problem = (str(Path(f).resolve()) for f in files)  # it runs in a folder of its own
+        import tempfile
+
         with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:  # the SAT search writes input.cnf here
             plan = call_forked(
                 lambda: _plan_with_pyperplan(domain, problem, self.search_name, heuristic),

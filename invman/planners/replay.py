@@ -1,5 +1,6 @@
 """A plan checked by code that shares nothing with invman's grounding: pyperplan's own PDDL parser and
-grounder replay it step by step on the task written out.
+grounder replay it step by step, on the user's files where they are the task planned on (no goal
+split off, no negation to compile), else on the task as invman writes it.
 
 It is the second check of every plan of a planner that is not pyperplan (invman's own simulation on
 its ground task is the first), where the task is within pyperplan's language (typed STRIPS, constants,
@@ -10,14 +11,11 @@ few milliseconds to import where unified-planning's validator costs ~0.4 s, whic
 
 from __future__ import annotations
 
-import logging
-import tempfile
 from pathlib import Path
+from typing import Any
 
 from invman.errors import PlannerError
-from invman.pddl.negation import compile_negations
 from invman.pddl.task import PlanningTask
-from invman.pddl.writer import write_pddl
 
 NAME = "pyperplan:replay"
 LANGUAGE = frozenset({"strips", "typing", "constants", "either-types", "negative-preconditions"})
@@ -28,19 +26,28 @@ def replays(features: frozenset[str]) -> bool:
     return features <= LANGUAGE
 
 
-def replay(task: PlanningTask, plan: list[str]) -> None:
-    """Replay ``plan`` with pyperplan on ``task``; raise PlannerError naming the first step that fails."""
+def replay(task: PlanningTask, plan: list[str], files: tuple[Path, Path] | None = None) -> None:
+    """Replay ``plan`` with pyperplan on ``files`` where they are ``task`` as the user wrote it, else on
+    ``task`` written out; raise PlannerError naming the first step that fails."""
+    import logging
+
     from pyperplan.grounding import ground
     from pyperplan.pddl.parser import Parser
 
-    compiled = compile_negations(task) if task.has_negations else task
     logging.getLogger("root").disabled = True  # pyperplan logs its grounding at INFO on the root logger
     try:
-        with tempfile.TemporaryDirectory(prefix="invman-replay-") as folder:
-            domain_file, problem_file = write_pddl(compiled, Path(folder))
-            parser = Parser(str(domain_file), str(problem_file))
-            problem = parser.parse_problem(parser.parse_domain())
-            grounded = ground(problem, remove_statics_from_initial_state=False, remove_irrelevant_operators=False)
+        if files is None:
+            import tempfile
+
+            from invman.pddl.negation import compile_negations
+            from invman.pddl.writer import write_pddl
+
+            with tempfile.TemporaryDirectory(prefix="invman-replay-") as folder:
+                files = write_pddl(compile_negations(task) if task.has_negations else task, Path(folder))
+                problem = _parsed(Parser, files)
+        else:
+            problem = _parsed(Parser, files)
+        grounded = ground(problem, remove_statics_from_initial_state=False, remove_irrelevant_operators=False)
     finally:
         logging.getLogger("root").disabled = False
     operators = {op.name: op for op in grounded.operators}
@@ -59,3 +66,9 @@ def replay(task: PlanningTask, plan: list[str]) -> None:
         raise PlannerError(
             f"plan {plan} fails pyperplan's replay: the goal {sorted(grounded.goals - state)} is not reached"
         )
+
+
+def _parsed(parser_class: Any, files: tuple[Path, Path]) -> Any:
+    """pyperplan's problem of the two files."""
+    parser = parser_class(str(files[0]), str(files[1]))
+    return parser.parse_problem(parser.parse_domain())

@@ -10,7 +10,6 @@ from invman.pddl.either import compile_either, has_either, original_step
 from invman.pddl.reader import BEYOND, FRAGMENT
 from invman.pddl.task import PlanningTask
 from invman.pddl.unified_planning_import import defer_configspace
-from invman.pddl.writer import to_up_problem
 from invman.planners.base import Planner
 from invman.planners.grounded import GroundTask
 
@@ -58,6 +57,8 @@ class UpPlanner(Planner):
     def search(
         self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float
     ) -> list[str] | None:
+        from invman.pddl.writer import to_up_problem  # with its atomic file writing, only where UP plans
+
         if has_either(task):  # unified-planning models no either types: plan on the compiled copies
             plan = self._plan(to_up_problem(compile_either(task)), timeout_s)
             return None if plan is None else [original_step(step) for step in plan]

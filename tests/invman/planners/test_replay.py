@@ -1,5 +1,6 @@
-"""``invman plan`` imports only what the call needs: bfs and pyperplan plans are checked a second time
-without unified-planning, and the planning front end loads no numpy."""
+"""pyperplan's replay names the step that fails; ``invman plan`` imports only what the call needs: bfs and
+pyperplan plans are checked a second time without unified-planning, and the planning front end loads
+no numpy."""
 
 from __future__ import annotations
 
@@ -8,6 +9,11 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from invman.errors import PlannerError
+from invman.pddl.reader import read_files
+from invman.planners.registry import get_planner
+from invman.planners.replay import replay
 
 IPC = Path(__file__).parents[2] / "fixtures" / "ipc"
 
@@ -23,3 +29,15 @@ def test_a_plan_call_loads_neither_unified_planning_nor_numpy(planner):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stderr.split()[-3:] == ["0", "False", "False"], done.stderr
     assert "(move " in done.stdout or "(pick " in done.stdout
+
+
+def test_pyperplans_replay_of_the_users_files_names_the_step_that_fails():
+    domain, problem = IPC / "gripper" / "domain.pddl", IPC / "gripper" / "task01.pddl"
+    task, _ = read_files(domain, problem)
+    good = list(get_planner("bfs").solve(domain, problem).plan)
+    for files in ((domain, problem), None):  # the user's files, and the task as invman writes it
+        replay(task, good, files)
+        with pytest.raises(PlannerError, match=r"step 2 \(drop ball1 roomb left\) needs"):
+            replay(task, [good[0], "(drop ball1 roomb left)"], files)
+        with pytest.raises(PlannerError, match="is not reached"):
+            replay(task, good[:-1], files)
