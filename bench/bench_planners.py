@@ -14,7 +14,8 @@ breadth-first search as a process (``pyperplan -s bfs``: its expansions and wall
 in-process on the same relevant task), the plan lengths, and ``invman plan --planner pyperplan``'s
 wall time; at the end the median ratios of invman's wall time to the command line's and whether bfs
 met parity (every problem pyperplan's bfs solves in 60 s solved, same length, at most 2x the
-expansions and 2x the wall time).
+expansions and 2x the wall time). A wall time is the median of ``--repeat-parity`` rounds where
+pyperplan takes under a second.
 """
 
 from __future__ import annotations
@@ -122,8 +123,10 @@ def _bfs_expansions(domain: Path, problem: Path, timeout: float) -> int | None:
     return stats.get("expanded", 0)
 
 
-def parity(pairs: list[tuple[str, Path, Path]], timeout: float) -> int:
-    """The parity table of invman's bfs with pyperplan's own; returns the problems that miss parity."""
+def parity(pairs: list[tuple[str, Path, Path]], timeout: float, repeat: int = 1) -> int:
+    """The parity table of invman's bfs with pyperplan's own; returns the problems that miss parity.
+    Each wall time is the median of ``repeat`` rounds (the three commands in turn) where pyperplan's
+    first takes under a second: there start-up is all there is, and one call is noise."""
     bin_dir = Path(sys.executable).parent
     header = f"{'problem':22s} {'pp exp':>8s} {'bfs exp':>8s} {'x':>5s} {'pp len':>6s} {'bfs len':>7s}"
     print(f"{header} {'pp wall':>8s} {'bfs wall':>8s} {'x':>5s} {'pyperplan':>9s} {'x':>5s}")
@@ -133,13 +136,21 @@ def parity(pairs: list[tuple[str, Path, Path]], timeout: float) -> int:
             shutil.copy(domain, Path(tmp) / "domain.pddl")
             shutil.copy(problem, Path(tmp) / "problem.pddl")
             files = ["domain.pddl", "problem.pddl"]
-            pp_wall, pp_out = _timed([str(bin_dir / "pyperplan"), "-s", "bfs", *files], Path(tmp), timeout)
+            command = [str(bin_dir / "invman"), "plan", *files, "--json", "--timeout", str(timeout)]
+            pp_walls, bfs_walls, pyp_walls = [], [], []
+            for round_ in range(repeat):
+                pp_wall, pp_out = _timed([str(bin_dir / "pyperplan"), "-s", "bfs", *files], Path(tmp), timeout)
+                bfs_wall, bfs_out = _timed([*command, "--planner", "bfs"], Path(tmp), timeout + 5)
+                pyp_wall, pyp_out = _timed([*command, "--planner", "pyperplan"], Path(tmp), timeout + 5)
+                pp_walls.append(pp_wall)
+                bfs_walls.append(bfs_wall)
+                pyp_walls.append(pyp_wall)
+                if round_ == 0 and pp_wall >= 1.0:
+                    break
+            pp_wall, bfs_wall, pyp_wall = (statistics.median(w) for w in (pp_walls, bfs_walls, pyp_walls))
             solved = pp_out is not None and "Plan length:" in pp_out
             pp_exp = int(m.group(1)) if pp_out and (m := re.search(r"(\d+) Nodes expanded", pp_out)) else None
             pp_len = int(m.group(1)) if pp_out and (m := re.search(r"Plan length: (\d+)", pp_out)) else None
-            command = [str(bin_dir / "invman"), "plan", *files, "--json", "--timeout", str(timeout)]
-            bfs_wall, bfs_out = _timed([*command, "--planner", "bfs"], Path(tmp), timeout + 5)
-            pyp_wall, pyp_out = _timed([*command, "--planner", "pyperplan"], Path(tmp), timeout + 5)
         bfs_len = len(json.loads(bfs_out)["plan"]) if bfs_out else None
         bfs_exp = _bfs_expansions(domain, problem, timeout) if bfs_out else None
         if solved:
@@ -175,6 +186,7 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=60.0)
     parser.add_argument("--repeat", type=int, default=1, help="median over this many calls")
     parser.add_argument("--repeat-fixed", type=int, default=5, help="fresh processes timed for the fixed cost")
+    parser.add_argument("--repeat-parity", type=int, default=5, help="rounds per parity problem under 1 s")
     parser.add_argument("--fixed-only", action="store_true", help="print the fixed cost and stop")
     parser.add_argument("--parity-only", action="store_true", help="print the fixed cost and the parity table")
     args = parser.parse_args()
@@ -187,7 +199,7 @@ def main() -> None:
     if args.fixed_only:
         return
     if not args.task:
-        parity(_pairs(Path(args.suite)), args.timeout)
+        parity(_pairs(Path(args.suite)), args.timeout, args.repeat_parity)
         if args.parity_only:
             return
     names = (
