@@ -6,7 +6,7 @@ It is the second check of every plan of a planner that is not pyperplan (invman'
 its ground task is the first), where the task is within pyperplan's language (typed STRIPS, constants,
 either types; negations compiled away first, since the compiled task has the same plans). It costs a
 few milliseconds to import where unified-planning's validator costs ~0.4 s, which is most of a short
-``invman plan`` call (results/NOTES.md, "A front end that starts fast").
+``invman plan`` call (results/NOTES.md, "The built-in bfs searches the relevant part").
 """
 
 from __future__ import annotations
