@@ -27,8 +27,9 @@ def replays(features: frozenset[str]) -> bool:
 
 
 def replay(task: PlanningTask, plan: list[str], files: tuple[Path, Path] | None = None) -> None:
-    """Replay ``plan`` with pyperplan on ``files`` where they are ``task`` as the user wrote it, else on
-    ``task`` written out; raise PlannerError naming the first step that fails."""
+    """Replay ``plan`` with pyperplan on ``files`` where they are ``task`` as the user wrote it (and
+    pyperplan's parser reads them), else on ``task`` written out; raise PlannerError naming the first
+    step that fails."""
     import logging
 
     from pyperplan.grounding import ground
@@ -36,17 +37,21 @@ def replay(task: PlanningTask, plan: list[str], files: tuple[Path, Path] | None 
 
     logging.getLogger("root").disabled = True  # pyperplan logs its grounding at INFO on the root logger
     try:
-        if files is None:
+        problem = None
+        if files is not None:
+            try:
+                problem = _parsed(Parser, files)
+            except Exception:  # noqa: BLE001 (syntax invman reads and pyperplan's parser does not: the task written out)
+                problem = None
+        if problem is None:
             import tempfile
 
             from invman.pddl.negation import compile_negations
             from invman.pddl.writer import write_pddl
 
             with tempfile.TemporaryDirectory(prefix="invman-replay-") as folder:
-                files = write_pddl(compile_negations(task) if task.has_negations else task, Path(folder))
-                problem = _parsed(Parser, files)
-        else:
-            problem = _parsed(Parser, files)
+                written = write_pddl(compile_negations(task) if task.has_negations else task, Path(folder))
+                problem = _parsed(Parser, written)
         grounded = ground(problem, remove_statics_from_initial_state=False, remove_irrelevant_operators=False)
     finally:
         logging.getLogger("root").disabled = False

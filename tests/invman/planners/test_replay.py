@@ -41,3 +41,14 @@ def test_pyperplans_replay_of_the_users_files_names_the_step_that_fails():
             replay(task, [good[0], "(drop ball1 roomb left)"], files)
         with pytest.raises(PlannerError, match="is not reached"):
             replay(task, good[:-1], files)
+
+
+def test_files_pyperplans_parser_does_not_read_are_replayed_as_invman_writes_the_task(tmp_path):
+    domain, problem = IPC / "gripper" / "domain.pddl", IPC / "gripper" / "task01.pddl"
+    task, _ = read_files(domain, problem)
+    unreadable = tmp_path / "problem.pddl"
+    unreadable.write_text("(define (problem cut-short)")
+    plan = list(get_planner("bfs").solve(domain, problem).plan)
+    replay(task, plan, (domain, unreadable))
+    with pytest.raises(PlannerError, match="is not reached"):
+        replay(task, plan[:-1], (domain, unreadable))
