@@ -3,32 +3,48 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from invman.errors import PlannerError
-from invman.planners.base import Planner
-from invman.planners.builtin import BfsPlanner
-from invman.planners.command import CommandPlanner
-from invman.planners.pyperplan_planner import PyperplanPlanner
-from invman.planners.up_planner import UpPlanner, installed_engines
+
+if TYPE_CHECKING:
+    from invman.planners.base import Planner
 
 PYPERPLAN_SEARCHES = ("bfs", "astar", "wastar", "gbf", "ehs", "ids", "sat")
 KNOWN_UP_ENGINES = ("fast-downward", "fast-downward-opt", "pyperplan", "pyperplan-opt", "tamer", "enhsp")
 NAME_FORMS = ["bfs", "pyperplan", "pyperplan:SEARCH", "up:ENGINE", "cmd:TEMPLATE"]
 
 
-def _pyperplan(search: str) -> Planner:
+# each family's module is imported when one of its planners is made: ``invman plan`` loads the one it runs
+def _bfs(rest: str) -> Planner:
+    from invman.planners.builtin import BfsPlanner
+
+    return BfsPlanner()
+
+
+def _pyperplan(rest: str) -> Planner:
+    from invman.planners.pyperplan_planner import PyperplanPlanner
+
+    search = rest or "bfs"
     if search not in PYPERPLAN_SEARCHES:
         raise PlannerError(f"unknown pyperplan search {search!r}; valid are {list(PYPERPLAN_SEARCHES)}")
     return PyperplanPlanner(search)
 
 
+def _up(rest: str) -> Planner:
+    from invman.planners.up_planner import UpPlanner
+
+    return UpPlanner(rest)
+
+
+def _command(rest: str) -> Planner:
+    from invman.planners.command import CommandPlanner
+
+    return CommandPlanner(rest)
+
+
 # the one table of planner names: a family, and how the rest of the name (after ``family:``) makes one
-FAMILIES: dict[str, Callable[[str], Planner]] = {
-    "bfs": lambda rest: BfsPlanner(),
-    "pyperplan": lambda rest: _pyperplan(rest or "bfs"),
-    "up": UpPlanner,
-    "cmd": CommandPlanner,
-}
+FAMILIES: dict[str, Callable[[str], Planner]] = {"bfs": _bfs, "pyperplan": _pyperplan, "up": _up, "cmd": _command}
 NEEDS_ARGUMENT = {"up", "cmd"}  # up:ENGINE and cmd:TEMPLATE name an engine or a command
 TAKES_ARGUMENT = {"pyperplan"} | NEEDS_ARGUMENT
 
@@ -45,6 +61,8 @@ def get_planner(name: str) -> Planner:
 
 def list_planners() -> list[dict[str, object]]:
     """Every planner name this install knows, with whether it is available and why not."""
+    from invman.planners.up_planner import installed_engines
+
     names = ["bfs", *(["pyperplan"] + [f"pyperplan:{s}" for s in PYPERPLAN_SEARCHES if s != "bfs"])]
     try:
         engines = installed_engines()
@@ -56,7 +74,7 @@ def list_planners() -> list[dict[str, object]]:
         planner = get_planner(name)
         ok, why = planner.available()
         rows.append({"name": name, "available": ok, "why": why, "features": sorted(planner.features)})
-    command = CommandPlanner("{domain} {problem} {plan}")
+    command = _command("{domain} {problem} {plan}")
     rows.append(
         {
             "name": "cmd:TEMPLATE",
