@@ -123,7 +123,8 @@ def _add_ray_options(p: argparse.ArgumentParser) -> None:
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     """The argparse tree: of every subcommand, or, where ``argv`` names one, of that one alone: its
-    options are all a call of it can give, and building every one is a tenth of a short ``invman plan``."""
+    options are all a call of it can give, and argparse formats each option of every subcommand as it
+    is added, which a short ``invman plan`` would pay for (results/NOTES.md, issue 51)."""
     parser = _Parser(prog="invman", description="Learn to undo robot skills.", epilog=EXIT_CODES)
     parser.add_argument(
         "--domains", action="append", metavar="DIR", help="a folder of task folders, searched before the shipped ones"
