@@ -18,26 +18,12 @@ from pathlib import Path
 from typing import Any
 
 from invman.errors import PddlError
+from invman.pddl.features import FRAGMENT
 from invman.pddl.names import check_domain, check_problem, check_requirements
 from invman.pddl.task import EQUALITY, PlanningTask, either_type
 from invman.symbolic.structs import Atom, Literal, Operator
 
 SExpr = Any  # a str token or a list of SExpr
-# the features this reader turns into a PlanningTask; the rest are named in UnsupportedFeatures
-FRAGMENT = frozenset({"strips", "typing", "negative-preconditions", "equality", "either-types", "constants"})
-BEYOND = frozenset(
-    {
-        "disjunctive-preconditions",
-        "existential-preconditions",
-        "universal-preconditions",
-        "conditional-effects",
-        "universal-effects",
-        "action-costs",
-        "numeric-fluents",
-        "durative-actions",
-        "derived-predicates",
-    }
-)
 
 
 class UnsupportedFeatures(PddlError):

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from invman.errors import PlannerError
-from invman.pddl.reader import BEYOND, FRAGMENT
+from invman.pddl.features import BEYOND, FRAGMENT
 from invman.pddl.task import PlanningTask
 from invman.planners.base import Planner
 from invman.planners.grounded import GroundTask

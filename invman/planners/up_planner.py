@@ -7,7 +7,7 @@ from typing import Any
 
 from invman.errors import PlannerError
 from invman.pddl.either import compile_either, has_either, original_step
-from invman.pddl.reader import BEYOND, FRAGMENT
+from invman.pddl.features import BEYOND, FRAGMENT
 from invman.pddl.task import PlanningTask
 from invman.pddl.unified_planning_import import defer_configspace
 from invman.planners.base import Planner
