@@ -7,20 +7,15 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from invman.errors import PddlError, PlannerError
-from invman.pddl.either import compile_either, compiled_step, has_either
-from invman.pddl.negation import compile_negations
-from invman.pddl.reader import FRAGMENT, read_files, read_task
-from invman.pddl.task import PlanningTask
-from invman.pddl.unified_planning_import import defer_configspace
-from invman.planners.deadline import before
-from invman.planners.grounded import GroundTask, ground, simulate, unreachable_goals
-from invman.planners.relevance import relevant_part
-from invman.planners.replay import NAME as REPLAY
-from invman.planners.replay import replay, replays
-from invman.symbolic.structs import Literal
+from invman.pddl.features import FRAGMENT
+
+if TYPE_CHECKING:
+    from invman.pddl.task import PlanningTask
+    from invman.planners.grounded import GroundTask
+    from invman.symbolic.structs import Literal
 
 
 class PlanStatus(enum.Enum):
@@ -68,6 +63,8 @@ def normalise_step(step: str) -> str:
 
 
 def _up_validate(problem: Any, plan: list[str]) -> None:
+    from invman.pddl.unified_planning_import import defer_configspace
+
     defer_configspace()
     from unified_planning.plans import ActionInstance, SequentialPlan
     from unified_planning.shortcuts import PlanValidator, get_environment
@@ -95,6 +92,8 @@ def validate_with_up(task: PlanningTask, plan: list[str]) -> None:
 
 def read_up_problem(domain: str | Path, problem: str | Path) -> Any:
     """Parse PDDL with unified-planning's reader (for the features outside invman's own reader)."""
+    from invman.pddl.unified_planning_import import defer_configspace
+
     defer_configspace()
     from unified_planning.io import PDDLReader
 
@@ -103,6 +102,18 @@ def read_up_problem(domain: str | Path, problem: str | Path) -> Any:
     except Exception as exc:  # the reader raises pyparsing and UP errors of many kinds
         message = " ".join(str(exc).split())
         raise PddlError(f"unified-planning's reader cannot read {domain} + {problem}: {message}") from exc
+
+
+class StartedSearch:
+    """A search begun on the user's files before invman grounds them (``Planner.start``)."""
+
+    def result(self, timeout_s: float) -> list[str] | None:
+        """The plan (None when there is none), waiting at most ``timeout_s``."""
+        raise NotImplementedError
+
+    def cancel(self) -> None:
+        """Stop the search; its result is not wanted."""
+        raise NotImplementedError
 
 
 class Planner:
@@ -139,6 +150,12 @@ class Planner:
         """Return a plan for ``task`` (None when there is none)."""
         raise NotImplementedError
 
+    def start(self, files: tuple[Path, Path]) -> StartedSearch | None:
+        """Begin searching the user's own files while invman grounds them (a planner that runs beside
+        this process); None: ``search`` runs after the grounding. The search is cancelled where the
+        grounding splits goals off, since the files are then not the task planned on."""
+        return None
+
     def search_files(self, domain: Path, problem: Path, timeout_s: float) -> tuple[list[str] | None, Any]:
         """Plan on files outside invman's fragment; the plan and unified-planning's problem (or None)."""
         raise PlannerError(f"planner {self.name!r} reads only invman's typed STRIPS fragment")
@@ -150,32 +167,48 @@ class Planner:
             raise PlannerError(f"planner {self.name!r} is not available: {why}")
         started = time.monotonic()
         deadline = started + timeout_s
-        task, features = read_files(domain, problem)
-        missing = features - self.features
-        if missing:
-            raise PlannerError(unsupported(self.name, missing, self.alternatives(missing) if self.alternatives else []))
-        if features - FRAGMENT:
-            return self._solve_outside(Path(domain), Path(problem), deadline, started)
-        grounded = ground(task, deadline)
-        unreachable = unreachable_goals(task, grounded)
-        reduced = task.with_goal(tuple(g for g in task.goal if g not in unreachable))
-        ground_reduced = grounded.with_goal(reduced.goal)
-        search_task = reduced if self.supports_negations else compile_negations(reduced)
         given = (Path(domain), Path(problem))
-        searched = relevant_part(ground_reduced) if self.searches_grounded else ground_reduced
-        if self.needs_files:
-            import tempfile  # only a planner that reads files needs a folder
+        # a planner that runs beside this process starts on the user's files before invman has read
+        # them (its modules for reading and grounding are imported after it): kept where they prove to
+        # be the task planned on, cancelled where invman must write its own
+        early = self.start(given) if self.needs_files else None
+        try:
+            from invman.pddl.reader import read_files
+            from invman.planners.grounded import ground, unreachable_goals
 
-            with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:
-                # the user's files as they are, unless goals were split off or negations compiled
-                unchanged = not unreachable and (self.supports_negations or not task.has_negations)
-                files = given if unchanged else _rewritten(search_task, Path(workdir))
-                plan = self.search(search_task, searched, files, _remaining(self.name, deadline))
-        else:
-            plan = self.search(search_task, searched, None, _remaining(self.name, deadline))
+            task, features = read_files(domain, problem)
+            missing = features - self.features
+            if missing:
+                alternatives = self.alternatives(missing) if self.alternatives else []
+                raise PlannerError(unsupported(self.name, missing, alternatives))
+            if features - FRAGMENT:
+                if early is not None:
+                    early.cancel()
+                return self._solve_outside(given[0], given[1], deadline, started)
+            if early is not None and task.has_negations and not self.supports_negations:
+                early.cancel()
+                early = None
+            grounded = ground(task, deadline)
+            unreachable = unreachable_goals(task, grounded)
+            reduced = task.with_goal(tuple(g for g in task.goal if g not in unreachable))
+            ground_reduced = grounded.with_goal(reduced.goal)
+            if early is not None and not unreachable:
+                plan = early.result(_remaining(self.name, deadline))
+            else:
+                if early is not None:
+                    early.cancel()
+                plan = self._search(task, reduced, ground_reduced, given, bool(unreachable), deadline)
+        finally:
+            if early is not None:
+                early.cancel()
         elapsed = time.monotonic() - started
         if plan is None:
             return PlanResult(self.name, PlanStatus.UNSOLVABLE, (), tuple(unreachable), elapsed)
+        from invman.planners.deadline import before
+        from invman.planners.grounded import simulate
+        from invman.planners.replay import NAME as REPLAY
+        from invman.planners.replay import replay, replays
+
         plan = [normalise_step(s) for s in plan]
         if not ground_reduced.satisfied(simulate(ground_reduced, plan)):
             raise PlannerError(f"plan {plan} from {self.name} does not reach the goal")
@@ -187,6 +220,8 @@ class Planner:
                 replay(reduced, plan, given if not unreachable and not task.has_negations else None)
                 validated_by = ("invman", REPLAY)
             elif check == "up":
+                from invman.pddl.either import compile_either, compiled_step, has_either
+
                 if has_either(reduced):  # unified-planning models no either types: validate the compiled task
                     compiled = compile_either(reduced)
                     validate_with_up(compiled, [compiled_step(reduced, compiled, step) for step in plan])
@@ -195,11 +230,38 @@ class Planner:
                 validated_by = ("invman", "up:sequential_plan_validator")
         return PlanResult(self.name, PlanStatus.SOLVED, tuple(plan), tuple(unreachable), elapsed, validated_by)
 
+    def _search(
+        self,
+        task: PlanningTask,
+        reduced: PlanningTask,
+        ground_reduced: GroundTask,
+        given: tuple[Path, Path],
+        split: bool,
+        deadline: float,
+    ) -> list[str] | None:
+        """``search`` on the reachable goals: the files it reads are the user's where they are the task
+        planned on, the task as invman writes it otherwise."""
+        from invman.pddl.negation import compile_negations
+        from invman.planners.relevance import relevant_part
+
+        search_task = reduced if self.supports_negations else compile_negations(reduced)
+        searched = relevant_part(ground_reduced) if self.searches_grounded else ground_reduced
+        if not self.needs_files:
+            return self.search(search_task, searched, None, _remaining(self.name, deadline))
+        import tempfile  # only a planner that reads files needs a folder
+
+        with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:
+            unchanged = not split and (self.supports_negations or not task.has_negations)
+            files = given if unchanged else _rewritten(search_task, Path(workdir))
+            return self.search(search_task, searched, files, _remaining(self.name, deadline))
+
     def _solve_outside(self, domain: Path, problem: Path, deadline: float, started: float) -> PlanResult:
         plan, up_problem = self.search_files(domain, problem, _remaining(self.name, deadline))
         elapsed = time.monotonic() - started
         if plan is None:
             return PlanResult(self.name, PlanStatus.UNSOLVABLE, (), (), elapsed)
+        from invman.planners.deadline import before
+
         plan = [normalise_step(s) for s in plan]
         with before(deadline, "validating the plan"):
             _up_validate(up_problem if up_problem is not None else read_up_problem(domain, problem), plan)
@@ -216,6 +278,7 @@ def _remaining(name: str, deadline: float) -> float:
 
 def _rewritten(task: PlanningTask, directory: Path) -> tuple[Path, Path]:
     """Write the task invman planned on for a file-reading planner, and read it back before use."""
+    from invman.pddl.reader import read_task
     from invman.pddl.writer import write_pddl
 
     files = write_pddl(task, directory)

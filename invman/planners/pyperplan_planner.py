@@ -1,20 +1,23 @@
 """pyperplan by name: ``pyperplan`` (breadth-first) or ``pyperplan:SEARCH`` (astar, gbf, wastar, ehs, ids, sat).
 
-pyperplan's searches cannot be interrupted in-process, and its SAT search writes ``input.cnf`` into
-the working directory: it runs in a forked child in a folder of its own, killed with its group when
-``--timeout`` runs out.
+pyperplan's searches cannot be interrupted in-process: it runs in a forked child, killed with its
+group when ``--timeout`` runs out. On the user's own files it starts before invman reads them
+(``start``): pyperplan's import, parse, grounding and search run beside invman's reading and grounding.
 """
 
 from __future__ import annotations
 
 import importlib.util
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from invman.errors import PlannerError
-from invman.pddl.task import PlanningTask
-from invman.planners.base import Planner
-from invman.planners.grounded import GroundTask
-from invman.planners.process import call_forked
+from invman.planners.base import Planner, StartedSearch
+from invman.planners.process import ForkedCall
+
+if TYPE_CHECKING:
+    from invman.pddl.task import PlanningTask
+    from invman.planners.grounded import GroundTask
 
 HEURISTIC_SEARCHES = {"astar", "wastar", "gbf", "ehs"}
 
@@ -26,8 +29,46 @@ def _plan_with_pyperplan(domain: str, problem: str, search: str, heuristic: str 
     logging.disable(logging.CRITICAL)
     from pyperplan.planner import HEURISTICS, SEARCHES, search_plan
 
+    if search not in SEARCHES:
+        raise PlannerError(f"unknown pyperplan search {search!r}; valid are {sorted(SEARCHES)}")
     solution = search_plan(domain, problem, SEARCHES[search], HEURISTICS[heuristic] if heuristic else None)
     return None if solution is None else [op.name for op in solution]
+
+
+class StartedPyperplan(StartedSearch):
+    """pyperplan's run in a forked child; the SAT search's in a folder of its own that goes with the
+    child, since it writes ``input.cnf`` where it runs (the other searches write nothing)."""
+
+    def __init__(self, name: str, domain: str, problem: str, search: str, heuristic: str | None) -> None:
+        self.name = name
+        self.workdir: str | None = None
+        if search == "sat":
+            import tempfile
+
+            self.workdir = tempfile.mkdtemp(prefix="invman-plan-")
+        try:
+            self.call = ForkedCall(lambda: _plan_with_pyperplan(domain, problem, search, heuristic), self.workdir)
+        except BaseException:
+            self._remove()
+            raise
+
+    def result(self, timeout_s: float) -> list[str] | None:
+        try:
+            plan = self.call.result(timeout_s, f"planner {self.name}")
+        finally:
+            self._remove()
+        return None if plan is None else [str(step) for step in plan]
+
+    def cancel(self) -> None:
+        self.call.cancel()
+        self._remove()
+
+    def _remove(self) -> None:
+        if self.workdir is not None:
+            import shutil
+
+            shutil.rmtree(self.workdir, ignore_errors=True)
+            self.workdir = None
 
 
 class PyperplanPlanner(Planner):
@@ -52,28 +93,14 @@ class PyperplanPlanner(Planner):
             return False, "pyperplan's sat search needs the minisat executable on PATH (apt-get install minisat)"
         return True, "installed"
 
-    def validate_name(self) -> None:
-        """Raise when the search is unknown."""
-        from pyperplan.planner import SEARCHES
-
-        if self.search_name not in SEARCHES:
-            raise PlannerError(f"unknown pyperplan search {self.search_name!r}; valid are {sorted(SEARCHES)}")
+    def start(self, files: tuple[Path, Path]) -> StartedPyperplan:
+        heuristic = self.heuristic if self.search_name in HEURISTIC_SEARCHES else None
+        domain, problem = (str(Path(f).resolve()) for f in files)  # it runs in a folder of its own
+        return StartedPyperplan(self.name, domain, problem, self.search_name, heuristic)
 
     def search(
         self, task: PlanningTask, grounded: GroundTask, files: tuple[Path, Path] | None, timeout_s: float
     ) -> list[str] | None:
-        self.validate_name()
         if files is None:
             raise PlannerError("pyperplan reads PDDL files; none were written")
-        heuristic = self.heuristic if self.search_name in HEURISTIC_SEARCHES else None
-        domain, problem = (str(Path(f).resolve()) for f in files)  # it runs in a folder of its own
-        import tempfile
-
-        with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:  # the SAT search writes input.cnf here
-            plan = call_forked(
-                lambda: _plan_with_pyperplan(domain, problem, self.search_name, heuristic),
-                timeout_s,
-                workdir,
-                f"planner {self.name}",
-            )
-        return None if plan is None else [str(step) for step in plan]
+        return self.start(files).result(timeout_s)

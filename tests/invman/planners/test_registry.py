@@ -1,3 +1,4 @@
+import os
 import sys
 import time
 from pathlib import Path
@@ -172,3 +173,62 @@ def test_bfs_takes_equality_constants_and_names_shared_with_types(probe):
 def test_the_timeout_covers_grounding():
     with pytest.raises(PlannerError, match="--timeout"):
         get_planner("bfs").solve(IPC / "freecell" / "domain.pddl", IPC / "freecell" / "task02.pddl", timeout_s=0.01)
+
+
+@pytest.fixture
+def forked_calls(monkeypatch):
+    """Every pyperplan child a solve starts: (the call, whether it was cancelled)."""
+    from invman.planners import pyperplan_planner
+    from invman.planners.process import ForkedCall
+
+    calls = []
+
+    class Recorded(ForkedCall):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.started_pid, self.cancelled = self.pid, False
+            calls.append(self)
+
+        def cancel(self):
+            self.cancelled = self.cancelled or self.pid is not None
+            super().cancel()
+
+    monkeypatch.setattr(pyperplan_planner, "ForkedCall", Recorded)
+    return calls
+
+
+def _gone(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
+def test_pyperplan_keeps_the_search_it_started_on_the_users_files(forked_calls):
+    result = get_planner("pyperplan").solve(PDDL / "gripper-domain.pddl", PDDL / "gripper-3balls.pddl")
+    assert len(result.plan) == 9
+    assert [call.cancelled for call in forked_calls] == [False]  # one child, its plan taken
+    assert _gone(forked_calls[0].started_pid)
+
+
+@pytest.mark.parametrize(
+    ("problem", "plan"),
+    [("grid-unreachable.pddl", ("(move c11 c21)",)), ("blocksworld-negative.pddl", None)],
+)
+def test_pyperplan_searches_again_where_the_files_are_not_the_task_planned_on(forked_calls, problem, plan):
+    # goals split off, or negations compiled: the child started on the user's files is killed and a
+    # second searches the task invman writes
+    domain = "grid-domain.pddl" if problem.startswith("grid") else "blocksworld-domain.pddl"
+    result = get_planner("pyperplan").solve(PDDL / domain, PDDL / problem)
+    assert result.status is PlanStatus.SOLVED
+    assert plan is None or result.plan == plan
+    assert [call.cancelled for call in forked_calls] == [True, False]
+    assert all(_gone(call.started_pid) for call in forked_calls)
+
+
+def test_a_refused_file_kills_the_search_started_on_it(forked_calls):
+    with pytest.raises(PlannerError, match="equality is not supported"):
+        get_planner("pyperplan").solve(FEATURES / "equality-domain.pddl", FEATURES / "equality-problem.pddl")
+    assert [call.cancelled for call in forked_calls] == [True]
+    assert _gone(forked_calls[0].started_pid)
