@@ -21,7 +21,8 @@ from grounding import ObjectState, SceneGraph
 from invman.pddl.emit import emit, inverse_task, load_bindings
 from invman.pddl.reader import read_operators
 from invman.pddl.task import PlanningTask
-from invman.planners.base import Planner, PlanResult, PlanStatus
+from invman.planners.base import Planner
+from invman.planners.result import PlanResult, PlanStatus
 from invman.sim.executor import ExecutedStep, execute_plan
 from invman.sim.forward import record_demos, run_forward
 from invman.sim.primitives import Primitives

@@ -12,7 +12,7 @@ from invman.tasks.outputs import Output
 EMITTED = ("domain.pddl", "problem.pddl", "bindings.json")
 
 if TYPE_CHECKING:  # imported where used: ``invman plan`` loads neither numpy nor the task layers
-    from invman.planners.base import PlanResult
+    from invman.planners.result import PlanResult
     from invman.symbolic.extraction import Extraction
     from invman.symbolic.fitting import PredicateFits
     from invman.tasks.config import TaskConfig

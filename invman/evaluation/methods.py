@@ -21,8 +21,9 @@ from tqdm import tqdm
 from invman.errors import ConfigError
 from invman.evaluation.method_names import method_name
 from invman.pipeline import forward_operator, replan, run_prefix, target_for
-from invman.planners.base import Planner, PlanStatus
+from invman.planners.base import Planner
 from invman.planners.builtin import BfsPlanner
+from invman.planners.result import PlanStatus
 from invman.residual.base_controller import base_controller, restoring_action
 from invman.residual.env import ResidualEnv, episode_from_here
 from invman.residual.handoffs import TRAIN_SEED_BASE

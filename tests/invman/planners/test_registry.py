@@ -7,8 +7,9 @@ import pytest
 
 from invman.errors import PlannerError
 from invman.pddl.reader import read_task
-from invman.planners.base import PlanStatus, validate_with_up
+from invman.planners.base import validate_with_up
 from invman.planners.registry import get_planner, list_planners
+from invman.planners.result import PlanStatus
 from tests.conftest import PDDL
 
 BENCHMARKS = [

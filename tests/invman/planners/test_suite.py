@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from invman.planners.base import PlanStatus
 from invman.planners.registry import get_planner
+from invman.planners.result import PlanStatus
 from tests.conftest import FIXTURES
 
 IPC = FIXTURES / "ipc"
