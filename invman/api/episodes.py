@@ -7,10 +7,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from invman.api.symbolic import EMITTED, check_task_outputs, with_fitted_predicates
-from invman.tasks.outputs import Output
 
 if TYPE_CHECKING:
     from invman.tasks.config import TaskConfig
+    from invman.tasks.outputs import Output
 
 
 def run_episode(
@@ -36,6 +36,7 @@ def run_episode(
     from invman.residual.policy import load_policy
     from invman.runtime.atomic import check_folder
     from invman.sim.world import World
+    from invman.tasks.outputs import Output
 
     chosen = get_planner(planner)  # the name looked up once, here at the edge
     outputs = [Output("--out", workdir, folder=True, writes=EMITTED)] if workdir is not None else []
@@ -123,6 +124,7 @@ def evaluate(
     from invman.evaluation.methods import evaluate as run
     from invman.planners.registry import get_planner
     from invman.runtime.atomic import check_writable
+    from invman.tasks.outputs import Output
 
     chosen = get_planner(planner)  # the name looked up once, here at the edge
     outputs = [Output("--out", out)] if out is not None else []
@@ -188,6 +190,7 @@ def train(
     ``out/learning_curve.png`` is drawn. ``resume``: continue from the run's last checkpoint."""
     from invman.evaluation.figures import learning_curve_png
     from invman.residual.train import train as run
+    from invman.tasks.outputs import Output
 
     check_task_outputs(task, [Output("--out", out, folder=True, writes=RUN_LAYOUT)])
     task = with_fitted_predicates(task)
@@ -218,6 +221,7 @@ def select(
     the held-out seeds), best first; ``copy_to``: the best policy file is copied there."""
     from invman.residual.selection import copy_best, validate
     from invman.runtime.atomic import check_writable
+    from invman.tasks.outputs import Output
 
     inputs = [*(("a policy", p) for p in policies), ("the handoffs", handoffs)]
     check_task_outputs(task, [Output("--copy-to", copy_to)] if copy_to is not None else [], *inputs)
@@ -243,7 +247,7 @@ def sweep(
 def report(run_dir: str | Path, domains: Sequence[str | Path] = ()) -> Path:
     """Write ``run_dir/REPORT.md`` and ``run_dir/figures/*.png`` from its eval, train and fit files."""
     from invman.evaluation.report import write_report
-    from invman.tasks.outputs import check_outputs
+    from invman.tasks.outputs import Output, check_outputs
 
     check_outputs([Output("RUN_DIR", run_dir, folder=True, writes=("REPORT.md", "figures"))], domains=domains)
     return write_report(run_dir)

@@ -6,8 +6,6 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from invman.tasks.outputs import Output
-
 # what emit writes into its folder
 EMITTED = ("domain.pddl", "problem.pddl", "bindings.json")
 
@@ -17,6 +15,7 @@ if TYPE_CHECKING:  # imported where used: ``invman plan`` loads neither numpy no
     from invman.symbolic.fitting import PredicateFits
     from invman.tasks.config import TaskConfig
     from invman.tasks.demos import Demo
+    from invman.tasks.outputs import Output
 
 
 def load_task(
@@ -131,6 +130,7 @@ def record_demos(
     from invman.runtime.atomic import check_writable
     from invman.sim.forward import record_demos as record
     from invman.tasks.demos import save_demos
+    from invman.tasks.outputs import Output
 
     if out is not None:
         check_task_outputs(task, [Output("--out", out)])
@@ -165,6 +165,7 @@ def fit(
     from invman.sim.forward import record_demos as record
     from invman.symbolic.fitting import FIT_MIN_EXAMPLES, FitError, PredicateFits, fit_predicates
     from invman.tasks.demos import load_demos, save_demos
+    from invman.tasks.outputs import Output
 
     if out is not None:  # refused before any demo is recorded
         check_task_outputs(task, [Output("--out", out)], ("the demos", demos), ("the primitive demos", primitive_demos))
@@ -237,6 +238,7 @@ def emit(
     from invman.pipeline import inverse_planning_task, recorded_demos_path, target_for
     from invman.runtime.atomic import check_folder
     from invman.tasks.demos import load_demos
+    from invman.tasks.outputs import Output
 
     check_task_outputs(task, [Output("--out", out, folder=True, writes=EMITTED)], ("the demos", demos))
     check_folder(out)
@@ -275,7 +277,7 @@ def plan(
 
     if plan_file is not None:  # before the search, not after it
         from invman.runtime.atomic import check_writable
-        from invman.tasks.outputs import check_outputs
+        from invman.tasks.outputs import Output, check_outputs
 
         check_outputs([Output("--plan-file", plan_file)], [("the domain", domain), ("the problem", problem)])
         check_writable(plan_file)

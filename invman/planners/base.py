@@ -9,11 +9,11 @@ from typing import TYPE_CHECKING, Any
 
 from invman.errors import PddlError, PlannerError
 from invman.pddl.features import FRAGMENT
-from invman.planners.result import PlanResult, PlanStatus
 
 if TYPE_CHECKING:
     from invman.pddl.task import PlanningTask
     from invman.planners.grounded import GroundTask
+    from invman.planners.result import PlanResult
 
 
 def normalise_step(step: str) -> str:
@@ -134,6 +134,7 @@ class Planner:
         try:
             from invman.pddl.reader import read_files
             from invman.planners.grounded import ground, unreachable_goals
+            from invman.planners.result import PlanResult, PlanStatus
 
             task, features = read_files(domain, problem)
             missing = features - self.features
@@ -215,6 +216,8 @@ class Planner:
             return self.search(search_task, searched, files, _remaining(self.name, deadline))
 
     def _solve_outside(self, domain: Path, problem: Path, deadline: float, started: float) -> PlanResult:
+        from invman.planners.result import PlanResult, PlanStatus
+
         plan, up_problem = self.search_files(domain, problem, _remaining(self.name, deadline))
         elapsed = time.monotonic() - started
         if plan is None:
