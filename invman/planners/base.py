@@ -1,4 +1,9 @@
-"""The planner template: read the files, split off unreachable goals, search, validate, report."""
+"""The planner template: read the files, split off unreachable goals, search, validate, report.
+
+The reader, the grounder and the checks are imported inside ``solve``, not here: a planner that runs
+as a process of its own starts on the user's files first (``Planner.start``) and runs beside their
+import, and on a small problem that import is most of invman's own time.
+"""
 
 from __future__ import annotations
 
@@ -64,7 +69,7 @@ def read_up_problem(domain: str | Path, problem: str | Path) -> Any:
 
 
 class StartedSearch:
-    """A search begun on the user's files before invman grounds them (``Planner.start``)."""
+    """A search begun on the user's files before invman reads them (``Planner.start``)."""
 
     def result(self, timeout_s: float) -> list[str] | None:
         """The plan (None when there is none), waiting at most ``timeout_s``."""
@@ -110,9 +115,10 @@ class Planner:
         raise NotImplementedError
 
     def start(self, files: tuple[Path, Path]) -> StartedSearch | None:
-        """Begin searching the user's own files while invman grounds them (a planner that runs beside
-        this process); None: ``search`` runs after the grounding. The search is cancelled where the
-        grounding splits goals off, since the files are then not the task planned on."""
+        """Begin searching the user's own files before invman reads and grounds them (a planner that
+        runs beside this process); None: ``search`` runs after the grounding. ``solve`` cancels it
+        where the files prove not to be the task planned on (goals split off, negations compiled) or
+        are refused."""
         return None
 
     def search_files(self, domain: Path, problem: Path, timeout_s: float) -> tuple[list[str] | None, Any]:
