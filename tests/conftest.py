@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -34,3 +35,12 @@ def make_scene(
 @pytest.fixture
 def scene() -> SceneGraph:
     return make_scene()
+
+
+def process_gone(pid: int) -> bool:
+    """Whether no process ``pid`` exists (a killed child that was also reaped)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    return False

@@ -5,14 +5,7 @@ import pytest
 
 from invman.errors import PlannerError
 from invman.planners.process import ForkedCall, call_forked
-
-
-def _gone(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return True
-    return False
+from tests.conftest import process_gone
 
 
 def test_a_forked_call_returns_what_the_function_returns(tmp_path):
@@ -34,7 +27,7 @@ def test_a_cancelled_call_leaves_no_child_and_no_result():
     pid = call.pid
     started = time.monotonic()
     call.cancel()
-    assert time.monotonic() - started < 2.0 and _gone(pid)
+    assert time.monotonic() - started < 2.0 and process_gone(pid)
     call.cancel()  # twice is harmless
     with pytest.raises(PlannerError, match="cancelled"):
         call.result(1.0, "probe")
@@ -45,4 +38,4 @@ def test_a_call_past_its_timeout_is_killed():
     pid = call.pid
     with pytest.raises(PlannerError, match="did not finish within the --timeout"):
         call.result(0.3, "probe")
-    assert _gone(pid)
+    assert process_gone(pid)

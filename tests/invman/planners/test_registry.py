@@ -1,4 +1,3 @@
-import os
 import sys
 import time
 from pathlib import Path
@@ -10,7 +9,7 @@ from invman.pddl.reader import read_task
 from invman.planners.base import validate_with_up
 from invman.planners.registry import get_planner, list_planners
 from invman.planners.result import PlanStatus
-from tests.conftest import PDDL
+from tests.conftest import PDDL, process_gone
 
 BENCHMARKS = [
     ("blocksworld-domain.pddl", "blocksworld-sussman.pddl", 6),
@@ -198,19 +197,11 @@ def forked_calls(monkeypatch):
     return calls
 
 
-def _gone(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return True
-    return False
-
-
 def test_pyperplan_keeps_the_search_it_started_on_the_users_files(forked_calls):
     result = get_planner("pyperplan").solve(PDDL / "gripper-domain.pddl", PDDL / "gripper-3balls.pddl")
     assert len(result.plan) == 9
     assert [call.cancelled for call in forked_calls] == [False]  # one child, its plan taken
-    assert _gone(forked_calls[0].started_pid)
+    assert process_gone(forked_calls[0].started_pid)
 
 
 @pytest.mark.parametrize(
@@ -225,11 +216,11 @@ def test_pyperplan_searches_again_where_the_files_are_not_the_task_planned_on(fo
     assert result.status is PlanStatus.SOLVED
     assert plan is None or result.plan == plan
     assert [call.cancelled for call in forked_calls] == [True, False]
-    assert all(_gone(call.started_pid) for call in forked_calls)
+    assert all(process_gone(call.started_pid) for call in forked_calls)
 
 
 def test_a_refused_file_kills_the_search_started_on_it(forked_calls):
     with pytest.raises(PlannerError, match="equality is not supported"):
         get_planner("pyperplan").solve(FEATURES / "equality-domain.pddl", FEATURES / "equality-problem.pddl")
     assert [call.cancelled for call in forked_calls] == [True]
-    assert _gone(forked_calls[0].started_pid)
+    assert process_gone(forked_calls[0].started_pid)
