@@ -151,19 +151,20 @@ class Planner:
                 if early is not None:
                     early.cancel()
                 return self._solve_outside(given[0], given[1], deadline, started)
-            if early is not None and task.has_negations and not self.supports_negations:
-                early.cancel()
-                early = None
             grounded = ground(task, deadline)
             unreachable = unreachable_goals(task, grounded)
             reduced = task.with_goal(tuple(g for g in task.goal if g not in unreachable))
             ground_reduced = grounded.with_goal(reduced.goal)
-            if early is not None and not unreachable:
+            # the user's files are the task planned on unless goals were split off or negations compiled
+            unchanged = not unreachable and (self.supports_negations or not task.has_negations)
+            if early is not None and unchanged:
                 plan = early.result(_remaining(self.name, deadline))
             else:
                 if early is not None:
                     early.cancel()
-                plan = self._search(task, reduced, ground_reduced, given, bool(unreachable), deadline)
+                plan = self._search(
+                    reduced, ground_reduced, given if unchanged and self.needs_files else None, deadline
+                )
         finally:
             if early is not None:
                 early.cancel()
@@ -197,28 +198,21 @@ class Planner:
         return PlanResult(self.name, PlanStatus.SOLVED, tuple(plan), tuple(unreachable), elapsed, validated_by)
 
     def _search(
-        self,
-        task: PlanningTask,
-        reduced: PlanningTask,
-        ground_reduced: GroundTask,
-        given: tuple[Path, Path],
-        split: bool,
-        deadline: float,
+        self, reduced: PlanningTask, ground_reduced: GroundTask, given: tuple[Path, Path] | None, deadline: float
     ) -> list[str] | None:
-        """``search`` on the reachable goals: the files it reads are the user's where they are the task
-        planned on, the task as invman writes it otherwise."""
+        """``search`` on the reachable goals; a planner that reads files gets ``given`` (the user's files,
+        where they are the task planned on) or, when None, the task as invman writes it."""
         from invman.pddl.negation import compile_negations
         from invman.planners.relevance import relevant_part
 
         search_task = reduced if self.supports_negations else compile_negations(reduced)
         searched = relevant_part(ground_reduced) if self.searches_grounded else ground_reduced
-        if not self.needs_files:
-            return self.search(search_task, searched, None, _remaining(self.name, deadline))
-        import tempfile  # only a planner that reads files needs a folder
+        if given is not None or not self.needs_files:
+            return self.search(search_task, searched, given, _remaining(self.name, deadline))
+        import tempfile  # only a planner that reads files invman rewrites needs a folder
 
         with tempfile.TemporaryDirectory(prefix="invman-plan-") as workdir:
-            unchanged = not split and (self.supports_negations or not task.has_negations)
-            files = given if unchanged else _rewritten(search_task, Path(workdir))
+            files = _rewritten(search_task, Path(workdir))
             return self.search(search_task, searched, files, _remaining(self.name, deadline))
 
     def _solve_outside(self, domain: Path, problem: Path, deadline: float, started: float) -> PlanResult:

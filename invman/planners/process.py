@@ -1,7 +1,7 @@
 """Planner processes that a timeout, Ctrl-C or SIGTERM can stop: each runs in its own process group.
 
 Killing only the shell of a ``cmd:`` planner leaves its children running; killing the group does not.
-A planner written in Python runs in a forked child (``call_forked``, ``ForkedCall``): it starts with
+A planner written in Python runs in a forked child (``ForkedCall``): it starts with
 the modules this process has already imported, where a fresh interpreter would spend longer starting
 than most classic problems take to solve.
 """
@@ -70,17 +70,11 @@ def run_in_group(
 POLL_S = 0.2
 
 
-def call_forked(function: Callable[[], Any], timeout_s: float, cwd: str | Path, what: str) -> Any:
-    """``function()``'s JSON-able result, computed in a forked child in its own session and folder;
-    on timeout or interruption the child's group is killed. An exception in the child is raised here
-    as a PlannerError carrying its last line."""
-    return ForkedCall(function, cwd).result(timeout_s, what)
-
-
 class ForkedCall:
     """``function()`` started in a forked child in its own session (and folder ``cwd``, where given),
     its result read when asked for (``result``) or the child killed (``cancel``): the caller works
-    while the child runs."""
+    while the child runs. An exception in the child is raised by ``result`` as a PlannerError
+    carrying its last line."""
 
     def __init__(self, function: Callable[[], Any], cwd: str | Path | None = None) -> None:
         read_end, write_end = os.pipe()

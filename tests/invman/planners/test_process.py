@@ -4,12 +4,12 @@ import time
 import pytest
 
 from invman.errors import PlannerError
-from invman.planners.process import ForkedCall, call_forked
+from invman.planners.process import ForkedCall
 from tests.conftest import process_gone
 
 
 def test_a_forked_call_returns_what_the_function_returns(tmp_path):
-    assert call_forked(lambda: ["(a)", os.getcwd()], 5.0, tmp_path, "probe") == ["(a)", str(tmp_path)]
+    assert ForkedCall(lambda: ["(a)", os.getcwd()], tmp_path).result(5.0, "probe") == ["(a)", str(tmp_path)]
     call = ForkedCall(lambda: os.getcwd())  # no folder given: the caller's
     assert call.result(5.0, "probe") == os.getcwd()
 
