@@ -8,7 +8,6 @@ world that then trains on it.
 
 from __future__ import annotations
 
-import os
 import signal
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field, is_dataclass
@@ -127,26 +126,16 @@ _worker: dict[str, Any] = {}  # a pool worker process's config, world, operator 
 
 
 def _start_worker(config: TaskConfig, kind: str) -> None:
-    import multiprocessing
-    import threading
-
     import torch
 
-    parent = multiprocessing.parent_process()
-    if parent is not None:  # a killed training leaves no idle worker behind (the pool's own shutdown needs it alive)
-        threading.Thread(target=_exit_with, args=(parent.sentinel,), daemon=True).start()
+    from invman.runtime.workers import exit_with_parent
+
+    exit_with_parent()  # a killed training leaves no idle worker behind
     torch.set_num_threads(1)  # the workers share the machine's cores between them
     # Ctrl-C reaches the whole process group: the parent honours it and shuts the pool down; a worker
     # that raised too would print its own traceback
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _worker.update(config=config, world=World(config), extraction=forward_operator(config), make=MAKERS[kind])
-
-
-def _exit_with(sentinel: int) -> None:
-    from multiprocessing.connection import wait
-
-    wait([sentinel])
-    os._exit(1)
 
 
 def _worker_snapshot(seed: int) -> HandoffSnapshot | None:
