@@ -36,7 +36,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from invman.errors import ConfigError, PolicyError
 from invman.pipeline import forward_operator, target_for
-from invman.residual.base_controller import ResidualActions, base_controller, left_to_the_residual
+from invman.residual.base_controller import ResidualActions, base_controller
 from invman.residual.checkpoint import (
     checkpoint_state,
     has_checkpoint,
@@ -44,17 +44,17 @@ from invman.residual.checkpoint import (
     resume,
     save_checkpoint,
 )
-from invman.residual.env import ResidualEnv
 from invman.residual.handoffs import HandoffSnapshot, training_pool
 from invman.residual.make import residual_env
-from invman.residual.policy import evaluate_policy_on
+from invman.residual.periodic import EVAL_SEED, Evaluator, WorkerEvaluator, evaluator
 from invman.residual.reward import REWARDS, reward_variant
 from invman.residual.selection import rank_key, validate_on
 from invman.runtime.atomic import check_folder, run_lock, write_bytes_via, write_json
 from invman.tasks.config import TaskConfig
 from invman.tasks.settings import ResidualSettings
 
-EVAL_SEED = 7_777  # fixed offsets and handoffs of the periodic evaluation
+__all__ = ["EVAL_SEED", "train"]  # EVAL_SEED: the periodic evaluation's, kept importable from here
+
 RECENT_EPISODES = 50  # training episodes the progress line averages over
 
 
@@ -164,7 +164,7 @@ class TrainingRun:
         self,
         config: TaskConfig,
         acting_env: ResidualActions,
-        eval_env: ResidualEnv,
+        evaluations: Evaluator,
         out_dir: Path,
         total: int,
         progress: bool,
@@ -173,7 +173,7 @@ class TrainingRun:
         self.settings = config.residual
         self.acting_env = acting_env  # what SAC acts in: the residual over the base
         self.env = acting_env.residual_env
-        self.eval_env = eval_env
+        self.evaluations = evaluations
         self.out_dir = out_dir
         self.checkpoint = out_dir / "checkpoint"
         self.total = total
@@ -187,6 +187,8 @@ class TrainingRun:
             "evaluation_s": 0.0,
         }
         self.recent: list[tuple[bool, float]] = []  # the last training episodes: success, final distance
+        # the curve points asked of the evaluator and not yet returned, with what was known at their step
+        self.asked: dict[int, dict[str, Any]] = {}
         self.started = time.monotonic()
         self.bar: Any = None
 
@@ -211,29 +213,52 @@ class TrainingRun:
             self.bar.close()
 
     def evaluate(self, model: Any, done: int) -> None:
-        """One point of the learning curve: the policy on the fixed evaluation episodes, and recent training."""
-        from invman.residual.policy import acting
-
+        """Ask for one point of the learning curve: the policy now on the fixed evaluation episodes (here,
+        or beside the learner: ``periodic``), beside the recent training episodes; record what is back."""
         started = time.monotonic()
-        result = evaluate_policy_on(self.eval_env, acting(model), self.settings.eval_episodes, EVAL_SEED)
-        self.state["evaluation_s"] = self.state.get("evaluation_s", 0.0) + time.monotonic() - started
         recent = self.recent
-        point = {
+        self.asked[done] = {
             "steps": done,
             "wall_s": round(time.monotonic() - self.started, 1),
-            **result,
             "train_success": float(np.mean([r[0] for r in recent])) if recent else None,
             "train_distance_mm": float(np.mean([r[1] for r in recent])) if recent else None,
+            "saved": self.evaluations.submit(done, model, self.best_file(done)),
         }
+        self._count_evaluation(started)
+        self.record(model, wait=False)
+
+    def record(self, model: Any, wait: bool) -> None:
+        """Add the evaluations that are back to the curve (``wait``: all that were asked for)."""
+        if not self.asked:
+            return
+        started = time.monotonic()
+        for steps, result in self.evaluations.results(wait):
+            asked = self.asked.pop(steps)
+            saved = asked.pop("saved")
+            point = {**{k: asked[k] for k in ("steps", "wall_s")}, **result}
+            point.update(train_success=asked["train_success"], train_distance_mm=asked["train_distance_mm"])
+            self._add_point(model, point, saved)
+        self._count_evaluation(started)
+
+    def _count_evaluation(self, started: float) -> None:
+        """The learner's time spent on the periodic evaluation: the episodes, or asking and waiting for them."""
+        self.state["evaluation_s"] = self.state.get("evaluation_s", 0.0) + time.monotonic() - started
+
+    def _add_point(self, model: Any, point: dict[str, Any], saved: bool) -> None:
         self.state["curve"].append(point)
-        model.logger.record("eval/success", result["success"])
-        model.logger.record("eval/distance_mm", result["distance_mm"])
+        model.logger.record("eval/success", point["success"])
+        model.logger.record("eval/distance_mm", point["distance_mm"])
         if self.bar is not None:
-            self.bar.set_postfix(success=f"{result['success']:.2f}", mm=f"{result['distance_mm']:.1f}")
+            self.bar.set_postfix(success=f"{point['success']:.2f}", mm=f"{point['distance_mm']:.1f}")
         write_json(self.out_dir / "curve.json", self.state["curve"])
         best = self.state.get("best")
         if best is None or rank_key(point) <= rank_key(best):  # a tie goes to the later, longer trained policy
-            self.keep_best(model, point)
+            if saved:  # the evaluator saved it to evaluate it
+                self.state["best"] = point
+            else:
+                self.keep_best(model, point)
+        elif saved:
+            self.best_file(point["steps"]).unlink(missing_ok=True)
 
     def best_file(self, steps: int) -> Path:
         """Where the policy of the periodic evaluation at ``steps`` is kept."""
@@ -259,12 +284,16 @@ class TrainingRun:
             self.bar.update(1)
         if done % self.settings.eval_every == 0 or done == self.total:
             self.evaluate(model, done)
+        else:
+            self.record(model, wait=False)
         if done % self.settings.checkpoint_every == 0:
             self.save(model, done)
 
     def save(self, model: Any, done: int) -> None:
-        """Checkpoint the run at ``done`` env steps."""
+        """Checkpoint the run at ``done`` env steps; the evaluations still under way are named, to be
+        asked again of the policy files they were saved to when the run resumes."""
         self.state.update(steps=done, wall_s=time.monotonic() - self.started)
+        self.state["asked"] = [dict(point) for point in self.asked.values()]
         save_checkpoint(model, self.checkpoint, self.state)
         self._prune_best()
 
@@ -295,12 +324,23 @@ class TrainingRun:
         if curve and curve[-1]["steps"] == int(self.state["steps"]):
             self.keep_best(model, curve[-1])
 
+    def ask_again(self) -> None:
+        """A resumed run's evaluations that were under way at its checkpoint, asked again of their files."""
+        for point in self.state.pop("asked", []):
+            file = self.best_file(point["steps"])
+            if not file.is_file():
+                print(f"invman train: --resume: {file} is missing; its periodic evaluation is skipped", file=sys.stderr)
+                continue
+            self.asked[point["steps"]] = point
+            self.evaluations.submit(point["steps"], None, file)
+
 
 def learner_threads() -> int:
-    """Tensor threads for a training alone: ``OMP_NUM_THREADS`` where set, else every core this process may use.
+    """The cores a training alone takes: ``OMP_NUM_THREADS`` where set, else every core this process may use.
 
-    The simulator and the gradient steps take turns on one thread, so the gradient steps can have
-    every core; two trainings started by hand side by side want ``OMP_NUM_THREADS=1`` each.
+    The simulator and the gradient steps take turns on one thread; with two or more cores the
+    periodic evaluation runs in a worker on one of them (``periodic``) and the gradient steps have
+    the others. Two trainings started by hand side by side want ``OMP_NUM_THREADS=1`` each.
     """
     configured = os.environ.get("OMP_NUM_THREADS", "")
     if configured.isdigit() and int(configured) > 0:
@@ -329,20 +369,6 @@ def settings_notices(settings: ResidualSettings) -> list[str]:
     return notices
 
 
-def _check_something_is_active(env: ResidualEnv) -> None:
-    """Refuse a problem with nothing to learn: no literal of I(o) active at any handoff, even perturbed
-    to the corner of the perturbation's square (the reward is then 0 wherever the fences hold)."""
-    radius = env.settings.perturbation
-    for index in range(len(env.handoffs)):
-        env.reset(options={"handoff": index, "offset": np.full(2 * len(env.objects), radius)})
-        if env.active_mask.any():
-            return
-    raise ConfigError(
-        f"nothing is left to the residual: with perturbation {radius} no literal of I(o) is active at any of "
-        f"the {len(env.handoffs)} handoffs; widen [residual] perturbation beyond the at_pose tolerance"
-    )
-
-
 def _first_reaching(curve: list[dict[str, Any]], level: float) -> int | None:
     return next((c["steps"] for c in curve if c["success"] >= level), None)
 
@@ -361,8 +387,8 @@ def train(
 ) -> dict[str, Any]:
     """Train for ``steps`` env steps; ``prefix=False`` starts from the post-forward state (rl_only).
 
-    ``threads``: the learner's tensor threads and the handoff pool's worker processes; None:
-    ``learner_threads()``. A sweep running trainings side by side gives 1 each. Workers are spawned,
+    ``threads``: the cores the run takes (the handoff pool's worker processes; from 2, one for the
+    periodic evaluation's worker and the rest for the learner's tensor threads); None: ``learner_threads()``. A sweep running trainings side by side gives 1 each. Workers are spawned,
     so a script that calls ``train`` with more than one needs Python's ``if __name__ == "__main__":``.
 
     Returns train.json's summary, whose ``curve`` is the periodic evaluation. ``overlay`` is only
@@ -426,16 +452,18 @@ def _train_here(
     with contextlib.ExitStack() as envs:
         # what SAC acts in, made as gymnasium.make makes it, and the periodic evaluation's own world
         target = target_for(config, forward_operator(config))  # I(o), derived once for both envs
+        # the evaluator first: a worker makes its world while this process makes the acting env
+        evaluations = envs.enter_context(contextlib.closing(evaluator(config, handoffs, reward, target, threads)))
         acting_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward, target)))
-        eval_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward, target))).residual_env
-        _check_something_is_active(eval_env)
-        for literal, count in left_to_the_residual(config.residual.base, eval_env).items():
+        # a worker evaluating beside the learner has a core of its own: the learner takes the others
+        torch.set_num_threads(max(1, threads - 1) if isinstance(evaluations, WorkerEvaluator) else threads)
+        for literal, count in evaluations.left.items():
             print(
                 f"invman train: no base restores {literal} (base {config.residual.base!r}; active at {count} of "
                 f"{len(handoffs)} handoffs): the residual alone must",
                 file=sys.stderr,
             )
-        run = TrainingRun(config, acting_env, eval_env, out_dir, steps, progress)
+        run = TrainingRun(config, acting_env, evaluations, out_dir, steps, progress)
         model = _start(run, seed, resume_run)
         run.state.setdefault("handoffs_s", round(handoffs_s, 1))  # a resumed run keeps the first one's
         remaining = steps - int(run.state["steps"])
@@ -457,6 +485,7 @@ def _start(run: TrainingRun, seed: int, resume_run: bool) -> Any:
         model, found = resume(run.checkpoint, lambda folder: load_model(settings, env, folder))
         run.state = found.state
         run.resume_best(model)
+        run.ask_again()
         for why in found.skipped:
             print(f"invman train: skipped a damaged checkpoint: {why}", file=sys.stderr)
         run.restart_clock()
@@ -479,6 +508,7 @@ def _phases(state: Mapping[str, Any], done: int) -> dict[str, Any]:
             "wall_s": round(rl_s, 1),
             "steps_per_s": round(rl_steps / rl_s, 1) if rl_s > 0 else None,
         },
+        # the learner's time on it: the episodes themselves, or with a worker asking and waiting for them
         "periodic_evaluation_s": round(float(state.get("evaluation_s", 0.0)), 1),
     }
 
@@ -494,6 +524,7 @@ def _finish(
 ) -> dict[str, Any]:
     """Write the last checkpoint, policy_last.zip, policy.zip (the chosen) and train.json; return the summary."""
     done = int(model.num_timesteps)
+    run.record(model, wait=True)  # the last evaluation is at ``done``
     run.save(model, done)
     last = run.out_dir / "policy_last.zip"
     write_bytes_via(last, lambda tmp: model.save(tmp))

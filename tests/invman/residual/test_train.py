@@ -221,3 +221,63 @@ def test_hers_first_gradient_step_waits_for_the_first_whole_episode():
     assert sac_arguments(ResidualSettings())["learning_starts"] == 100  # the setting, past a 50-step episode
     assert sac_arguments(ResidualSettings(episode_steps=130))["learning_starts"] == 130
     assert sac_arguments(ResidualSettings(episode_steps=130, relabel_goals=0))["learning_starts"] == 100
+
+
+@pytest.mark.sim
+def test_a_worker_beside_the_learner_gives_the_curve_and_policy_of_one_in_its_process(pushcube, tmp_path):
+    """The periodic evaluation in a worker (a training alone on two cores) evaluates the saved policy in a
+    world made and checked as the learner's own would be: the same points, the same learner."""
+    import shutil
+
+    from invman.residual.train import train
+
+    config = _small(pushcube, eval_every=50)
+    here = train(config, 150, 0, tmp_path / "here", progress=False, threads=1)
+    (tmp_path / "beside").mkdir()
+    shutil.copy(tmp_path / "here" / "handoffs.pt", tmp_path / "beside" / "handoffs.pt")
+    beside = train(config, 150, 0, tmp_path / "beside", progress=False, threads=2)
+
+    def points(summary):
+        return [{k: v for k, v in point.items() if k != "wall_s"} for point in summary["curve"]]
+
+    assert [p["steps"] for p in beside["curve"]] == [0, 50, 100, 150]
+    assert points(beside) == points(here)
+    assert _same_weights(tmp_path / "here" / "policy_last.zip", tmp_path / "beside" / "policy_last.zip")
+    # the worker's saved policies that were no best are deleted: the bests kept are the learner's own
+    kept = {name: sorted(p.name for p in (tmp_path / name / "best").iterdir()) for name in ("here", "beside")}
+    assert kept["beside"] == kept["here"]
+    for name in kept["here"]:
+        assert _same_weights(tmp_path / "here" / "best" / name, tmp_path / "beside" / "best" / name)
+
+
+@pytest.mark.sim
+def test_a_resumed_run_asks_again_for_the_evaluations_under_way_at_its_checkpoint(
+    pushcube, handoff_setup, tmp_path, capsys
+):
+    """A checkpoint names the evaluations a worker had not returned; resumed, each is evaluated from the
+    policy file it was saved to, and one whose file is gone is said and skipped."""
+    import shutil
+    from types import SimpleNamespace
+
+    from stable_baselines3.common.logger import configure
+
+    from invman.residual.periodic import LocalEvaluator
+    from invman.residual.train import TrainingRun
+
+    _, handoffs, target = handoff_setup
+    config = _tiny(pushcube)
+    evaluations = LocalEvaluator(config, handoffs, "one_sided", target)
+    try:
+        run = TrainingRun(config, SimpleNamespace(residual_env=None), evaluations, tmp_path, 300, progress=False)
+        (tmp_path / "best").mkdir()
+        shutil.copy(pushcube.directory / "policy.zip", run.best_file(100))
+        asked = {"wall_s": 1.0, "train_success": None, "train_distance_mm": None, "saved": True}
+        run.state["asked"] = [{"steps": 100, **asked}, {"steps": 200, **asked}]  # policy-200.zip is missing
+        run.ask_again()
+        run.record(SimpleNamespace(logger=configure(None, [])), wait=True)
+    finally:
+        evaluations.close()
+    assert "policy-200.zip is missing" in capsys.readouterr().err
+    (point,) = run.state["curve"]
+    assert point["steps"] == 100 and point["success"] == 1.0  # the shipped policy over its base
+    assert run.state["best"] == point and run.best_file(100).is_file() and not run.asked
