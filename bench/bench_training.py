@@ -72,24 +72,31 @@ def main() -> None:
             f"  at this rate {total:,} steps take ~{minutes:.1f} min (critic_warmup {settings.critic_warmup} gradient steps)"
         )
     if args.method:
-        _first_98(args.method.rpartition(":")[2], warmup, per_step)
+        _first_98(args.task, args.method.rpartition(":")[2], warmup, per_step)
 
 
-def _first_98(label: str, warmup: dict, per_step: float) -> None:
-    """The minutes to the first >= 98 % periodic evaluation: the committed runs of ``label`` (their steps,
-    and their wall time where they ran), and those steps at the rate just measured."""
+def _first_98(task: str, label: str, warmup: dict, per_step: float) -> None:
+    """The minutes to the first >= 98 % periodic evaluation: the committed runs of ``label`` on ``task``
+    (their steps, and their wall time where they ran), and those steps at the rate just measured."""
     runs = sorted((ROOT / "results").glob(f"**/train/{label}-seed*/curve.json"))
+    runs = [r for r in runs if (r.parent / "train.json").is_file() and _task_of(r.parent) == task]
+    if not runs:
+        print(f"  no committed {label} run of {task} under results/: no minutes to 98 % to compare")
     for curve_file in runs:
         curve = json.loads(curve_file.read_text())
         first = next((point for point in curve if point["success"] >= 0.98), None)
         if first is None:
-            print(f"  {curve_file.parent.name}: never >= 98 % in {curve[-1]['steps']:,} steps")
+            print(f"  {curve_file.parent.relative_to(ROOT)}: never >= 98 % in {curve[-1]['steps']:,} steps")
             continue
         here = (warmup["wall_s"] + per_step * max(0, first["steps"] - warmup["steps"])) / 60
         print(
-            f"  {curve_file.parent.name}: first >= 98 % periodic evaluation at {first['steps']:,} steps, "
+            f"  {curve_file.parent.relative_to(ROOT)}: first >= 98 % periodic evaluation at {first['steps']:,} steps, "
             f"{first['wall_s'] / 60:.1f} min as it ran, ~{here:.1f} min at this rate"
         )
+
+
+def _task_of(run: Path) -> str | None:
+    return json.loads((run / "train.json").read_text()).get("task")
 
 
 if __name__ == "__main__":
