@@ -172,6 +172,13 @@ class WorkerEvaluator:
         return [steps for steps, _ in self._futures]
 
     def close(self) -> None:
+        """End the worker at once, busy or not: it writes nothing, and a worker let go in its own time
+        takes seconds to close its simulator (a Ctrl-C's exit must not wait for that). A run stopped
+        while an evaluation was under way names it in its checkpoint and asks for it again when resumed."""
+        # ProcessPoolExecutor has no public way to end its workers before Python 3.14
+        for process in list((getattr(self._pool, "_processes", None) or {}).values()):
+            process.terminate()
+            process.join()
         self._pool.shutdown(cancel_futures=True)
 
 
