@@ -90,13 +90,12 @@ class SacSettings:
     gradient_steps: int = 1
     # "auto_X": tuned from X toward SAC's target entropy once the actor trains (after critic_warmup)
     ent_coef: str = "auto_0.05"
-    target_entropy: str | float = "auto"  # the entropy alpha is tuned toward; "auto": SAC's -(action entries)
     net_arch: tuple[int, ...] = (256, 256)
 
     def __post_init__(self) -> None:
         bounds = {"learning_rate": ABOVE_ZERO, "tau": ABOVE_ZERO, "gamma": AT_LEAST_ZERO}
         for f in fields(self):
-            if f.name in ("ent_coef", "net_arch", "target_entropy"):
+            if f.name in ("ent_coef", "net_arch"):
                 continue
             kind = int if f.type in ("int", int) else float
             bound = bounds.get(f.name, AT_LEAST_ZERO if f.name == "learning_starts" else (1.0, True))
@@ -109,9 +108,6 @@ class SacSettings:
             raise ConfigError(
                 f"[residual.sac] ent_coef must be a number > 0, 'auto' or 'auto_X' with X > 0, got {self.ent_coef!r}"
             )
-        entropy = self.target_entropy
-        if entropy != "auto" and (isinstance(entropy, bool | str) or not math.isfinite(entropy)):
-            raise ConfigError(f"[residual.sac] target_entropy must be 'auto' or a finite number, got {entropy!r}")
         if self.buffer_size < self.batch_size:
             raise ConfigError(
                 f"[residual.sac] buffer_size {self.buffer_size} is smaller than batch_size {self.batch_size}; "

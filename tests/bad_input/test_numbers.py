@@ -80,8 +80,6 @@ def test_a_value_that_starts_with_a_dash_gets_the_options_own_check(refused, val
         'ent_coef="banana"',
         "ent_coef=auto_x",
         "ent_coef=-1",
-        'target_entropy="banana"',
-        "target_entropy=nan",
         "buffer_size=1",
         "base=teleport",
         # the curriculum lost (results/NOTES.md): its settings are gone, and refused as unknown
