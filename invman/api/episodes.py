@@ -216,10 +216,14 @@ def select(
     episodes: int = 100,
     handoffs: str | Path | None = None,
     copy_to: str | Path | None = None,
+    workers: int | None = None,
 ) -> list[dict[str, Any]]:
     """Rank ``policies`` on the same ``episodes`` validation episodes from the training handoffs (never
-    the held-out seeds), best first; ``copy_to``: the best policy file is copied there."""
+    the held-out seeds), best first; ``copy_to``: the best policy file is copied there. ``workers``:
+    policies judged at once, each in a process of its own (None: as many as the cores a training
+    alone takes, ``OMP_NUM_THREADS`` where set)."""
     from invman.residual.selection import copy_best, validate
+    from invman.residual.train import learner_threads
     from invman.runtime.atomic import check_writable
     from invman.tasks.outputs import Output
 
@@ -228,7 +232,7 @@ def select(
     policies_act_as_set(task, policies)
     if copy_to is not None:
         check_writable(copy_to)
-    ranked = validate(task, policies, episodes, handoffs=handoffs)
+    ranked = validate(task, policies, episodes, handoffs=handoffs, workers=workers or learner_threads())
     if copy_to is not None:
         copy_best(ranked, copy_to)
     return ranked

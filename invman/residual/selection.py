@@ -31,9 +31,14 @@ def rank_key(result: dict[str, Any]) -> tuple[float, float, float]:
 
 
 def validate(
-    config: TaskConfig, policies: Sequence[str | Path], episodes: int, handoffs: str | Path | None = None
+    config: TaskConfig,
+    policies: Sequence[str | Path],
+    episodes: int,
+    handoffs: str | Path | None = None,
+    workers: int = 1,
 ) -> list[dict[str, Any]]:
-    """Each policy on the same ``episodes`` validation episodes; best first (``rank_key``)."""
+    """Each policy on the same ``episodes`` validation episodes; best first (``rank_key``); ``workers``:
+    how many are judged at once (``validate_on``)."""
     if episodes < 1:
         raise ConfigError(f"--episodes must be >= 1, got {episodes}")
     if not policies:
@@ -43,28 +48,68 @@ def validate(
         raise PolicyError(f"policy files {missing} do not exist; train them with invman train")
     if handoffs is not None and not Path(handoffs).is_file():
         raise ConfigError(f"--handoffs {str(handoffs)!r} is not a file; give a training run's handoffs.pt")
-    return validate_on(config, policies, episodes, training_handoffs(config, Path(handoffs) if handoffs else None))
+    pool = training_handoffs(config, Path(handoffs) if handoffs else None)
+    return validate_on(config, policies, episodes, pool, workers)
 
 
 def validate_on(
-    config: TaskConfig, policies: Sequence[str | Path], episodes: int, pool: list[HandoffSnapshot]
+    config: TaskConfig,
+    policies: Sequence[str | Path],
+    episodes: int,
+    pool: list[HandoffSnapshot],
+    workers: int = 1,
 ) -> list[dict[str, Any]]:
-    """``validate`` on a pool already read: the handoffs, or rl_only's post-forward starts."""
+    """``validate`` on a pool already read: the handoffs, or rl_only's post-forward starts; with
+    ``workers`` > 1 the policies are judged in that many spawned processes at once."""
     target = target_for(config, forward_operator(config))
-    models = [load_policy(path, config, target) for path in policies]
-    results = []
-    for path, model in zip(policies, models, strict=True):
-        # a world of its own per policy: restores depend on what the scene simulated before (NOTES.md),
-        # so a shared world scored one policy by its place in the list
-        world = World(config)
-        try:
-            metrics = evaluate_policy_on(
-                ResidualEnv(config, world, pool, target), acting(model), episodes, VALIDATION_SEED
-            )
-        finally:
-            world.close()
-        results.append({"policy": str(path), **metrics})
-    return sorted(results, key=rank_key)
+    models = [load_policy(path, config, target) for path in policies]  # a file that does not fit fails here
+    workers = min(workers, len(policies))
+    if workers <= 1:
+        results = [_validated(config, model, episodes, pool, target) for model in models]
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        # spawn: a fork would copy this process's simulator and tensor threads into the workers
+        with ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"), _start_judge) as judges:
+            futures = [judges.submit(_judged, config, str(path), episodes, pool, target) for path in policies]
+            results = [future.result() for future in futures]
+    return sorted(
+        ({"policy": str(path), **metrics} for path, metrics in zip(policies, results, strict=True)), key=rank_key
+    )
+
+
+def _validated(
+    config: TaskConfig, model: Any, episodes: int, pool: list[HandoffSnapshot], target: Any
+) -> dict[str, float]:
+    """One policy on the validation episodes, in a world of its own: restores depend on what the scene
+    simulated before (NOTES.md), so a shared world scored one policy by its place in the list."""
+    world = World(config)
+    try:
+        return evaluate_policy_on(ResidualEnv(config, world, pool, target), acting(model), episodes, VALIDATION_SEED)
+    finally:
+        world.close()
+
+
+def _start_judge() -> None:
+    import signal
+
+    import torch
+
+    from invman.runtime.workers import exit_with_parent
+
+    exit_with_parent()
+    torch.set_num_threads(1)  # one policy per core
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to honour
+
+
+def _judged(config: TaskConfig, path: str, episodes: int, pool: list[HandoffSnapshot], target: Any) -> dict[str, float]:
+    import contextlib
+    import io
+
+    with contextlib.redirect_stderr(io.StringIO()):  # what loading says, the parent has said
+        model = load_policy(path, config, target)
+    return _validated(config, model, episodes, pool, target)
 
 
 def copy_best(results: Sequence[dict[str, Any]], destination: str | Path) -> Path:

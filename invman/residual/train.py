@@ -168,6 +168,7 @@ class TrainingRun:
         out_dir: Path,
         total: int,
         progress: bool,
+        cores: int = 1,
     ) -> None:
         self.config = config
         self.settings = config.residual
@@ -175,6 +176,7 @@ class TrainingRun:
         self.env = acting_env.residual_env
         self.evaluations = evaluations
         self.out_dir = out_dir
+        self.cores = cores
         self.checkpoint = out_dir / "checkpoint"
         self.total = total
         self.progress = progress
@@ -463,7 +465,7 @@ def _train_here(
                 f"{len(handoffs)} handoffs): the residual alone must",
                 file=sys.stderr,
             )
-        run = TrainingRun(config, acting_env, evaluations, out_dir, steps, progress)
+        run = TrainingRun(config, acting_env, evaluations, out_dir, steps, progress, threads)
         model = _start(run, seed, resume_run)
         run.state.setdefault("handoffs_s", round(handoffs_s, 1))  # a resumed run keeps the first one's
         remaining = steps - int(run.state["steps"])
@@ -573,7 +575,8 @@ def _choose(run: TrainingRun, last: Path, best: Path, pool: list[HandoffSnapshot
         )
     started = time.monotonic()
     names = {str(last): "policy_last.zip", str(best): f"best/{best.name}"}
-    ranked = validate_on(run.config, [last, best], episodes, pool)  # a stable sort: ties keep the last first
+    # a stable sort: ties keep the last first; judged side by side where the run has the cores
+    ranked = validate_on(run.config, [last, best], episodes, pool, workers=run.cores)
     for result in ranked:
         result["policy"] = names[result["policy"]]
     wall = round(time.monotonic() - started, 1)

@@ -1,5 +1,7 @@
 """Ranking trained policies on validation episodes: the order, and bad input before any simulator."""
 
+import pytest
+
 from invman.cli import main
 from invman.residual.selection import VALIDATION_SEED, copy_best, rank_key
 from invman.residual.train import EVAL_SEED
@@ -38,3 +40,15 @@ def test_select_bad_input(capsys, tmp_path):
     assert "none.zip" in capsys.readouterr().err
     assert main(["select", "--task", "pushcube", "--policies", missing, "--episodes", "0"]) == 2
     assert "--episodes must lie in [1, 100000], got 0" in capsys.readouterr().err
+
+
+@pytest.mark.sim
+def test_policies_judged_side_by_side_rank_as_one_after_the_other(pushcube, handoff_setup):
+    """Each policy is judged in a world of its own either way: spawned workers give the same numbers."""
+    from invman.residual.selection import validate_on
+
+    _, handoffs, _ = handoff_setup
+    policies = [pushcube.directory / "policy_reward_alone.zip", pushcube.directory / "policy.zip"]
+    alone = validate_on(pushcube, policies, 3, handoffs, workers=1)
+    beside = validate_on(pushcube, policies, 3, handoffs, workers=2)
+    assert len(alone) == 2 and beside == alone

@@ -100,7 +100,7 @@ def test_a_tie_on_validation_goes_to_the_last_policy(pushcube, handoff_setup, tm
     (tmp_path / "best").mkdir()
     shutil.copy(policy, tmp_path / "best" / "policy-100.zip")
     config = dataclasses.replace(pushcube, residual=dataclasses.replace(pushcube.residual, choice_episodes=2))
-    run = SimpleNamespace(config=config, settings=config.residual, progress=False)
+    run = SimpleNamespace(config=config, settings=config.residual, progress=False, cores=1)
     choice = _choose(run, policy, tmp_path / "best" / "policy-100.zip", handoffs)
     assert choice["policy"] == "policy_last.zip" and choice["ranked"][0] | {"policy": ""} == choice["ranked"][1] | {
         "policy": ""
