@@ -2,7 +2,9 @@
 
 Runs ``invman train`` for ``--steps`` env steps in a temporary folder (the handoff pool made there, or
 copied from ``--handoffs``) and prints the phases ``train.json`` records: the handoff pool, the
-critic's warm-up (the actor still), SAC proper, and the periodic evaluation inside both.
+critic's warm-up (the actor still), SAC proper, and the periodic evaluation inside both (the
+learner's time on it: with two or more cores its episodes run in a worker beside the learner, so
+``OMP_NUM_THREADS=1`` benches a training that evaluates in its own process).
 
     python bench/bench_training.py --task pushcube --steps 4000
     python bench/bench_training.py --task pushcube --method sweeps/pushcube.toml:reward_alone
@@ -59,7 +61,9 @@ def main() -> None:
     print(
         f"  SAC (actor and critic)  {sac['wall_s']:>8} s  {sac['steps']:>6} steps  {sac['steps_per_s'] or float('nan'):6.1f} steps/s"
     )
-    print(f"  periodic evaluation     {phases['periodic_evaluation_s']:>8} s  (inside the two above)")
+    print(
+        f"  periodic evaluation     {phases['periodic_evaluation_s']:>8} s  (the learner's time on it, inside the two above)"
+    )
     settings = config.residual
     per_step = sac["wall_s"] / sac["steps"] if sac["steps"] else float("nan")
     updates = settings.sac.gradient_steps / settings.sac.train_freq  # gradient steps per env step, as configured
