@@ -8,7 +8,6 @@ world that then trains on it.
 
 from __future__ import annotations
 
-import signal
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field, is_dataclass
 from pathlib import Path
@@ -126,15 +125,9 @@ _worker: dict[str, Any] = {}  # a pool worker process's config, world, operator 
 
 
 def _start_worker(config: TaskConfig, kind: str) -> None:
-    import torch
+    from invman.runtime.workers import start_worker
 
-    from invman.runtime.workers import exit_with_parent
-
-    exit_with_parent()  # a killed training leaves no idle worker behind
-    torch.set_num_threads(1)  # the workers share the machine's cores between them
-    # Ctrl-C reaches the whole process group: the parent honours it and shuts the pool down; a worker
-    # that raised too would print its own traceback
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    start_worker()
     _worker.update(config=config, world=World(config), extraction=forward_operator(config), make=MAKERS[kind])
 
 

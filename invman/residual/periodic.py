@@ -15,7 +15,6 @@ curves). Results come back in the order the evaluations were asked for.
 
 from __future__ import annotations
 
-import signal
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -78,11 +77,6 @@ class Evaluator(Protocol):
         """The (steps, result) of the evaluations finished so far, oldest first; ``wait``: all of them."""
         ...
 
-    @property
-    def pending(self) -> list[int]:
-        """The steps of the evaluations asked for and not yet returned by ``results``."""
-        ...
-
     def close(self) -> None: ...
 
 
@@ -103,10 +97,6 @@ class LocalEvaluator:
     def results(self, wait: bool) -> list[tuple[int, dict[str, float]]]:
         done, self._done = self._done, []
         return done
-
-    @property
-    def pending(self) -> list[int]:
-        return [steps for steps, _ in self._done]
 
     def close(self) -> None:
         self.env.world.close()
@@ -167,10 +157,6 @@ class WorkerEvaluator:
             done.append((steps, result))
         return done
 
-    @property
-    def pending(self) -> list[int]:
-        return [steps for steps, _ in self._futures]
-
     def close(self) -> None:
         """End the worker at once, busy or not: it writes nothing, and a worker let go in its own time
         takes seconds to close its simulator (a Ctrl-C's exit must not wait for that). A run stopped
@@ -186,14 +172,9 @@ _worker: dict[str, Any] = {}  # the worker process's config, target, env and its
 
 
 def _start_worker(config: TaskConfig, handoffs: list[HandoffSnapshot], reward: str, target: InverseTarget) -> None:
-    import torch
+    from invman.runtime.workers import start_worker
 
-    from invman.runtime.workers import exit_with_parent
-
-    exit_with_parent()
-    torch.set_num_threads(1)  # the learner has the other cores
-    # Ctrl-C reaches the whole process group: the training honours it and shuts the worker down
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    start_worker()  # one thread: the learner has the other cores
     try:
         env, left = prepared_env(config, handoffs, reward, target)
     except ConfigError as exc:  # said by the first task: an initializer's error only breaks the pool

@@ -20,6 +20,7 @@ from invman.residual.handoffs import HandoffSnapshot, training_handoffs
 from invman.residual.policy import acting, evaluate_policy_on, load_policy
 from invman.runtime.atomic import write_bytes_via
 from invman.sim.world import World
+from invman.symbolic.inverse import InverseTarget
 from invman.tasks.config import TaskConfig
 
 VALIDATION_SEED = 31_337  # not train.EVAL_SEED (tested)
@@ -70,8 +71,10 @@ def validate_on(
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
+        from invman.runtime.workers import start_worker
+
         # spawn: a fork would copy this process's simulator and tensor threads into the workers
-        with ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"), _start_judge) as judges:
+        with ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"), start_worker) as judges:
             futures = [judges.submit(_judged, config, str(path), episodes, pool, target) for path in policies]
             results = [future.result() for future in futures]
     return sorted(
@@ -80,7 +83,7 @@ def validate_on(
 
 
 def _validated(
-    config: TaskConfig, model: Any, episodes: int, pool: list[HandoffSnapshot], target: Any
+    config: TaskConfig, model: Any, episodes: int, pool: list[HandoffSnapshot], target: InverseTarget
 ) -> dict[str, float]:
     """One policy on the validation episodes, in a world of its own: restores depend on what the scene
     simulated before (NOTES.md), so a shared world scored one policy by its place in the list."""
@@ -91,19 +94,9 @@ def _validated(
         world.close()
 
 
-def _start_judge() -> None:
-    import signal
-
-    import torch
-
-    from invman.runtime.workers import exit_with_parent
-
-    exit_with_parent()
-    torch.set_num_threads(1)  # one policy per core
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to honour
-
-
-def _judged(config: TaskConfig, path: str, episodes: int, pool: list[HandoffSnapshot], target: Any) -> dict[str, float]:
+def _judged(
+    config: TaskConfig, path: str, episodes: int, pool: list[HandoffSnapshot], target: InverseTarget
+) -> dict[str, float]:
     import contextlib
     import io
 
