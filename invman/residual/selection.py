@@ -23,7 +23,7 @@ from invman.sim.world import World
 from invman.symbolic.inverse import InverseTarget
 from invman.tasks.config import TaskConfig
 
-VALIDATION_SEED = 31_337  # not train.EVAL_SEED (tested)
+VALIDATION_SEED = 31_337  # not periodic.EVAL_SEED (tested)
 
 
 def rank_key(result: dict[str, Any]) -> tuple[float, float, float]:

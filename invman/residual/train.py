@@ -46,14 +46,12 @@ from invman.residual.checkpoint import (
 )
 from invman.residual.handoffs import HandoffSnapshot, training_pool
 from invman.residual.make import residual_env
-from invman.residual.periodic import EVAL_SEED, Evaluator, WorkerEvaluator, evaluator
+from invman.residual.periodic import Evaluator, WorkerEvaluator, evaluator
 from invman.residual.reward import REWARDS, reward_variant
 from invman.residual.selection import rank_key, validate_on
 from invman.runtime.atomic import check_folder, run_lock, write_bytes_via, write_json
 from invman.tasks.config import TaskConfig
 from invman.tasks.settings import ResidualSettings
-
-__all__ = ["EVAL_SEED", "train"]  # EVAL_SEED: the periodic evaluation's, kept importable from here
 
 RECENT_EPISODES = 50  # training episodes the progress line averages over
 
@@ -236,10 +234,14 @@ class TrainingRun:
         started = time.monotonic()
         for steps, result in self.evaluations.results(wait):
             asked = self.asked.pop(steps)
-            saved = asked.pop("saved")
-            point = {**{k: asked[k] for k in ("steps", "wall_s")}, **result}
-            point.update(train_success=asked["train_success"], train_distance_mm=asked["train_distance_mm"])
-            self._add_point(model, point, saved)
+            point = {
+                "steps": asked["steps"],
+                "wall_s": asked["wall_s"],
+                **result,
+                "train_success": asked["train_success"],
+                "train_distance_mm": asked["train_distance_mm"],
+            }
+            self._add_point(model, point, asked["saved"])
         self._count_evaluation(started)
 
     def _count_evaluation(self, started: float) -> None:
@@ -390,7 +392,8 @@ def train(
     """Train for ``steps`` env steps; ``prefix=False`` starts from the post-forward state (rl_only).
 
     ``threads``: the cores the run takes (the handoff pool's worker processes; from 2, one for the
-    periodic evaluation's worker and the rest for the learner's tensor threads); None: ``learner_threads()``. A sweep running trainings side by side gives 1 each. Workers are spawned,
+    periodic evaluation's worker and the rest for the learner's tensor threads); None:
+    ``learner_threads()``. A sweep running trainings side by side gives 1 each. Workers are spawned,
     so a script that calls ``train`` with more than one needs Python's ``if __name__ == "__main__":``.
 
     Returns train.json's summary, whose ``curve`` is the periodic evaluation. ``overlay`` is only

@@ -3,8 +3,8 @@
 import pytest
 
 from invman.cli import main
+from invman.residual.periodic import EVAL_SEED
 from invman.residual.selection import VALIDATION_SEED, copy_best, rank_key
-from invman.residual.train import EVAL_SEED
 
 
 def _result(policy, success, fences, distance):
