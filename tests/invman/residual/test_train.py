@@ -1,6 +1,6 @@
 """Training: SAC is deterministic for a seed and a run checkpoints and resumes (real simulator); a training
-alone gives its gradient steps every core it may use; a penalty that would pull the whole action toward
-0 is named at the start."""
+alone takes every core it may use, its periodic evaluation in a worker beside the learner giving what one
+in its own process gives; a penalty that would pull the whole action toward 0 is named at the start."""
 
 from __future__ import annotations
 
