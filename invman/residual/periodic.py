@@ -2,7 +2,7 @@
 
 A training alone steps its simulator and its gradient steps in turn on one core (a second tensor
 thread saves little: results/NOTES.md), and every ``eval_every`` steps it stops for ``eval_episodes``
-deterministic episodes, most of a fifth of its env steps at the shipped settings. Where the training
+deterministic episodes: at the shipped settings 1 000 env steps every 2 500 it learns from. Where the training
 may use two or more cores, those episodes run in a spawned worker on another one while the learner
 goes on (``WorkerEvaluator``); with one core they run where the learner is (``LocalEvaluator``).
 
