@@ -4,6 +4,8 @@ and its step infos as stacked arrays per key, or JSON where a key's values do no
 SB3's ``save_replay_buffer`` pickles the whole buffer object, and loading a pickle can run any code;
 a checkpoint is read back by ``--resume``, so invman writes and reads the buffer's state itself. The
 buffer to fill is the one the (safely loaded) model built, so only its contents cross the file.
+Only the rows stored so far are written: early in a training the buffer is mostly its unused
+allocation, which would make every checkpoint (and so every Ctrl-C) as slow as a full one.
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ import numpy as np
 
 from invman.errors import PolicyError
 
-_ARRAYS = ("actions", "rewards", "dones", "timeouts", "ep_start", "ep_length", "_current_ep_start")
+_ROWS = ("actions", "rewards", "dones", "timeouts", "ep_start", "ep_length")  # a row per stored transition
+_ROW_FIELDS = ("observations", "next_observations", *_ROWS)
 _SCALARS = ("pos", "full")
 
 
@@ -55,18 +58,20 @@ def _stacked(values: list[Any]) -> np.ndarray | None:
 
 def save_buffer(buffer: Any, path: Path) -> None:
     """Write ``buffer``'s contents (a ReplayBuffer, DictReplayBuffer or HerReplayBuffer) to ``path``."""
+    filled = buffer.buffer_size if buffer.full else buffer.pos
     arrays: dict[str, np.ndarray] = {}
     for name in ("observations", "next_observations"):
         value = getattr(buffer, name, None)
         if isinstance(value, dict):
-            arrays.update({f"{name}/{key}": array for key, array in value.items()})
+            arrays.update({f"{name}/{key}": array[:filled] for key, array in value.items()})
         elif value is not None:
-            arrays[name] = value
-    arrays.update({name: getattr(buffer, name) for name in _ARRAYS if hasattr(buffer, name)})
+            arrays[name] = value[:filled]
+    arrays.update({name: getattr(buffer, name)[:filled] for name in _ROWS if hasattr(buffer, name)})
+    if hasattr(buffer, "_current_ep_start"):
+        arrays["_current_ep_start"] = buffer._current_ep_start
     meta: dict[str, Any] = {name: int(getattr(buffer, name)) for name in _SCALARS}
     infos = getattr(buffer, "infos", None)
     if infos is not None:
-        filled = buffer.buffer_size if buffer.full else buffer.pos
         flat = [info for row in infos[:filled] for info in row]
         meta["info_rows"] = [filled, infos.shape[1]]
         meta["info_json"] = {}
@@ -97,18 +102,22 @@ def read_buffer(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
 
 
 def load_buffer(buffer: Any, path: Path) -> None:
-    """Fill ``buffer`` (built by the model, of the same kind and size) with what ``save_buffer`` wrote."""
+    """Fill ``buffer`` (built by the model, of the same kind and size) with what ``save_buffer`` wrote:
+    its stored rows (a file from before it wrote only those holds every row, and reads the same)."""
     arrays, meta = read_buffer(path)
+    pos, full = int(meta["pos"]), bool(meta["full"])
     for name, array in arrays.items():
         if name.startswith("infos/"):
             continue
         field, _, key = name.partition("/")
         target = getattr(buffer, field)
         destination = target[key] if key else target
-        if destination.shape != array.shape:
+        stored = len(destination) if full else pos  # the rows a file must hold
+        fits = array.shape[1:] == destination.shape[1:] and stored <= len(array) <= len(destination)
+        if array.shape != destination.shape and not (field in _ROW_FIELDS and fits):
             raise PolicyError(f"replay buffer {path}: {name} has shape {array.shape}, the model's {destination.shape}")
-        destination[...] = array
-    buffer.pos, buffer.full = int(meta["pos"]), bool(meta["full"])
+        destination[: len(array)] = array
+    buffer.pos, buffer.full = pos, full
     if "info_rows" in meta:
         rows, envs = meta["info_rows"]
         columns = {name[len("infos/") :]: array for name, array in arrays.items() if name.startswith("infos/")}
