@@ -11,7 +11,9 @@ learner's time on it: with two or more cores its episodes run in a worker beside
 
 ``--method SPEC:LABEL`` trains with the settings of a sweep spec's ``[trained.LABEL]`` (its ``set``
 list), so the learner is benched as the sweep configures it. The env steps per second and the
-gradient steps per second are printed for SAC proper, with what 20 000 and 200 000 steps would take.
+gradient steps per second are printed for SAC proper, with what 20 000 and 200 000 steps would take,
+and then ``--collect`` steps of the same learner with its gradient step left out (SB3's loop acting,
+stepping and storing only): the rate no learner on this machine can beat, whatever its update costs.
 """
 
 from __future__ import annotations
@@ -20,11 +22,12 @@ import argparse
 import json
 import shutil
 import tempfile
+import time
 import tomllib
 from pathlib import Path
 
 from invman.residual.train import train
-from invman.tasks.config import load_task
+from invman.tasks.config import TaskConfig, load_task
 from invman.tasks.overrides import setting_overlay
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -37,6 +40,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--handoffs", help="a handoffs.pt to reuse (skips making the pool)")
     parser.add_argument("--method", help="SPEC.toml:LABEL, a sweep spec's [trained.LABEL] settings")
+    parser.add_argument("--collect", type=int, default=2000, help="env steps collected with no gradient step (0: none)")
     args = parser.parse_args()
     assignments: list[str] = []
     if args.method:
@@ -52,6 +56,7 @@ def main() -> None:
         if args.handoffs:
             shutil.copy(args.handoffs, out / "handoffs.pt")
         summary = train(config, args.steps, args.seed, out, progress=False)
+        collecting = _collecting_rate(config, out / "handoffs.pt", args.seed, args.collect) if args.collect else None
     phases = summary["phases"]
     warmup, sac = phases["critic_warmup"], phases["sac"]
     print(f"{args.task}: {summary['steps']} env steps in {summary['wall_s']} s (+ {phases['handoffs_s']} s handoffs)")
@@ -75,8 +80,33 @@ def main() -> None:
         print(
             f"  at this rate {total:,} steps take ~{minutes:.1f} min (critic_warmup {settings.critic_warmup} gradient steps)"
         )
+    if collecting is not None:
+        print(
+            f"  collecting alone (acting, stepping, storing; no gradient step): {collecting:6.1f} env steps/s: "
+            f"200,000 steps take >= {200_000 / collecting / 60:.1f} min before any learning"
+        )
     if args.method:
         _first_98(args.task, args.method.rpartition(":")[2], warmup, per_step)
+
+
+def _collecting_rate(config: TaskConfig, handoffs: Path, seed: int, steps: int) -> float:
+    """Env steps per second of the learner with no gradient step, in the training's own pool."""
+    import torch
+
+    from invman.residual.handoffs import training_handoffs
+    from invman.residual.make import residual_env
+    from invman.residual.train import build_model
+
+    torch.set_num_threads(1)  # the learner's share with a worker evaluating beside it (train.learner_threads)
+    env = residual_env(config, training_handoffs(config, handoffs, progress=False))
+    try:
+        model = build_model(config.residual, env, seed, None)
+        model.gradient_steps = 0  # SB3's loop then never calls train: what is left is acting, stepping, storing
+        started = time.monotonic()
+        model.learn(steps)
+        return steps / (time.monotonic() - started)
+    finally:
+        env.close()
 
 
 def _first_98(task: str, label: str, warmup: dict, per_step: float) -> None:

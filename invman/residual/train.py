@@ -507,7 +507,7 @@ def _phases(state: Mapping[str, Any], done: int) -> dict[str, Any]:
     rl_steps, rl_s = done - int(end["steps"]), wall - float(end["wall_s"])
     return {
         "handoffs_s": state.get("handoffs_s"),
-        "critic_warmup": {"steps": int(end["steps"]), "wall_s": float(end["wall_s"])},
+        "critic_warmup": {"steps": int(end["steps"]), "wall_s": round(float(end["wall_s"]), 1)},
         "sac": {
             "steps": rl_steps,
             "wall_s": round(rl_s, 1),
