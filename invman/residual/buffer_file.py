@@ -5,7 +5,7 @@ SB3's ``save_replay_buffer`` pickles the whole buffer object, and loading a pick
 a checkpoint is read back by ``--resume``, so invman writes and reads the buffer's state itself. The
 buffer to fill is the one the (safely loaded) model built, so only its contents cross the file.
 Only the rows stored so far are written: early in a training the buffer is mostly its unused
-allocation, which would make every checkpoint (and so every Ctrl-C) as slow as a full one.
+allocation, which a checkpoint (and the one a Ctrl-C writes) would otherwise compress every time.
 """
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ def test_a_partly_filled_buffer_writes_only_its_rows_and_reads_back_the_same(tmp
     buffer = _filled(37)
     save_buffer(buffer, tmp_path / "buffer.npz")
     arrays, meta = read_buffer(tmp_path / "buffer.npz")
-    assert meta["pos"] == 37 and {len(array) for name, array in arrays.items()} == {37}
+    assert meta["pos"] == 37 and {len(array) for array in arrays.values()} == {37}
     again = _buffer()
     load_buffer(again, tmp_path / "buffer.npz")
     _same(buffer, again)
