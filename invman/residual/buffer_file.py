@@ -20,8 +20,8 @@ import numpy as np
 
 from invman.errors import PolicyError
 
-_ROWS = ("actions", "rewards", "dones", "timeouts", "ep_start", "ep_length")  # a row per stored transition
-_ROW_FIELDS = ("observations", "next_observations", *_ROWS)
+# a row per stored transition (observations a dict of such arrays in a DictReplayBuffer)
+_ROW_FIELDS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts", "ep_start", "ep_length")
 _SCALARS = ("pos", "full")
 
 
@@ -60,13 +60,12 @@ def save_buffer(buffer: Any, path: Path) -> None:
     """Write ``buffer``'s contents (a ReplayBuffer, DictReplayBuffer or HerReplayBuffer) to ``path``."""
     filled = buffer.buffer_size if buffer.full else buffer.pos
     arrays: dict[str, np.ndarray] = {}
-    for name in ("observations", "next_observations"):
+    for name in _ROW_FIELDS:
         value = getattr(buffer, name, None)
         if isinstance(value, dict):
             arrays.update({f"{name}/{key}": array[:filled] for key, array in value.items()})
         elif value is not None:
             arrays[name] = value[:filled]
-    arrays.update({name: getattr(buffer, name)[:filled] for name in _ROWS if hasattr(buffer, name)})
     if hasattr(buffer, "_current_ep_start"):
         arrays["_current_ep_start"] = buffer._current_ep_start
     meta: dict[str, Any] = {name: int(getattr(buffer, name)) for name in _SCALARS}
@@ -106,13 +105,13 @@ def load_buffer(buffer: Any, path: Path) -> None:
     its stored rows (a file from before it wrote only those holds every row, and reads the same)."""
     arrays, meta = read_buffer(path)
     pos, full = int(meta["pos"]), bool(meta["full"])
+    stored = buffer.buffer_size if full else pos  # the rows a file must hold
     for name, array in arrays.items():
         if name.startswith("infos/"):
             continue
         field, _, key = name.partition("/")
         target = getattr(buffer, field)
         destination = target[key] if key else target
-        stored = len(destination) if full else pos  # the rows a file must hold
         fits = array.shape[1:] == destination.shape[1:] and stored <= len(array) <= len(destination)
         if array.shape != destination.shape and not (field in _ROW_FIELDS and fits):
             raise PolicyError(f"replay buffer {path}: {name} has shape {array.shape}, the model's {destination.shape}")
