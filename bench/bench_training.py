@@ -95,9 +95,9 @@ def _collecting_rate(config: TaskConfig, handoffs: Path, seed: int, steps: int) 
 
     from invman.residual.handoffs import training_handoffs
     from invman.residual.make import residual_env
-    from invman.residual.train import build_model
+    from invman.residual.train import acting_threads, build_model, learner_threads
 
-    torch.set_num_threads(1)  # the learner's share with a worker evaluating beside it (train.learner_threads)
+    torch.set_num_threads(acting_threads(learner_threads()))  # the threads the training's learner had
     env = residual_env(config, training_handoffs(config, handoffs, progress=False))
     try:
         model = build_model(config.residual, env, seed, None)

@@ -46,7 +46,7 @@ from invman.residual.checkpoint import (
 )
 from invman.residual.handoffs import HandoffSnapshot, training_pool
 from invman.residual.make import residual_env
-from invman.residual.periodic import Evaluator, WorkerEvaluator, evaluator
+from invman.residual.periodic import Evaluator, evaluator
 from invman.residual.reward import REWARDS, reward_variant
 from invman.residual.selection import rank_key, validate_on
 from invman.runtime.atomic import check_folder, run_lock, write_bytes_via, write_json
@@ -339,6 +339,12 @@ class TrainingRun:
             self.evaluations.submit(point["steps"], None, file)
 
 
+def acting_threads(cores: int) -> int:
+    """The learner's tensor threads in a training on ``cores``: from two cores on, the periodic
+    evaluation's worker has one of its own (``periodic.evaluator``) and the learner takes the others."""
+    return max(1, cores - 1)
+
+
 def learner_threads() -> int:
     """The cores a training alone takes: ``OMP_NUM_THREADS`` where set, else every core this process may use.
 
@@ -460,8 +466,7 @@ def _train_here(
         # the evaluator first: a worker makes its world while this process makes the acting env
         evaluations = envs.enter_context(contextlib.closing(evaluator(config, handoffs, reward, target, threads)))
         acting_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward, target)))
-        # a worker evaluating beside the learner has a core of its own: the learner takes the others
-        torch.set_num_threads(max(1, threads - 1) if isinstance(evaluations, WorkerEvaluator) else threads)
+        torch.set_num_threads(acting_threads(threads))
         for literal, count in evaluations.left.items():
             print(
                 f"invman train: no base restores {literal} (base {config.residual.base!r}; active at {count} of "
