@@ -1,7 +1,8 @@
 """What one training step costs, side by side in one process: the simulator's step and the learner's threads.
 
-1. ManiSkill's ``env.step`` against ``sim.world.control_step`` (the controller and the physics alone), the
-   same random actions from the same reset, alternating blocks; it checks that both leave the same state.
+1. ManiSkill's ``env.step``, its controller and physics alone (``_step_action``), and
+   ``sim.world.control_step`` (the arm's arithmetic in numpy, ``sim.ee_position``): the same random
+   actions from the same reset, alternating blocks; it checks that all three leave the same state.
 2. A training step (an env step of the residual over the base, then one SAC gradient step) on one
    thread and on the threads a training alone takes (``residual.train.learner_threads``), alternating
    blocks after ``--fill`` stored transitions.
@@ -42,15 +43,19 @@ def simulator_step(task: str, blocks: int, steps: int) -> None:
     from invman.tasks.config import load_task
 
     world = World(load_task(task))
+
+    def maniskill_controller(action: np.ndarray) -> None:
+        """What ``control_step`` did before ``sim.ee_position``: ManiSkill's own controller and physics."""
+        with torch.no_grad():
+            world.unwrapped._step_action(action)
+
+    steppers = {"env.step": world.env.step, "ManiSkill ctrl": maniskill_controller, "control_step": world.step}
     rng = np.random.default_rng(0)
     world.reset(5)
-    kinds = {
-        "env.step": lambda: world.env.step(rng.uniform(-0.3, 0.3, 4).astype(np.float32)),
-        "control_step": lambda: world.step(rng.uniform(-0.3, 0.3, 4).astype(np.float32)),
-    }
+    kinds = {name: (lambda f=f: f(rng.uniform(-0.3, 0.3, 4).astype(np.float32))) for name, f in steppers.items()}
     medians = _alternating(kinds, blocks, steps)
     states = []
-    for step in (lambda a: world.env.step(a), world.step):  # the same actions from the same reset
+    for step in steppers.values():  # the same actions from the same reset
         world.reset(5)
         same = np.random.default_rng(1)
         for _ in range(steps):
@@ -58,32 +63,30 @@ def simulator_step(task: str, blocks: int, steps: int) -> None:
         states.append(world.state())
     world.close()
     equal = all(
-        torch.equal(states[0][kind][name], states[1][kind][name]) for kind in states[0] for name in states[0][kind]
+        torch.equal(states[0][kind][name], other[kind][name])
+        for other in states[1:]
+        for kind in states[0]
+        for name in states[0][kind]
     )
     print(f"{task}: simulator step, median of {blocks} blocks of {steps} steps each")
     for name, ms in medians.items():
-        print(f"  {name:14s} {ms:7.2f} ms")
-    print(
-        f"  ratio          {medians['control_step'] / medians['env.step']:7.2f}   same state after {steps} steps: {equal}"
-    )
+        print(f"  {name:14s} {ms:7.2f} ms   {medians[name] / medians['env.step']:5.2f} of env.step")
+    print(f"  the same state after {steps} steps of each: {equal}")
 
 
 def thread_comparison(task: str, blocks: int, steps: int, fill: int) -> None:
     import torch
 
-    from invman.pipeline import forward_operator, target_for
-    from invman.residual.env import ResidualEnv
     from invman.residual.handoffs import training_pool
+    from invman.residual.make import residual_env
     from invman.residual.train import build_model, learner_threads
-    from invman.sim.world import World
     from invman.tasks.config import load_task
 
     config = load_task(task)
     threads = learner_threads()
     handoffs = training_pool(config, "handoff", None, progress=False, workers=threads)
-    world = World(config)
+    env = residual_env(config, handoffs)  # the env a training acts in: the residual over the task's base
     with tempfile.TemporaryDirectory() as tmp:
-        env = ResidualEnv(config, world, handoffs, target_for(config, forward_operator(config)))
         model = build_model(config.residual, env, 0, Path(tmp) / "tb")
         model._setup_learn(fill + 2 * blocks * steps, None)
         venv = model.env
@@ -110,7 +113,7 @@ def thread_comparison(task: str, blocks: int, steps: int, fill: int) -> None:
 
         shipped = f"{threads} threads"
         medians = _alternating({"1 thread": training_step(1), shipped: training_step(threads)}, blocks, steps)
-    world.close()
+    env.close()
     print(f"{task}: env step + SAC gradient step, {fill} transitions stored, median of {blocks} blocks of {steps}")
     for name, ms in medians.items():
         print(f"  {name:14s} {ms:7.2f} ms")

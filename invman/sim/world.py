@@ -13,6 +13,7 @@ from grounding.maniskill import PoseBinding, actor_pose, scene_from_env
 from grounding.predicates import yaw_of
 from invman.errors import ConfigError
 from invman.runtime import interrupt
+from invman.sim import ee_control
 from invman.tasks.config import TaskConfig
 
 
@@ -62,15 +63,19 @@ def control_step(env: Any, action: Any) -> None:
     CPU-simulator step (results/NOTES.md). ManiSkill's own ``_step_action`` (mani-skill 3.0.1, pinned)
     is the rest of ``step``; the state it leaves is the same bit for bit (a ``sim`` test compares them).
     The gym wrappers' time limit is not counted: nothing here reads a truncation of the world's env.
-    The controller's pose arithmetic is many small torch operations that need no gradient; without
-    autograd's bookkeeping they are the same numbers, sooner.
+    The arm's targets come from ``ee_control`` where it takes the controller over (ManiSkill's numbers,
+    sooner); what torch arithmetic is left needs no gradient, and without autograd's bookkeeping it is
+    the same numbers, sooner.
     """
     import torch
 
     interrupt.check()  # a safe point for Ctrl-C and SIGTERM, every control step
     unwrapped = env.unwrapped
     with torch.no_grad():
-        unwrapped._step_action(action)
+        if ee_control.set_action(unwrapped, action):
+            unwrapped._step_action(None)  # ManiSkill's physics substeps, the action set already
+        else:
+            unwrapped._step_action(action)
     unwrapped._elapsed_steps += 1
     for observer in _OBSERVERS.get(env, ()):
         observer.stepped()
