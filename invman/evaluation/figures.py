@@ -198,19 +198,31 @@ def paired_scatter_png(base: Sequence[float] | np.ndarray, learned: Mapping[str,
     return written
 
 
+_OBJECT_STYLES = (":", "-.", (0, (1, 3)), (0, (5, 2, 1, 2, 1, 2)))  # one object's distance line each
+
+
+def _objects(curve: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The restored objects a curve measures one by one (a several-object task's; none for one object)."""
+    return sorted({obj for point in curve for obj in point.get("by_object", {})})
+
+
 def seed_curves_png(
-    curves: Mapping[str, Sequence[Mapping[str, float]]], path: str | Path, chosen: Mapping[str, int] | None = None
+    curves: Mapping[str, Sequence[Mapping[str, Any]]], path: str | Path, chosen: Mapping[str, int] | None = None
 ) -> Path:
     """One method's runs, seed by seed: periodic success and mean distance against env steps, the
     floor (each run's step-0 point, the policy holding still: the prefix's own share of those
     episodes) dashed, and a star at ``chosen[run]``, the steps of the evaluation whose policy the run
-    yields."""
+    yields. Where several objects are restored, each one's own mean distance is a thinner line beside
+    the worst one's (``distance_mm``)."""
     plt = _pyplot()
     fig, (success_ax, distance_ax) = plt.subplots(1, 2, figsize=(10, 4.2), dpi=120)
     for run, curve in curves.items():
         steps = [int(c["steps"]) for c in curve]
         (line,) = success_ax.plot(steps, [100 * c["success"] for c in curve], marker="o", ms=2, label=run)
         distance_ax.plot(steps, [c["distance_mm"] for c in curve], marker="o", ms=2, color=line.get_color())
+        for obj, dashes in zip(_objects(curve), _OBJECT_STYLES, strict=False):  # several objects: each one's
+            each = [c.get("by_object", {}).get(obj, {}).get("distance_mm", np.nan) for c in curve]
+            distance_ax.plot(steps, each, ls=dashes, lw=0.9, color=line.get_color())
         if curve:
             success_ax.axhline(100 * curve[0]["success"], color=line.get_color(), ls="--", lw=0.8)
             distance_ax.axhline(curve[0]["distance_mm"], color=line.get_color(), ls="--", lw=0.8)
@@ -220,6 +232,9 @@ def seed_curves_png(
             success_ax.plot([point["steps"]], [100 * point["success"]], **style)
             distance_ax.plot([point["steps"]], [point["distance_mm"]], **style)
     success_ax.plot([], [], ls="--", color="black", lw=0.8, label="dashed: holding still (step 0)")
+    objects = sorted({obj for curve in curves.values() for obj in _objects(curve)})
+    for obj, dashes in zip(objects, _OBJECT_STYLES, strict=False):
+        success_ax.plot([], [], ls=dashes, color="black", lw=0.9, label=f"{obj}'s own distance")
     if chosen:
         success_ax.plot([], [], marker="*", ls="", color="black", label="star: the policy the run yields")
     success_ax.set(xlabel="env steps", ylabel="success @ 1 cm (%)", ylim=(-2, 102))

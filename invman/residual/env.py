@@ -244,6 +244,21 @@ class ResidualEnv(gym.Env):
         """I(o) as this episode grounds it: the task's, with the snapshot's waived literals."""
         return replace(self.target, waived=self.handoffs[self.handoff_index].waived)
 
+    def by_object(self) -> dict[str, dict[str, float]]:
+        """Each restored object now, by name: its xy distance from its pose (mm; ``distance_mm`` is the
+        largest) and whether its at_pose literal holds. Several objects' success needs all of them; this
+        says which one a policy leaves."""
+        arrays = self._arrays()
+        offsets = self._positions(arrays, self.objects) - self._positions(arrays, self.poses)
+        holds = dict(zip(self.literal_names, (self._signs * self.margins(arrays) > 0).tolist(), strict=True))
+        return {
+            obj: {
+                "distance_mm": float(np.linalg.norm(offset[:2]) * 1000.0),
+                "restored": float(holds.get(f"at_pose({obj},{pose})", False)),
+            }
+            for obj, pose, offset in zip(self.objects, self.poses, offsets, strict=True)
+        }
+
     def status(self) -> dict[str, Any]:
         """Success, distance and fence violations of the current state (the ``info`` of a step)."""
         arrays = self._arrays()

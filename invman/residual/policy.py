@@ -173,15 +173,23 @@ def final_infos(env: ResidualEnv, act: Act, episodes: int, seed: int) -> list[di
             "offset": rng.uniform(-radius, radius, 2 * len(env.objects)),
         }
         obs, _ = env.reset(options=options)
-        infos.append(rollout(env, obs, act)[0])
+        info = rollout(env, obs, act)[0]
+        infos.append({**info, "by_object": env.by_object()})
     return infos
 
 
-def evaluate_policy_on(env: ResidualEnv, act: Act, episodes: int, seed: int) -> dict[str, float]:
-    """Success rate, mean distance and fence-violation rate over ``final_infos``' episodes."""
+def evaluate_policy_on(env: ResidualEnv, act: Act, episodes: int, seed: int) -> dict[str, Any]:
+    """Success rate, mean distance and fence-violation rate over ``final_infos``' episodes; with several
+    restored objects also each one's (``by_object``: its mean distance, the share where it is restored)."""
     infos = final_infos(env, act, episodes, seed)
-    return {
+    result: dict[str, Any] = {
         "success": float(np.mean([i["success"] for i in infos])),
         "distance_mm": float(np.mean([i["distance_mm"] for i in infos])),
         "fence_violation_rate": float(np.mean([i["fence_violations"] > 0 for i in infos])),
     }
+    if len(env.objects) > 1:
+        result["by_object"] = {
+            obj: {key: float(np.mean([i["by_object"][obj][key] for i in infos])) for key in ("distance_mm", "restored")}
+            for obj in env.objects
+        }
+    return result

@@ -252,8 +252,13 @@ class TrainingRun:
         self.state["curve"].append(point)
         model.logger.record("eval/success", point["success"])
         model.logger.record("eval/distance_mm", point["distance_mm"])
+        objects = point.get("by_object", {})
+        for obj, numbers in objects.items():
+            model.logger.record(f"eval/{obj}_distance_mm", numbers["distance_mm"])
+            model.logger.record(f"eval/{obj}_restored", numbers["restored"])
         if self.bar is not None:
-            self.bar.set_postfix(success=f"{point['success']:.2f}", mm=f"{point['distance_mm']:.1f}")
+            each = {obj: f"{numbers['distance_mm']:.1f}" for obj, numbers in objects.items()}
+            self.bar.set_postfix(success=f"{point['success']:.2f}", mm=f"{point['distance_mm']:.1f}", **each)
         write_json(self.out_dir / "curve.json", self.state["curve"])
         best = self.state.get("best")
         if best is None or rank_key(point) <= rank_key(best):  # a tie goes to the later, longer trained policy

@@ -42,3 +42,28 @@ def test_distance_histogram_png(tmp_path):
 def test_distance_histogram_needs_a_distance(tmp_path):
     with pytest.raises(ValueError, match="every method's list is empty"):
         distance_histogram_png({"ours": []}, tmp_path / "d.png")
+
+
+def test_seed_curves_draw_each_restored_object_where_there_are_several(tmp_path, monkeypatch):
+    from invman.evaluation import figures
+
+    points = [
+        {
+            "steps": s,
+            "success": 0.1,
+            "distance_mm": 20.0 - s / 1000,
+            "by_object": {
+                "cubeA": {"distance_mm": 5.0, "restored": 0.5},
+                "cubeC": {"distance_mm": 20.0 - s / 1000, "restored": 0.1},
+            },
+        }
+        for s in (0, 2500, 5000)
+    ]
+    older = [{key: value for key, value in points[0].items() if key != "by_object"}, *points[1:]]  # a resumed run's
+    drawn: list[list[str]] = []
+    measured = figures._objects
+    monkeypatch.setattr(figures, "_objects", lambda curve: drawn.append(measured(curve)) or drawn[-1])
+    path = figures.seed_curves_png({"seed0": points, "seed1": older}, tmp_path / "s.png", {"seed0": 5000})
+    assert path.stat().st_size > 1000
+    assert drawn and all(objects == ["cubeA", "cubeC"] for objects in drawn)
+    assert measured([{"steps": 0, "success": 0.0, "distance_mm": 1.0}]) == []  # one object: one line

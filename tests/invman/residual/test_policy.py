@@ -82,3 +82,40 @@ def test_a_policy_of_another_action_layout_is_refused_naming_both():
         match=r"acts with action layout 'position' \(dx, dy, dz, gripper\), task pushcube's env takes 'position_yaw' \(dx, dy, dz, gripper, dyaw\)",
     ):
         load_policy(turning.directory / "policy.zip", turning, target)
+
+
+def test_each_restored_object_is_measured_where_there_are_several(pushcube, handoff_setup):
+    import numpy as np
+
+    from invman.pipeline import forward_operator, target_for
+    from invman.residual.handoffs import valid_handoff
+    from invman.residual.policy import evaluate_policy_on, final_infos
+    from invman.sim.world import World
+    from invman.tasks.config import load_task
+
+    def still(obs):  # the fingers open, the arm still: whatever the handoff left is measured
+        return np.array([0.0, 0.0, 0.0, 1.0], dtype=np.float32)
+
+    world, handoffs, target = handoff_setup
+    single = evaluate_policy_on(ResidualEnv(pushcube, world, handoffs, target), still, 1, 0)
+    assert "by_object" not in single  # one object: its distance is the distance
+    config = load_task("stackpyramid")
+    world = World(config)
+    try:
+        handoff = next(h for seed in range(1_000_000, 1_000_010) if (h := valid_handoff(config, world, seed)))
+        env = ResidualEnv(config, world, [handoff], target_for(config, forward_operator(config)))
+        infos = final_infos(env, still, 3, 0)
+        result = evaluate_policy_on(env, still, 3, 0)
+    finally:
+        world.close()
+    assert set(result["by_object"]) == {"cubeA", "cubeC"}
+    for info in infos:
+        each = info["by_object"]
+        assert info["distance_mm"] == pytest.approx(max(o["distance_mm"] for o in each.values()))
+        holds = dict(zip(env.literal_names, info["literals_hold"], strict=True))
+        assert [each[o]["restored"] for o in ("cubeA", "cubeC")] == [
+            float(holds["at_pose(cubeA,srcA)"]),
+            float(holds["at_pose(cubeC,srcC)"]),
+        ]
+    mean_a = np.mean([i["by_object"]["cubeA"]["distance_mm"] for i in infos])
+    assert result["by_object"]["cubeA"]["distance_mm"] == pytest.approx(mean_a)
