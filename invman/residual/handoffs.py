@@ -220,6 +220,10 @@ def _cached(
     """
     import torch
 
+    if read_only and cache is not None and not cache.is_file():
+        raise ConfigError(
+            f"handoff pool {cache} does not exist; pass a training run's handoffs.pt (invman train writes one)"
+        )
     if cache is not None and cache.is_file():
         try:
             # weights_only: tensors, numbers, strings and containers only; a pickled object is refused,

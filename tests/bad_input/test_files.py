@@ -125,6 +125,17 @@ def test_a_handoff_pool_given_as_input_is_never_replaced(refused, tmp_path, push
     assert pool.read_bytes() == before
 
 
+def test_a_missing_handoff_pool_given_to_the_gym_id_is_named_not_made(tmp_path):
+    import gymnasium as gym
+
+    import invman.envs  # noqa: F401  (the ids)
+
+    missing = tmp_path / "typo" / "handoffs.pt"
+    with pytest.raises(gym.error.Error, match="does not exist"):
+        gym.make("invman/PushCube-Residual-v0", handoffs=str(missing))
+    assert not missing.parent.exists()
+
+
 def test_a_formula_nested_past_any_domain_is_refused_in_one_line(refused, tmp_path):
     deep = "(and " * 10_000 + "(clear ?x)" + ")" * 10_000
     domain = tmp_path / "domain.pddl"
