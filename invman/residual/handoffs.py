@@ -8,6 +8,8 @@ world that then trains on it.
 
 from __future__ import annotations
 
+import hashlib
+import json
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field, is_dataclass
 from pathlib import Path
@@ -17,7 +19,7 @@ import numpy as np
 from tqdm import tqdm
 
 from invman.errors import ConfigError, InvmanError
-from invman.pipeline import forward_operator, run_prefix, target_for
+from invman.pipeline import cache_dir, forward_operator, run_prefix, target_for
 from invman.planners.base import Planner
 from invman.planners.builtin import BfsPlanner
 from invman.runtime.atomic import write_bytes_via
@@ -250,9 +252,15 @@ def _cached(
             "the symbolic prefix never met the [handoff] checks; see invman run --task ... --seed 1000000"
         )
     if cache is not None:
-        stored = {"key": key, "snapshots": [_to_stored(snap) for snap in snaps]}
-        write_bytes_via(cache, lambda tmp: torch.save(stored, tmp))
+        _store(cache, key, snaps)
     return snaps
+
+
+def _store(cache: Path, key: dict[str, Any], snaps: list[HandoffSnapshot]) -> None:
+    import torch
+
+    stored = {"key": key, "snapshots": [_to_stored(snap) for snap in snaps]}
+    write_bytes_via(cache, lambda tmp: torch.save(stored, tmp))
 
 
 def _to_stored(snap: HandoffSnapshot) -> dict[str, Any]:
@@ -285,14 +293,46 @@ def _training_seeds(config: TaskConfig) -> range:
     return range(TRAIN_SEED_BASE, TRAIN_SEED_BASE + config.residual.handoff_pool)
 
 
+def pool_cache(config: TaskConfig, kind: str = "handoff") -> Path:
+    """Where a task's training pool is kept between calls: the user's cache, keyed by what the pool depends on."""
+    digest = hashlib.sha256(json.dumps(cache_key(config, kind), sort_keys=True).encode()).hexdigest()[:12]
+    return cache_dir() / f"{config.name}-{kind}-{digest}.pt"
+
+
 def training_pool(
     config: TaskConfig, kind: str, cache: Path | None, progress: bool = True, workers: int = 1
 ) -> list[HandoffSnapshot]:
     """The training starts of ``kind`` (seeds from TRAIN_SEED_BASE), cached in ``cache`` when given
-    (``make_pool``): ``handoff`` the valid handoffs, ``post_forward`` the rl_only baseline's starts."""
-    return _cached(
-        cache, cache_key(config, kind), lambda: make_pool(config, kind, _training_seeds(config), workers, progress)
-    )
+    (``make_pool``): ``handoff`` the valid handoffs, ``post_forward`` the rl_only baseline's starts.
+
+    The seeds are fixed, so a pool is a function of its key: where ``cache`` lacks it, one made before
+    with the same key (by another run, or for ``gymnasium.make``) is taken from the user's cache
+    (``pool_cache``) instead of made again (StackPyramid's takes minutes), and one made here is kept
+    there as well. ``cache`` None: made, kept nowhere."""
+    key = cache_key(config, kind)
+    shared = pool_cache(config, kind) if cache is not None else None
+
+    def made() -> list[HandoffSnapshot]:
+        if shared is not None and shared != cache:
+            kept = _kept(shared, key)
+            if kept:
+                return kept
+        snaps = make_pool(config, kind, _training_seeds(config), workers, progress)
+        if shared is not None and shared != cache and snaps:
+            shared.parent.mkdir(parents=True, exist_ok=True)
+            _store(shared, key, snaps)
+        return snaps
+
+    return _cached(cache, key, made)
+
+
+def _kept(path: Path, key: dict[str, Any]) -> list[HandoffSnapshot] | None:
+    """The pool in invman's own cache file ``path`` where it was made with ``key``; None where it is
+    absent, damaged or of other settings (it is remade then: the user's cache is no input)."""
+    try:
+        return _cached(path, key, list, read_only=True) if path.is_file() else None
+    except (ConfigError, OSError):
+        return None
 
 
 def training_handoffs(config: TaskConfig, cache: Path | None, progress: bool = True) -> list[HandoffSnapshot]:

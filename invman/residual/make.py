@@ -9,16 +9,14 @@ the step's stored margins).
 
 from __future__ import annotations
 
-import hashlib
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from invman.pipeline import cache_dir, forward_operator, target_for
+from invman.pipeline import forward_operator, target_for
 from invman.residual.base_controller import ResidualActions
 from invman.residual.env import ResidualEnv
-from invman.residual.handoffs import HandoffSnapshot, cache_key, training_handoffs, training_pool
+from invman.residual.handoffs import HandoffSnapshot, pool_cache, training_handoffs, training_pool
 from invman.sim.world import World
 from invman.symbolic.inverse import InverseTarget
 from invman.tasks.config import TaskConfig, load_task
@@ -46,12 +44,6 @@ def residual_env(
         world.close()
         raise
     return OwnWorldResidualActions(env, config.residual.base, config.residual.residual_scale)
-
-
-def pool_cache(config: TaskConfig, kind: str = "handoff") -> Path:
-    """Where a task's training pool is kept between calls: the user's cache, keyed by what the pool depends on."""
-    digest = hashlib.sha256(json.dumps(cache_key(config, kind), sort_keys=True).encode()).hexdigest()[:12]
-    return cache_dir() / f"{config.name}-{kind}-{digest}.pt"
 
 
 def make_residual_env(

@@ -86,3 +86,28 @@ def test_the_pool_workers_of_a_killed_run_exit_with_it():
     while any(_running(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.5)
     assert not any(_running(w) for w in workers)
+
+
+@pytest.mark.sim
+def test_a_pool_is_made_once_for_every_run_and_env_of_the_same_settings(pushcube, tmp_path, monkeypatch):
+    """The seeds are fixed, so a pool is a function of its key: a second run's is the first's, read."""
+    import dataclasses
+
+    from invman.residual import handoffs
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    config = dataclasses.replace(pushcube, residual=dataclasses.replace(pushcube.residual, handoff_pool=2))
+    first = handoffs.training_pool(config, "handoff", tmp_path / "one" / "handoffs.pt", progress=False)
+    assert handoffs.pool_cache(config, "handoff").is_file()
+
+    def no_pool(*args, **kwargs):
+        raise AssertionError("made again")
+
+    monkeypatch.setattr(handoffs, "make_pool", no_pool)
+    second = handoffs.training_pool(config, "handoff", tmp_path / "two" / "handoffs.pt", progress=False)
+    assert [s.seed for s in second] == [s.seed for s in first]
+    assert all(_same_state(a.state, b.state) for a, b in zip(first, second, strict=True))
+    assert (tmp_path / "two" / "handoffs.pt").is_file()  # the run keeps its own copy (select --handoffs)
+    other = dataclasses.replace(config, residual=dataclasses.replace(config.residual, handoff_pool=3))
+    with pytest.raises(AssertionError, match="made again"):  # other settings: another pool, made
+        handoffs.training_pool(other, "handoff", tmp_path / "three" / "handoffs.pt", progress=False)

@@ -168,11 +168,13 @@ def _same_weights(one, other) -> bool:
 
 
 @pytest.mark.sim
-def test_a_training_that_reads_its_pool_from_the_cache_is_the_one_that_made_it(pushcube, tmp_path):
+def test_a_training_that_reads_its_pool_from_the_cache_is_the_one_that_made_it(pushcube, tmp_path, monkeypatch):
     """The pool is made in worlds of its own, so the training's world starts fresh either way."""
     import shutil
 
     from invman.residual.train import train
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))  # no earlier run's pool: this one makes it
 
     config = _small(pushcube, eval_every=150)
     train(config, 150, 0, tmp_path / "made", progress=False, threads=1)
