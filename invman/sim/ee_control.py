@@ -97,6 +97,7 @@ def _arm(agent: Any) -> Any | None:
         return None
     arm = controllers["arm"]
     config = arm.config
+    size = arm.action_space.shape[-1]
     kinds = {
         (PDEEPosController, PDEEPosControllerConfig): "root_translation",
         (PDEEPoseController, PDEEPoseControllerConfig): "root_translation:root_aligned_body_rotation",
@@ -107,7 +108,8 @@ def _arm(agent: Any) -> Any | None:
         and not config.use_target
         and not config.interpolate
         and config.normalize_action
-        and combined.action_mapping["arm"][0] == 0
+        and combined.action_mapping["arm"] == (0, size)
+        and combined.action_mapping["gripper"] == (size, size + 1)
     )
     return arm if plain else None
 
