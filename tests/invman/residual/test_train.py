@@ -40,10 +40,12 @@ def test_sac_is_deterministic_for_a_seed(pushcube, handoff_setup):
 
 
 @pytest.mark.sim
-def test_training_checkpoints_and_resumes(pushcube, tmp_path):
+def test_training_checkpoints_and_resumes(pushcube, tmp_path, monkeypatch):
     """A tiny real training over the base: the curve starts at the base alone, a checkpoint, then --resume."""
 
     from invman.residual.train import train
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))  # no earlier run's pool: this one makes it
 
     config = _tiny(pushcube, critic_warmup=100, choice_episodes=2)
     out = tmp_path / "run"
