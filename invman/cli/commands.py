@@ -211,6 +211,13 @@ def cmd_eval(args: argparse.Namespace) -> int:
             if "yaw_error_deg_mean" in summary
             else ""
         )
+        + (
+            "each object "
+            + ", ".join(f"{obj} {mm:.2f}" for obj, mm in summary["distance_mm_by_object"].items())
+            + " mm  "
+            if "distance_mm_by_object" in summary
+            else ""
+        )
         + f"wall {summary['wall_s']:.0f} s"
     )
     _print(summary, args.json, table)

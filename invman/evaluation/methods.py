@@ -50,6 +50,8 @@ class EpisodeResult:
     wall_s: float
     failing: list[str]  # the literals of I(o) that do not hold at the end
     yaw_error_deg: float | None = None  # a task with an orientation literal: the largest turn left (degrees)
+    # several restored objects: each one's final distance (mm); ``distance_mm`` is the largest
+    by_object: dict[str, float] | None = None
 
 
 @dataclass
@@ -211,6 +213,7 @@ def run_episode(spec: Method, run: Evaluation, seed: int) -> EpisodeResult:
         time.monotonic() - started,
         failing,
         info.get("yaw_error_deg"),
+        {obj: o["distance_mm"] for obj, o in env.by_object().items()} if len(env.objects) > 1 else None,
     )
 
 
@@ -290,7 +293,16 @@ def summarise(method: str, results: Sequence[EpisodeResult]) -> dict[str, Any]:
         "steps_mean": round(float(np.mean([r.steps for r in results])), 1),
         "wall_s": round(float(sum(r.wall_s for r in results)), 2),
         **_turns(results),
+        **_each_object(results),
     }
+
+
+def _each_object(results: Sequence[EpisodeResult]) -> dict[str, dict[str, float]]:
+    """Each restored object's mean final distance (mm), where there are several."""
+    measured = [r.by_object for r in results if r.by_object]
+    if not measured:
+        return {}
+    return {"distance_mm_by_object": {obj: round(float(np.mean([m[obj] for m in measured])), 3) for obj in measured[0]}}
 
 
 def _turns(results: Sequence[EpisodeResult]) -> dict[str, float]:

@@ -58,3 +58,16 @@ def test_the_old_names_are_read_with_a_notice(capsys, monkeypatch):
     assert reward.ResidualReward("ours", np.ones(1), np.ones(1), np.ones(1, bool)).variant == "one_sided"
     err = capsys.readouterr().err
     assert "the method 'ours' is now named 'policy'" in err and "the reward 'ours' is now named 'one_sided'" in err
+
+
+def test_the_summary_gives_each_restored_object_where_there_are_several():
+    from invman.evaluation.methods import EpisodeResult
+
+    def episode(seed, by_object):
+        worst = max(by_object.values()) if by_object else 3.0
+        return EpisodeResult(seed, worst, False, 0, 100, 1.0, [], by_object=by_object)
+
+    two = summarise("prefix", [episode(0, {"cubeA": 2.0, "cubeC": 9.0}), episode(1, {"cubeA": 4.0, "cubeC": 5.0})])
+    assert two["distance_mm_by_object"] == {"cubeA": 3.0, "cubeC": 7.0}
+    assert two["distance_mm_mean"] == 7.0  # the worst object's, episode by episode
+    assert "distance_mm_by_object" not in summarise("prefix", [episode(0, None)])
