@@ -1,7 +1,7 @@
 """What one training step costs, side by side in one process: the simulator's step and the learner's threads.
 
 1. ManiSkill's ``env.step``, its controller and physics alone (``_step_action``), and
-   ``sim.world.control_step`` (the arm's arithmetic in numpy, ``sim.ee_position``): the same random
+   ``sim.world.control_step`` (the arm's arithmetic in numpy, ``sim.ee_control``): the same random
    actions from the same reset, alternating blocks; it checks that all three leave the same state.
 2. A training step (an env step of the residual over the base, then one SAC gradient step) on one
    thread and on the threads a training alone takes (``residual.train.learner_threads``), alternating
@@ -45,7 +45,7 @@ def simulator_step(task: str, blocks: int, steps: int) -> None:
     world = World(load_task(task))
 
     def maniskill_controller(action: np.ndarray) -> None:
-        """What ``control_step`` did before ``sim.ee_position``: ManiSkill's own controller and physics."""
+        """ManiSkill's own controller and physics, the part of a step ``control_step`` hands to ``sim.ee_control``."""
         with torch.no_grad():
             world.unwrapped._step_action(action)
 

@@ -220,24 +220,15 @@ def _cached(
     A cache made with other settings is remade, never reused (``read_only``: refused, the file kept:
     a pool given as an input is not replaced); an empty pool is an error, never cached.
     """
-    import torch
-
     if read_only and cache is not None and not cache.is_file():
         raise ConfigError(
             f"handoff pool {cache} does not exist; pass a training run's handoffs.pt (invman train writes one)"
         )
     if cache is not None and cache.is_file():
-        try:
-            # weights_only: tensors, numbers, strings and containers only; a pickled object is refused,
-            # never run (a pool handed to ``invman select --handoffs`` may come from anyone)
-            stored = torch.load(cache, weights_only=True)
-        except Exception as exc:  # torch raises unpickling, zip and EOF errors on a damaged or foreign file
-            raise ConfigError(
-                f"handoff cache {cache} is damaged or holds objects other than tensors, numbers and strings "
-                f"({type(exc).__name__}); delete it to remake it"
-            ) from exc
-        if isinstance(stored, dict) and stored.get("key") == key and stored.get("snapshots"):
-            return [_from_stored(cache, item) for item in stored["snapshots"]]
+        stored = _stored(cache)
+        found = _snapshots(cache, stored, key)
+        if found:
+            return found
         if read_only:
             made_for = stored.get("key", {}).get("task") if isinstance(stored, dict) else None
             raise ConfigError(
@@ -254,6 +245,28 @@ def _cached(
     if cache is not None:
         _store(cache, key, snaps)
     return snaps
+
+
+def _stored(cache: Path) -> Any:
+    """What the pool file ``cache`` holds; a damaged or foreign file is refused, naming it."""
+    import torch
+
+    try:
+        # weights_only: tensors, numbers, strings and containers only; a pickled object is refused,
+        # never run (a pool handed to ``invman select --handoffs`` may come from anyone)
+        return torch.load(cache, weights_only=True)
+    except Exception as exc:  # torch raises unpickling, zip and EOF errors on a damaged or foreign file
+        raise ConfigError(
+            f"handoff cache {cache} is damaged or holds objects other than tensors, numbers and strings "
+            f"({type(exc).__name__}); delete it to remake it"
+        ) from exc
+
+
+def _snapshots(cache: Path, stored: Any, key: dict[str, Any]) -> list[HandoffSnapshot] | None:
+    """The snapshots of a pool file's contents where it was made with ``key``, else None."""
+    if isinstance(stored, dict) and stored.get("key") == key and stored.get("snapshots"):
+        return [_from_stored(cache, item) for item in stored["snapshots"]]
+    return None
 
 
 def _store(cache: Path, key: dict[str, Any], snaps: list[HandoffSnapshot]) -> None:
@@ -310,15 +323,16 @@ def training_pool(
     (``pool_cache``) instead of made again (StackPyramid's takes minutes), and one made here is kept
     there as well. ``cache`` None: made, kept nowhere."""
     key = cache_key(config, kind)
-    shared = pool_cache(config, kind) if cache is not None else None
+    shared = pool_cache(config, kind)
+    if cache is None or shared == cache:  # kept nowhere, or the shared file is the cache itself
+        return _cached(cache, key, lambda: make_pool(config, kind, _training_seeds(config), workers, progress))
 
     def made() -> list[HandoffSnapshot]:
-        if shared is not None and shared != cache:
-            kept = _kept(shared, key)
-            if kept:
-                return kept
+        kept = _kept(shared, key)
+        if kept:
+            return kept
         snaps = make_pool(config, kind, _training_seeds(config), workers, progress)
-        if shared is not None and shared != cache and snaps:
+        if snaps:
             shared.parent.mkdir(parents=True, exist_ok=True)
             _store(shared, key, snaps)
         return snaps
@@ -329,9 +343,11 @@ def training_pool(
 def _kept(path: Path, key: dict[str, Any]) -> list[HandoffSnapshot] | None:
     """The pool in invman's own cache file ``path`` where it was made with ``key``; None where it is
     absent, damaged or of other settings (it is remade then: the user's cache is no input)."""
+    if not path.is_file():
+        return None
     try:
-        return _cached(path, key, list, read_only=True) if path.is_file() else None
-    except (ConfigError, OSError):
+        return _snapshots(path, _stored(path), key)
+    except ConfigError:
         return None
 
 

@@ -165,42 +165,43 @@ def _set_position_action(arm: Any, action: np.ndarray) -> None:
     here_p, here_q = _hand_pose_at_base(arm)
     delta: Vector = (np.float32(scaled[0]), np.float32(scaled[1]), np.float32(scaled[2]))
     target_p, target_q = shifted(delta, here_p, here_q)
-    _drive_to(arm, np.array(target_p, dtype=np.float32), np.array(target_q, dtype=np.float32))
+    _drive_to(arm, _pose(target_p, target_q))
 
 
 def _set_pose_action(arm: Any, action: Any) -> None:
     """``PDEEPoseController.set_action`` for one scene: ManiSkill's own scaling and turn (sines and
     cosines, which numpy need not round as torch does); the hand's pose in numpy."""
+    scaled = arm._preprocess_action(action)
+    target = arm.compute_target_pose(_pose(*_hand_pose_at_base(arm)), scaled)
+    _drive_to(arm, target)
+
+
+def _pose(p: Vector, q: Quaternion) -> Any:
+    """ManiSkill's batched ``Pose`` of one float32 position and quaternion."""
     import torch
     from mani_skill.utils.structs import Pose
 
-    scaled = arm._preprocess_action(action)
-    here_p, here_q = _hand_pose_at_base(arm)
-    here = Pose.create_from_pq(
-        torch.from_numpy(np.array([here_p], dtype=np.float32)), torch.from_numpy(np.array([here_q], dtype=np.float32))
+    return Pose.create_from_pq(
+        torch.from_numpy(np.array([p], dtype=np.float32)), torch.from_numpy(np.array([q], dtype=np.float32))
     )
-    target = arm.compute_target_pose(here, scaled)
-    _drive_to(arm, target.p[0].numpy(), target.q[0].numpy(), target)
 
 
-def _drive_to(arm: Any, p: np.ndarray, q: np.ndarray, pose: Any = None) -> None:
-    """The rest of ``set_action``: the target pose kept, pinocchio's IK from the joints now (the same
-    call as ``Kinematics.compute_ik`` on the CPU), the joints' drive targets (the start where IK fails)."""
+def _drive_to(arm: Any, target: Any) -> None:
+    """The rest of ``set_action``: the target pose kept (ManiSkill's tools read it), pinocchio's IK from
+    the joints now (the same call as ``Kinematics.compute_ik`` on the CPU), the joints' drive targets
+    (the start where IK fails)."""
     import sapien
     import torch
-    from mani_skill.utils.structs import Pose
 
     arm._step = 0
     qpos = arm.articulation._objs[0].qpos  # float32, the articulation's active joints
     start = torch.from_numpy(qpos[None, :])[..., arm.active_joint_indices]
     arm._start_qpos = start
-    arm._target_pose = (
-        pose if pose is not None else Pose.create_from_pq(torch.from_numpy(p[None]), torch.from_numpy(q[None]))
-    )
+    arm._target_pose = target
     kinematics = arm.kinematics
     result, success, _ = kinematics.pmodel.compute_inverse_kinematics(
         kinematics.end_link_idx,
-        sapien.Pose(p, q),
+        sapien.Pose(target.p[0].numpy(), target.q[0].numpy()),
         initial_qpos=qpos[kinematics.pmodel_active_joint_indices.numpy()],
         active_qmask=kinematics.qmask,
         max_iterations=100,
