@@ -49,7 +49,9 @@ def test_training_checkpoints_and_resumes(pushcube, tmp_path, monkeypatch):
 
     config = _tiny(pushcube, critic_warmup=100, choice_episodes=2)
     out = tmp_path / "run"
-    first = train(config, 250, 0, out, progress=False)
+    # one thread: the evaluation in this process, so which bests the checkpoints name does not hang on
+    # when a worker's results come back (the worker is the next tests')
+    first = train(config, 250, 0, out, progress=False, threads=1)
     assert first["steps"] == 250 and first["base"] == "restore"
     assert first["curve"][0]["steps"] == 0 and first["curve"][0]["success"] == 1.0  # the base, residual at 0
     phases = first["phases"]  # 100 steps before learning starts, then 100 critic-only updates
@@ -61,7 +63,7 @@ def test_training_checkpoints_and_resumes(pushcube, tmp_path, monkeypatch):
     assert record["task"] == "pushcube" and record["settings_digest"] == config.settings_digest
     assert config.settings_digest == pushcube.settings_digest  # a smaller pool: how it learned, not what it sees
     _yields_its_chosen_policy(out, first)
-    again = train(config, 350, 0, out, progress=False, resume_run=True)
+    again = train(config, 350, 0, out, progress=False, resume_run=True, threads=1)
     assert again["steps"] == 350
     assert [c["steps"] for c in json.loads((out / "curve.json").read_text())] == [0, 100, 200, 250, 300, 350]
     assert again["curve"] == json.loads((out / "curve.json").read_text())
