@@ -140,6 +140,10 @@ REPERTOIRE: dict[str, tuple[tuple[str, ...], MarginFn, tuple[str, ...]]] = {
 # relabels goal positions, keeps their stored margins (invman.residual.observation)
 READS_YAW = frozenset({"oriented"})
 
+# the predicates whose margin is the same with their two arguments swapped: next_to(a, b) and
+# next_to(b, a) are one fact, which I(o) lists twice when the demos show both
+SYMMETRIC = frozenset({"next_to"})
+
 COMMON_PARAMS = ("temperature", "scale", "tolerance")
 
 # what a user states rather than what demos show: at_pose's tau is the success tolerance itself, as

@@ -24,7 +24,7 @@ from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_p
 from invman.residual.observation import ObservationLayout, recomputed_from_goals
 from invman.residual.reward import ResidualReward, reward_variant
 from invman.sim.world import World
-from invman.symbolic.inverse import InverseTarget, restored_placements
+from invman.symbolic.inverse import InverseTarget, restatements, restored_placements
 from invman.tasks.config import TaskConfig
 
 
@@ -95,7 +95,10 @@ class ResidualEnv(gym.Env):
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(self.settings.action_size,), dtype=np.float32)
         self._pose_yaws = self.settings.action != "position" or bool(self._turns)
         self.active_mask = np.zeros(len(self._signs), dtype=bool)
-        self.counted_mask = np.ones(len(self._signs), dtype=bool)  # False: the episode waives the literal
+        # a literal that restates an earlier one (a symmetric predicate's, swapped) is counted once, by the
+        # original: neither a term of the reward nor a fence of its own
+        self._counted = ~np.array(restatements(target), dtype=bool)
+        self.counted_mask = self._counted.copy()  # False: the episode waives the literal, or it restates one
         self._start = np.zeros((len(self.objects), 3))
         self._frame = np.zeros((len(self.objects), 3))  # goals are relative to where their poses were at the start
         self._steps = 0
@@ -160,7 +163,7 @@ class ResidualEnv(gym.Env):
         margins = np.stack([i["margins"] for i in infos]).astype(np.float64)
         active = np.stack([i["active"] for i in infos]).astype(bool)
         every = np.ones(len(self._signs), dtype=bool)  # a checkpoint's older transitions waive nothing
-        counted = np.stack([i.get("counted", every) for i in infos]).astype(bool)
+        counted = np.stack([i.get("counted", every) for i in infos]).astype(bool) & self._counted
         start = np.stack([i["start"] for i in infos]).astype(np.float64).reshape(-1, k, 3)
         goal = self._goal_terms
         margins[:, goal] = self._goal_margins(achieved, desired)
@@ -187,7 +190,7 @@ class ResidualEnv(gym.Env):
             turn = self._rng.uniform(-bound, bound, k) if bound > 0 else np.zeros(k)
         snap = self.handoffs[self.handoff_index]
         restore(self.world, snap, self.config.control_mode)
-        self.counted_mask = np.array([t.literal not in snap.waived for t in self.target.literals], dtype=bool)
+        self.counted_mask = self._counted & [t.literal not in snap.waived for t in self.target.literals]
         self.turn = np.asarray(turn, dtype=np.float64).reshape(k)
         self.offset = self._perturb(np.asarray(offset, dtype=np.float64).reshape(k, 2), self.turn)
         # F and A are split at the perturbed handoff

@@ -7,6 +7,7 @@ from dataclasses import dataclass, replace
 
 from grounding import SceneGraph, SoftPredicate
 from grounding.predicates import SceneArrays
+from grounding.repertoire import SYMMETRIC
 from invman.errors import OperatorError
 from invman.symbolic.structs import InverseTarget, Literal, Operator, TargetLiteral
 
@@ -49,6 +50,21 @@ def episode_target(target: InverseTarget, start: SceneGraph, predicates: Mapping
         if not s.literal.positive and s.margin < 0  # the margin of not-a is negative where a holds
     ]
     return replace(target, waived=tuple(held))
+
+
+def restatements(target: InverseTarget) -> list[bool]:
+    """Per literal of I(o), in order: whether it restates an earlier one, a symmetric predicate's
+    literal of the same sign with its two arguments swapped (``not next_to(cubeB, cubeA)`` after
+    ``not next_to(cubeA, cubeB)``). A restatement holds exactly when its original does; counted
+    as a literal of its own, Eq. 4 would pay for one fact twice and a fence would cost double."""
+    seen: set[tuple[str, tuple[str, ...], bool]] = set()
+    repeats = []
+    for term in target.literals:
+        atom, positive = term.literal.atom, term.literal.positive
+        swapped = (atom.predicate, tuple(reversed(atom.args)), positive)
+        repeats.append(atom.predicate in SYMMETRIC and len(atom.args) == 2 and swapped in seen)
+        seen.add((atom.predicate, tuple(atom.args), positive))
+    return repeats
 
 
 def restored_placements(target: InverseTarget) -> list[tuple[str, str]]:

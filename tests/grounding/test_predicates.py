@@ -3,9 +3,12 @@ import math
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from grounding import GroundingError, build_repertoire, ground_atoms
 from grounding.predicates import SceneArrays
+from grounding.repertoire import REPERTOIRE, SYMMETRIC
 from tests.conftest import make_scene
 
 CONFIG = {
@@ -121,3 +124,22 @@ def test_next_to_and_clear_by_hand():
     lone = _blocks(a=(0.5, 0.5, 0.0))
     with_here = SceneArrays({**lone.positions, "here": np.zeros(3)}, lone.sizes, lone.tcp_position, lone.gripper_width)
     assert preds["clear"].margin(with_here, ("a",)) == pytest.approx(0.035)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.floats(-0.3, 0.3, allow_nan=False), min_size=6, max_size=6),
+    st.floats(0.001, 0.2),
+    st.floats(0.001, 0.05),
+)
+def test_a_symmetric_predicate_does_not_care_which_argument_is_first(coords, d_max, tau_z):
+    """What SYMMETRIC names is counted once in I(o) (inverse.restatements): its margin must not change
+    with the arguments swapped, bit for bit, wherever the two objects stand."""
+    thresholds = {"d_max": d_max, "tau_z": tau_z, "tau_xy": d_max}
+    common = {"temperature": 0.002, "scale": 0.02, "tolerance": 0.01}
+    assert SYMMETRIC, "no predicate is declared symmetric"
+    for name in SYMMETRIC:
+        _, _, params = REPERTOIRE[name]
+        predicate = build_repertoire({name: {**{p: thresholds[p] for p in params}, **common}})[name]
+        scene = _blocks(a=tuple(coords[:3]), b=tuple(coords[3:]))
+        assert float(predicate.margin(scene, ("a", "b"))) == float(predicate.margin(scene, ("b", "a")))

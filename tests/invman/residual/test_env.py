@@ -80,3 +80,21 @@ def test_a_snapshot_that_waives_a_literal_leaves_it_out_of_success_fences_and_re
     _, plain_info = plain.reset(options={"handoff": 0, "offset": [0.0, 0.0]})
     assert plain_info["counted"].all()
     assert plain.compute_reward(np.zeros(3), np.zeros(3), dict(plain_info, margins=broken["margins"])) < kept - 0.5
+
+
+def test_a_symmetric_fence_is_paid_once(stackpyramid_env):
+    """StackPyramid's I(o) lists not next_to(cubeA,cubeB) and not next_to(cubeB,cubeA), one fact: cubeA
+    pushed against cubeB costs that fence's term once, and counts as one violated fence."""
+    env = stackpyramid_env
+    obs, info = env.reset(options={"handoff": 0, "offset": [0.0, 0.0, 0.0, 0.0]})
+    first, second = (env.literal_names.index(n) for n in ("not next_to(cubeA,cubeB)", "not next_to(cubeB,cubeA)"))
+    assert info["counted"][first] and not info["counted"][second]
+    assert info["literals_hold"][first] and not env.active_mask[first], "the handoff keeps the two apart: a fence"
+    touching = info["margins"].copy()
+    touching[[first, second]] = 0.01  # next_to holds by 1 cm: the fence misses by as much
+    kept = env.compute_reward(obs["achieved_goal"], obs["desired_goal"], dict(info))
+    broken = env.compute_reward(obs["achieved_goal"], obs["desired_goal"], dict(info, margins=touching))
+    scale = env.config.predicates["next_to"].scale
+    assert broken == pytest.approx(kept + np.tanh(-0.01 / scale), abs=1e-5)
+    status = env._info(touching, env._arrays())
+    assert status["fence_violations"] == info["fence_violations"] + 1 and not status["success"]

@@ -84,14 +84,10 @@ def test_a_policy_of_another_action_layout_is_refused_naming_both():
         load_policy(turning.directory / "policy.zip", turning, target)
 
 
-def test_each_restored_object_is_measured_where_there_are_several(pushcube, handoff_setup):
+def test_each_restored_object_is_measured_where_there_are_several(pushcube, handoff_setup, stackpyramid_env):
     import numpy as np
 
-    from invman.pipeline import forward_operator, target_for
-    from invman.residual.handoffs import valid_handoff
     from invman.residual.policy import evaluate_policy_on, final_infos
-    from invman.sim.world import World
-    from invman.tasks.config import load_task
 
     def still(obs):  # the fingers open, the arm still: whatever the handoff left is measured
         return np.array([0.0, 0.0, 0.0, 1.0], dtype=np.float32)
@@ -99,15 +95,9 @@ def test_each_restored_object_is_measured_where_there_are_several(pushcube, hand
     world, handoffs, target = handoff_setup
     single = evaluate_policy_on(ResidualEnv(pushcube, world, handoffs, target), still, 1, 0)
     assert "by_object" not in single  # one object: its distance is the distance
-    config = load_task("stackpyramid")
-    world = World(config)
-    try:
-        handoff = next(h for seed in range(1_000_000, 1_000_010) if (h := valid_handoff(config, world, seed)))
-        env = ResidualEnv(config, world, [handoff], target_for(config, forward_operator(config)))
-        infos = final_infos(env, still, 3, 0)
-        result = evaluate_policy_on(env, still, 3, 0)
-    finally:
-        world.close()
+    env = stackpyramid_env
+    infos = final_infos(env, still, 3, 0)
+    result = evaluate_policy_on(env, still, 3, 0)
     assert set(result["by_object"]) == {"cubeA", "cubeC"}
     for info in infos:
         each = info["by_object"]

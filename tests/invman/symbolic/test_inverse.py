@@ -73,3 +73,24 @@ def test_waiving_a_literal_outside_the_target_is_an_error(pushcube):
     target = inverse_target(extraction.operator, dict(extraction.binding), pushcube.predicates)
     with pytest.raises(OperatorError, match="waives"):
         InverseTarget(target.operator, target.literals, waived=(Literal(Atom("on", ("cube", "cube"))),))
+
+
+def test_a_symmetric_literal_with_its_arguments_swapped_restates_the_first():
+    from invman.symbolic.inverse import restatements
+
+    def term(text):
+        return TargetLiteral(Literal.parse(text), 0.02)
+
+    target = InverseTarget(
+        "x",
+        (
+            term("not next_to(a,b)"),
+            term("on(c,a)"),
+            term("not next_to(b,a)"),  # the same fact as the first
+            term("on(a,c)"),  # on is not symmetric: a fact of its own
+            term("next_to(a,c)"),
+            term("not next_to(c,a)"),  # the other sign: not a restatement
+            term("next_to(b,b)"),
+        ),
+    )
+    assert restatements(target) == [False, False, True, False, False, False, False]
