@@ -86,7 +86,8 @@ def _refine(config: TaskConfig, world: Any, target: Any, model: Any, seed: int, 
     moved = ", ".join(f"{v:+.1f}" for v in 1000 * np.ravel(offset))
     world.narrate(f"residual policy ({model.base} base); the handoff moved by ({moved}) mm")
     info, steps = rollout(env, obs, acting(model))
-    # what the episode asks for (a waived literal is listed under "waived", not here)
+    # what the episode asks for (a waived literal is listed under "waived", not here; a restatement of
+    # another, a symmetric literal swapped, is its original)
     asked = zip(env.literal_names, info["literals_hold"], info["counted"], strict=True)
     literals = {name: held for name, held, counted in asked if counted}
     return {

@@ -54,7 +54,8 @@ class ResidualReward:
     signs: np.ndarray  # (n,) +1 / -1
     scales: np.ndarray  # (n,) c_p
     active_mask: np.ndarray  # (..., n) True where the literal is in A
-    counted_mask: np.ndarray | None = None  # (..., n) False where the episode waives the literal; None: none waived
+    # (..., n) False where the episode waives the literal or it restates another (a symmetric one's swap); None: all count
+    counted_mask: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "variant", reward_variant(self.variant))
