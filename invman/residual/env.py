@@ -163,6 +163,7 @@ class ResidualEnv(gym.Env):
         margins = np.stack([i["margins"] for i in infos]).astype(np.float64)
         active = np.stack([i["active"] for i in infos]).astype(bool)
         every = np.ones(len(self._signs), dtype=bool)  # a checkpoint's older transitions waive nothing
+        # a transition stored before restatements were left out counts them; they are left out here as well
         counted = np.stack([i.get("counted", every) for i in infos]).astype(bool) & self._counted
         start = np.stack([i["start"] for i in infos]).astype(np.float64).reshape(-1, k, 3)
         goal = self._goal_terms

@@ -57,13 +57,13 @@ def restatements(target: InverseTarget) -> list[bool]:
     literal of the same sign with its two arguments swapped (``not next_to(cubeB, cubeA)`` after
     ``not next_to(cubeA, cubeB)``). A restatement holds exactly when its original does; counted
     as a literal of its own, Eq. 4 would pay for one fact twice and a fence would cost double."""
-    seen: set[tuple[str, tuple[str, ...], bool]] = set()
+    seen: set[Literal] = set()
     repeats = []
     for term in target.literals:
-        atom, positive = term.literal.atom, term.literal.positive
-        swapped = (atom.predicate, tuple(reversed(atom.args)), positive)
-        repeats.append(atom.predicate in SYMMETRIC and len(atom.args) == 2 and swapped in seen)
-        seen.add((atom.predicate, tuple(atom.args), positive))
+        literal = term.literal
+        swapped = replace(literal, atom=replace(literal.atom, args=literal.atom.args[::-1]))
+        repeats.append(literal.atom.predicate in SYMMETRIC and swapped in seen)
+        seen.add(literal)
     return repeats
 
 
