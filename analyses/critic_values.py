@@ -25,9 +25,9 @@ def critic_values(run: Path, samples: int, seed: int) -> dict[str, float]:
     import gymnasium as gym
     import torch as th
     from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
+    from stable_baselines3.sac.policies import MultiInputPolicy
 
     from invman.residual.buffer_file import read_buffer
-    from invman.residual.critic import ResidualPolicy
     from invman.residual.learner import ResidualSAC
     from invman.residual.policy import stored_data, unpickled_free
 
@@ -39,10 +39,9 @@ def critic_values(run: Path, samples: int, seed: int) -> dict[str, float]:
     space = gym.spaces.Dict(
         {k: gym.spaces.Box(-np.inf, np.inf, arrays[f"observations/{k}"].shape[2:], np.float32) for k in keys}
     )
-    # nothing of the file is unpickled: its spaces are the buffer's, its policy class invman's (SAC's own, or
-    # with the per-object critic its policy_kwargs name)
+    # nothing of the file is unpickled: its spaces are the buffer's, its policy class SAC's own
     known = {
-        "policy_class": ResidualPolicy,
+        "policy_class": MultiInputPolicy,
         "observation_space": space,
         "action_space": gym.spaces.Box(-1.0, 1.0, (4,), np.float32),
         "train_freq": TrainFreq(1, TrainFrequencyUnit.STEP),  # read, not trained: any frequency

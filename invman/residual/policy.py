@@ -62,11 +62,10 @@ def _replacements(data: dict[str, Any], observation_space: gym.Space, action_sha
     """What a policy needs of its pickled entries: its weights are read with ``weights_only``, its spaces
     are the env's; it acts and is not trained further, so no schedule or replay buffer."""
     from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
-
-    from invman.residual.critic import ResidualPolicy
+    from stable_baselines3.sac.policies import MultiInputPolicy
 
     known: dict[str, Any] = {
-        "policy_class": ResidualPolicy,  # SB3's, or with a per-object critic where its policy_kwargs say so
+        "policy_class": MultiInputPolicy,
         "observation_space": observation_space,
         "action_space": gym.spaces.Box(-1.0, 1.0, shape=action_shape, dtype=np.float32),
         "lr_schedule": lambda _: 0.0,  # a loaded policy acts; it is not trained further

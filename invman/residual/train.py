@@ -84,11 +84,10 @@ def replay_buffer(relabel_goals: int) -> dict[str, Any]:
 def build_model(settings: ResidualSettings, env: ResidualActions, seed: int, tensorboard: str | Path | None) -> Any:
     """A fresh learner acting on the residual over ``settings.base`` in ``env`` (``make.residual_env``),
     logging to ``tensorboard`` (a folder; None: no logs)."""
-    from invman.residual.critic import ResidualPolicy
     from invman.residual.learner import ResidualSAC
 
     return ResidualSAC(
-        ResidualPolicy,
+        "MultiInputPolicy",
         env,
         seed=seed,
         device="cpu",
@@ -125,11 +124,10 @@ def load_model(settings: ResidualSettings, acting_env: ResidualActions, folder: 
 def _learner_objects(settings: ResidualSettings, env: ResidualActions) -> dict[str, Any]:
     """What a resumed learner takes of its own instead of its file's pickled entries."""
     from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
-
-    from invman.residual.critic import ResidualPolicy
+    from stable_baselines3.sac.policies import MultiInputPolicy
 
     return {
-        "policy_class": ResidualPolicy,
+        "policy_class": MultiInputPolicy,
         "observation_space": env.observation_space,
         "action_space": env.action_space,
         "train_freq": TrainFreq(settings.sac.train_freq, TrainFrequencyUnit.STEP),

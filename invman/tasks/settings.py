@@ -76,10 +76,6 @@ def _valid_ent_coef(value: Any) -> bool:
     return math.isfinite(value) and value > 0
 
 
-# what the learner's critic reads: SB3's one network over everything, or a sum over the restored objects
-CRITICS = ("joint", "per_object")
-
-
 @dataclass(frozen=True)
 class SacSettings:
     """stable-baselines3 SAC's hyper-parameters (``[residual.sac]``)."""
@@ -95,13 +91,11 @@ class SacSettings:
     # "auto_X": tuned from X toward SAC's target entropy once the actor trains (after critic_warmup)
     ent_coef: str = "auto_0.05"
     net_arch: tuple[int, ...] = (256, 256)
-    # "per_object": the critic a sum over the restored objects (invman.residual.critic); "joint": SB3's
-    critic: str = "joint"
 
     def __post_init__(self) -> None:
         bounds = {"learning_rate": ABOVE_ZERO, "tau": ABOVE_ZERO, "gamma": AT_LEAST_ZERO}
         for f in fields(self):
-            if f.name in ("ent_coef", "net_arch", "critic"):
+            if f.name in ("ent_coef", "net_arch"):
                 continue
             kind = int if f.type in ("int", int) else float
             bound = bounds.get(f.name, AT_LEAST_ZERO if f.name == "learning_starts" else (1.0, True))
@@ -123,17 +117,13 @@ class SacSettings:
         if not arch or any(isinstance(w, bool) or not isinstance(w, int) or w < 1 for w in arch):
             raise ConfigError(f"[residual.sac] net_arch must be a list of layer widths >= 1, got {self.net_arch!r}")
         object.__setattr__(self, "net_arch", arch)
-        if self.critic not in CRITICS:
-            raise ConfigError(f"[residual.sac] critic must be one of {list(CRITICS)}, got {self.critic!r}")
 
     def sb3_kwargs(self) -> dict[str, Any]:
         """The keyword arguments of ``stable_baselines3.SAC``."""
-        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("net_arch", "critic")}
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "net_arch"}
         # Adam over a list of tensors at once: on the CPU torch otherwise loops over them one by one;
         # the same numbers either way
-        policy: dict[str, Any] = {"net_arch": list(self.net_arch), "optimizer_kwargs": {"foreach": True}}
-        if self.critic != "joint":  # a joint critic's file stays as SB3's policy writes it
-            policy["critic"] = self.critic
+        policy = {"net_arch": list(self.net_arch), "optimizer_kwargs": {"foreach": True}}
         return {**values, "policy_kwargs": policy}
 
 

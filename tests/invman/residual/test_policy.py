@@ -109,36 +109,3 @@ def test_each_restored_object_is_measured_where_there_are_several(pushcube, hand
         ]
     mean_a = np.mean([i["by_object"]["cubeA"]["distance_mm"] for i in infos])
     assert result["by_object"]["cubeA"]["distance_mm"] == pytest.approx(mean_a)
-
-
-def test_a_per_object_critic_policy_loads_and_reads_a_real_observation(stackpyramid_env, tmp_path):
-    import numpy as np
-    import torch as th
-
-    from invman.residual.critic import PerObjectCritic, ResidualPolicy
-    from invman.residual.learner import ResidualSAC
-
-    env = stackpyramid_env
-    model = ResidualSAC(
-        ResidualPolicy,
-        env,
-        seed=0,
-        device="cpu",
-        base="none",
-        residual_scale=0.25,
-        task="stackpyramid",
-        reward="one_sided",
-        settings_digest=env.config.settings_digest,
-        policy_kwargs={"net_arch": [32, 32], "critic": "per_object"},
-        **replay_buffer(4),
-    )
-    model.save(tmp_path / "policy.zip")
-    loaded = load_policy(tmp_path / "policy.zip", env.config, env.target)
-    assert isinstance(loaded.critic, PerObjectCritic) and loaded.critic.objects == 2
-    obs, _ = env.reset(seed=3)
-    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
-    # each object's row carries its own hand-relative position, and both rows the same time left
-    batch = {key: th.as_tensor(value[None]) for key, value in obs.items()}
-    rows = loaded.critic.per_object_inputs(batch, th.zeros(1, 4))
-    np.testing.assert_allclose(rows[0, :, :3].numpy(), obs["observation"][:6].reshape(2, 3))
-    assert rows[0, 0, PerObjectCritic.OWN + 1] == rows[0, 1, PerObjectCritic.OWN + 1] == pytest.approx(1.0)
