@@ -213,13 +213,13 @@ def left_to_the_residual(base: str, env: ResidualEnv) -> dict[str, int]:
     return counts
 
 
-def composed(base: str, scale: float, residual: Act, gripper: str = "continuous") -> Act:
+def composed(base: str, scale: float, residual: Act) -> Act:
     """The arm's action: ``clip(base(obs) + scale * residual(obs), -1, 1)``, the base's alone where it
     opens the hand (``composed_action_for``)."""
     controller = base_controller(base)
 
     def act(obs: dict[str, np.ndarray]) -> np.ndarray:
-        return composed_action_for(controller, scale, obs, residual(obs), gripper)
+        return composed_action_for(controller, scale, obs, residual(obs))
 
     return act
 
@@ -231,12 +231,11 @@ class ResidualActions(gym.Wrapper):
     env's (HER relabels through it); the observation is the env's unchanged.
     """
 
-    def __init__(self, env: ResidualEnv, base: str, scale: float, gripper: str = "continuous") -> None:
+    def __init__(self, env: ResidualEnv, base: str, scale: float) -> None:
         super().__init__(env)
         self.residual_env = env
         self.controller = base_controller(base)
         self.scale = scale
-        self.gripper = gripper
         self._obs: dict[str, np.ndarray] | None = None
 
     def reset(self, **kwargs: Any) -> tuple[dict[str, np.ndarray], dict]:
@@ -247,7 +246,7 @@ class ResidualActions(gym.Wrapper):
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
         if self._obs is None:
             raise RuntimeError("ResidualActions.step before reset")
-        composed_action = composed_action_for(self.controller, self.scale, self._obs, action, self.gripper)
+        composed_action = composed_action_for(self.controller, self.scale, self._obs, action)
         obs, reward, terminated, truncated, info = self.residual_env.step(composed_action)
         self._obs = obs
         return obs, reward, terminated, truncated, info
@@ -257,12 +256,9 @@ class ResidualActions(gym.Wrapper):
         return self.residual_env.compute_reward(achieved_goal, desired_goal, info)
 
 
-def composed_action_for(
-    controller: Act | None, scale: float, obs: dict[str, np.ndarray], residual: Any, gripper: str = "continuous"
-) -> np.ndarray:
+def composed_action_for(controller: Act | None, scale: float, obs: dict[str, np.ndarray], residual: Any) -> np.ndarray:
     """One composed action: the base's for ``obs`` plus ``scale`` x ``residual``, clipped to the box;
-    where the base opens its hand (approaching, letting go, backing off) the base acts alone. With no
-    base, ``gripper`` says what the residual's finger entry means (``settings.GRIPPERS``).
+    where the base opens its hand (approaching, letting go, backing off) the base acts alone.
 
     A residual longer than the base's four entries (``[residual] action = "position_yaw"``) turns the
     wrist with its fifth, whole and everywhere: no base turns the wrist, so there is nothing to stay
@@ -273,7 +269,7 @@ def composed_action_for(
         if action.shape == (BASE_ENTRIES,):  # an action of invman's layouts (make_learner takes any env)
             # no base: ``scale`` is the reach of one step of the TCP; the gripper's entry is an absolute
             # finger target, and scaling it would only narrow the fingers around half closed
-            action[3] = float(residual[3]) if gripper == "continuous" else 1.0 if residual[3] > 0 else -1.0
+            action[3] = float(residual[3])
     else:
         base = controller(obs)
         action = base if base[3] > 0 else action + base

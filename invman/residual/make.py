@@ -43,8 +43,7 @@ def residual_env(
     except BaseException:
         world.close()
         raise
-    settings = config.residual
-    return OwnWorldResidualActions(env, settings.base, settings.residual_scale, settings.gripper)
+    return OwnWorldResidualActions(env, config.residual.base, config.residual.residual_scale)
 
 
 def make_residual_env(

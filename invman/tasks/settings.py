@@ -146,9 +146,6 @@ class ResidualSettings:
     yaw_perturbation: float = 0.0  # +- this turn about z (rad), uniform, at the handoff (TurnCube: 10 degrees)
     # what the residual's action moves (ACTIONS): the TCP and the fingers, or the wrist's turn about z as well
     action: str = "position"
-    # with no base, how the action's finger entry moves the fingers (GRIPPERS); with a base, the base's
-    # open or shut decides, and the residual's tenth of it never turns it round
-    gripper: str = "continuous"
     relabel_goals: int = 4  # hindsight goals per real transition (HER "future"); 0 turns relabelling off
     base: str = "restore"  # the base controller the learned residual is added to; "none": the reward alone
     residual_scale: float = 0.1  # the residual's reach: 0.1 = 1 cm of TCP target per step, 0.1 of the gripper
@@ -181,10 +178,6 @@ class ResidualSettings:
             if f.name == "action":
                 if value not in ACTIONS:
                     raise ConfigError(f"[residual] action must be one of {sorted(ACTIONS)}, got {value!r}")
-                continue
-            if f.name == "gripper":
-                if value not in GRIPPERS:
-                    raise ConfigError(f"[residual] gripper must be one of {sorted(GRIPPERS)}, got {value!r}")
                 continue
             if f.name == "sac":
                 if not isinstance(value, SacSettings):
@@ -221,13 +214,6 @@ ACTIONS: dict[str, tuple[str, ...]] = {
 }
 # the entries every layout starts with, the ones a base controller sets (the rest are the residual's whole)
 BASE_ENTRIES = len(ACTIONS["position"])
-
-# what the finger entry of an action with no base means. continuous: the fingers' target opening, as
-# ManiSkill's pd_joint_pos gripper takes it (-1 shut, 1 open). binary: its sign, open (> 0) or shut.
-# gripper_open() holds from w_min, inside the continuous range; its one-sided fence pays nothing beyond,
-# so SAC's entropy leaves the mean there, and a deterministic policy can end a few tenths of a
-# millimetre short of it. Open or shut, "open" is fully open.
-GRIPPERS = ("continuous", "binary")
 
 
 class _ForwardSettings:

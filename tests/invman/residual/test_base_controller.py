@@ -128,21 +128,6 @@ def test_the_residual_is_added_to_the_base_and_clipped_where_the_base_closes_the
     # with no base the scale is the TCP's reach; the gripper's absolute target is not narrowed by it
     reached = composed("none", 0.25, lambda _: np.array([1.0, -0.4, 0.2, 0.9]))(above)
     np.testing.assert_allclose(reached, [0.25, -0.1, 0.05, 0.9], atol=1e-6)
-
-
-@pytest.mark.parametrize("entry", [0.9, 0.3, 1e-6, 0.0, -1e-6, -0.5])
-def test_a_binary_gripper_opens_fully_or_shuts_by_the_entrys_sign_and_a_base_decides_as_before(entry):
-    above = _obs((0.0, 0.0, 0.05), 1.0, (0.02, 0.0, 0.02))
-    residual = np.array([1.0, -0.4, 0.2, entry])
-    binary = composed("none", 0.25, lambda _: residual, "binary")(above)
-    np.testing.assert_allclose(binary, [0.25, -0.1, 0.05, 1.0 if entry > 0 else -1.0], atol=1e-6)
-    assert composed("none", 0.25, lambda _: residual)(above)[3] == np.float32(entry)  # continuous: the target
-    carrying = _obs((0.0, 0.0, 0.0), 0.5, (0.02, 0.0, 0.02))
-    for obs in (above, carrying):  # over a base the setting changes nothing
-        np.testing.assert_array_equal(
-            composed("restore", 0.1, lambda _: residual, "binary")(obs),
-            composed("restore", 0.1, lambda _: residual)(obs),
-        )
     with pytest.raises(
         ConfigError, match=r"unknown base controller 'scripted'; valid are \['none', 'restore', 'restore_hold'\]"
     ):
