@@ -198,7 +198,10 @@ def paired_scatter_png(base: Sequence[float] | np.ndarray, learned: Mapping[str,
     return written
 
 
-_OBJECT_STYLES = (":", "-.", (0, (1, 3)), (0, (5, 2, 1, 2, 1, 2)))  # one object's distance line each
+# one object's distance line each; typed here, since left to inference a fresh install's mypy joined
+# the mixed literals differently in the two loops below
+_LineStyle = str | tuple[int, tuple[int, ...]]
+_OBJECT_STYLES: tuple[_LineStyle, ...] = (":", "-.", (0, (1, 3)), (0, (5, 2, 1, 2, 1, 2)))
 
 
 def _objects(curve: Sequence[Mapping[str, Any]]) -> list[str]:
@@ -233,8 +236,8 @@ def seed_curves_png(
             distance_ax.plot([point["steps"]], [point["distance_mm"]], **style)
     success_ax.plot([], [], ls="--", color="black", lw=0.8, label="dashed: holding still (step 0)")
     objects = sorted({obj for curve in curves.values() for obj in _objects(curve)})
-    for obj, dashes in zip(objects, _OBJECT_STYLES, strict=False):
-        success_ax.plot([], [], ls=dashes, color="black", lw=0.9, label=f"{obj}'s own distance")
+    for obj, key_dashes in zip(objects, _OBJECT_STYLES, strict=False):
+        success_ax.plot([], [], ls=key_dashes, color="black", lw=0.9, label=f"{obj}'s own distance")
     if chosen:
         success_ax.plot([], [], marker="*", ls="", color="black", label="star: the policy the run yields")
     success_ax.set(xlabel="env steps", ylabel="success @ 1 cm (%)", ylim=(-2, 102))
