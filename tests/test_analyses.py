@@ -6,6 +6,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "analyses"))
@@ -51,3 +52,30 @@ def test_a_traced_episode_ends_where_its_evaluation_does(pushcube, capsys):
         evaluate(pushcube, method, [3], policy, progress=False)[0].distance_mm for method in ("scripted", "ours")
     ]
     assert traced == pytest.approx(evaluated, abs=1e-6)
+
+
+@pytest.mark.sim
+def test_the_first_policy_without_spread_holds_the_handoff_still(pushcube):
+    from first_policy_reach import first_policy_reach
+
+    from invman.evaluation.methods import Evaluation
+    from invman.pipeline import forward_operator, target_for
+    from invman.planners.builtin import BfsPlanner
+    from invman.residual.observation import ObservationLayout
+    from invman.sim.world import World
+
+    still = dataclasses.replace(pushcube.residual, base="none", residual_scale=0.25, initial_std=1e-6)
+    config = dataclasses.replace(pushcube, residual=still)
+    extraction = forward_operator(config)
+    target = target_for(config, extraction)
+    world = World(config)
+    try:
+        run = Evaluation(config, world, extraction, target, BfsPlanner())
+        _, obs, _ = run.after_prefix(0)
+        hand_mm = 1000.0 * float(np.linalg.norm(ObservationLayout.tool_relative(obs)[0]))
+        report = first_policy_reach(run, config, 1)
+    finally:
+        world.close()
+    # the hold-still action with the fingers open touches nothing; the hand's start is the handoff's
+    assert report["cube"]["moved"] == 0.0 and report["cube"]["nearer"] == 0.0
+    assert report["cube"]["start_mm"][0] == pytest.approx(hand_mm, abs=1e-6)
