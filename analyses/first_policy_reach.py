@@ -81,12 +81,14 @@ def main() -> None:
     parser.add_argument("--task", default="pushcube")
     parser.add_argument("--episodes", type=int, default=60, help="held-out seeds 0 .. N-1")
     parser.add_argument("--seed", type=int, default=0, help="draws the first policy's actions")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a [residual] setting")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="a [residual] setting (the base is always none)"
+    )
     args = parser.parse_args()
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
     check_seeds(list(range(args.episodes)))
-    config = load_task(args.task, overlay=setting_overlay(["base=none", *args.set]))
+    config = load_task(args.task, overlay=setting_overlay([*args.set, "base=none"]))  # SAC alone has no base
     extraction = forward_operator(config)
     target = target_for(config, extraction)
     world = World(config)
