@@ -9,10 +9,10 @@ training of SAC alone.
     python analyses/first_policy_reach.py --task stackpyramid --episodes 60 \\
         --set residual_scale=0.25 --set initial_std=1.0
 
-The first policy is the one ``ResidualSAC`` starts from with no base (``learner._start_at_hold``): its
-actor's mean is the hold-still action with the fingers open, whatever the observation, and its spread
-``initial_std``; the sample is squashed by tanh, as SAC's. Episodes start after the prefix on held-out
-seeds 0 .. N-1, perturbed as ``invman eval`` perturbs them.
+The first policy is a fresh learner as ``invman train`` builds it (``train.build_model``) with no base,
+sampled as it samples while it collects: the hold-still mean with the fingers open, spread
+``initial_std``. Episodes start after the prefix on held-out seeds 0 .. N-1, perturbed as ``invman
+eval`` perturbs them.
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ import numpy as np
 from invman.evaluation.methods import Evaluation, check_seeds
 from invman.pipeline import forward_operator, target_for
 from invman.planners.builtin import BfsPlanner
-from invman.residual.base_controller import composed_action_for
-from invman.residual.learner import OPEN_FINGERS
+from invman.residual.base_controller import ResidualActions, composed_action_for
 from invman.residual.observation import ObservationLayout
+from invman.residual.train import build_model
 from invman.sim.world import World
 from invman.tasks.config import TaskConfig, load_task
 from invman.tasks.overrides import setting_overlay
@@ -39,17 +39,17 @@ MOVED_MM = 5.0  # an object counts as moved from this much, in xy, from where th
 def first_policy_reach(run: Evaluation, config: TaskConfig, episodes: int, seed: int = 0) -> dict[str, dict[str, Any]]:
     """Per object of the task: ``moved`` (share of episodes it moved ``MOVED_MM`` in xy); per restored one
     also ``start_mm`` (median, least, most distance of the hand at the handoff) and ``nearer`` (share of
-    episodes where it came ``NEARER_MM`` nearer its pose at some step). ``seed`` draws the actions."""
+    episodes where it came ``NEARER_MM`` nearer its pose at some step). ``seed`` seeds the learner."""
     settings = config.residual
-    rng = np.random.default_rng(seed)
-    mean = np.zeros(settings.action_size)
-    mean[3] = np.arctanh(OPEN_FINGERS)  # the gripper's entry of every layout
+    model = None
     names = [o.name for o in config.objects]
     moved: dict[str, list[float]] = {name: [] for name in names}
     start: dict[str, list[float]] = {}
     nearer: dict[str, list[float]] = {}
     for episode in range(episodes):
         env, obs, _ = run.after_prefix(episode)
+        if model is None:  # the spaces come from an env; the learner is the same for every episode
+            model = build_model(settings, ResidualActions(env, "none", settings.residual_scale), seed, None)
         found = {name: run.world.position(name)[:2].copy() for name in names}
         first = {obj: values["distance_mm"] for obj, values in env.by_object().items()}
         hand = np.linalg.norm(ObservationLayout.tool_relative(obs), axis=1) * 1000.0
@@ -58,7 +58,7 @@ def first_policy_reach(run: Evaluation, config: TaskConfig, episodes: int, seed:
         farthest = dict.fromkeys(names, 0.0)
         closest = dict(first)
         for _ in range(run.budget):
-            residual = np.tanh(mean + settings.initial_std * rng.standard_normal(mean.shape))
+            residual = model.predict(obs, deterministic=False)[0]
             obs, _, _, _, _ = env.step(composed_action_for(None, settings.residual_scale, obs, residual))
             for name in names:
                 shift = 1000.0 * float(np.linalg.norm(run.world.position(name)[:2] - found[name]))
@@ -80,7 +80,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--task", default="pushcube")
     parser.add_argument("--episodes", type=int, default=60, help="held-out seeds 0 .. N-1")
-    parser.add_argument("--seed", type=int, default=0, help="draws the first policy's actions")
+    parser.add_argument("--seed", type=int, default=0, help="seeds the first policy")
     parser.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="a [residual] setting (the base is always none)"
     )
