@@ -49,7 +49,9 @@ def first_policy_reach(run: Evaluation, config: TaskConfig, episodes: int, seed:
     for episode in range(episodes):
         env, obs, _ = run.after_prefix(episode)
         if model is None:  # the spaces come from an env; the learner is the same for every episode
-            model = build_model(settings, ResidualActions(env, "none", settings.residual_scale), seed, None)
+            model = build_model(
+                settings, ResidualActions(env, "none", settings.residual_scale, settings.gripper), seed, None
+            )
         found = {name: run.world.position(name)[:2].copy() for name in names}
         first = {obj: values["distance_mm"] for obj, values in env.by_object().items()}
         hand = np.linalg.norm(ObservationLayout.tool_relative(obs), axis=1) * 1000.0
@@ -59,7 +61,9 @@ def first_policy_reach(run: Evaluation, config: TaskConfig, episodes: int, seed:
         closest = dict(first)
         for _ in range(run.budget):
             residual = model.predict(obs, deterministic=False)[0]
-            obs, _, _, _, _ = env.step(composed_action_for(None, settings.residual_scale, obs, residual))
+            obs, _, _, _, _ = env.step(
+                composed_action_for(None, settings.residual_scale, obs, residual, settings.gripper)
+            )
             for name in names:
                 shift = 1000.0 * float(np.linalg.norm(run.world.position(name)[:2] - found[name]))
                 farthest[name] = max(farthest[name], shift)

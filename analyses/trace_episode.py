@@ -21,7 +21,7 @@ from invman.pipeline import forward_operator, target_for
 from invman.planners.builtin import BfsPlanner
 from invman.residual.base_controller import base_controller, composed_action_for
 from invman.residual.observation import ObservationLayout
-from invman.residual.policy import load_policy
+from invman.residual.policy import gripper_of, load_policy
 from invman.sim.world import World
 from invman.tasks.config import load_task
 
@@ -41,7 +41,7 @@ def trace(run: Evaluation, seed: int, model: Any, alone: bool) -> float:
         width = ObservationLayout.gripper_width(obs)
         base_action = base(obs) if base is not None else np.zeros(4)
         res = np.zeros(4) if residual is None else residual.predict(obs, deterministic=True)[0]
-        obs, _, _, _, info = env.step(composed_action_for(base, scale, obs, res))
+        obs, _, _, _, info = env.step(composed_action_for(base, scale, obs, res, gripper_of(model)))
         print(
             f"{step:3d} off {1000 * np.linalg.norm((goal - obj)[:2]):6.2f} tcp-obj {np.round(1000 * relative, 1)} "
             f"z {1000 * obj[2]:5.1f} width {width:.3f} base {np.round(base_action, 2)} "

@@ -268,7 +268,7 @@ def _ready(task: TaskConfig, outputs: Sequence[Output], policy: str | Path | Non
 
 
 def policies_act_as_set(task: TaskConfig, policies: Sequence[str | Path]) -> None:
-    """A policy acts as its file records (base, scale): where the task's overlay asks for another base
+    """A policy acts as its file records (base, scale, gripper): where the task's overlay asks for another base
     or scale, refuse naming both, rather than silently overrule it."""
     from invman.errors import PolicyError
     from invman.residual.policy import stored_data
@@ -278,7 +278,7 @@ def policies_act_as_set(task: TaskConfig, policies: Sequence[str | Path]) -> Non
         if not Path(path).is_file():
             continue  # named by the loader
         record = stored_data(Path(path))
-        for key in ("base", "residual_scale"):
+        for key in ("base", "residual_scale", "gripper"):
             if key in asked and key in record and asked[key] != record[key]:
                 raise PolicyError(
                     f"policy {path} acts with {key} {record[key]!r}, the settings ask for {asked[key]!r}; "

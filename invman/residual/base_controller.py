@@ -26,6 +26,7 @@ import numpy as np
 from invman.errors import ConfigError
 from invman.residual.env import ResidualEnv
 from invman.residual.observation import ObservationLayout
+from invman.sim.arm import finger_entry
 from invman.tasks.settings import BASE_ENTRIES
 
 GAIN = 30.0  # action per metre of TCP error (1.0 = a 10 cm target step)
@@ -213,13 +214,13 @@ def left_to_the_residual(base: str, env: ResidualEnv) -> dict[str, int]:
     return counts
 
 
-def composed(base: str, scale: float, residual: Act) -> Act:
+def composed(base: str, scale: float, residual: Act, gripper: str = "target") -> Act:
     """The arm's action: ``clip(base(obs) + scale * residual(obs), -1, 1)``, the base's alone where it
     opens the hand (``composed_action_for``)."""
     controller = base_controller(base)
 
     def act(obs: dict[str, np.ndarray]) -> np.ndarray:
-        return composed_action_for(controller, scale, obs, residual(obs))
+        return composed_action_for(controller, scale, obs, residual(obs), gripper)
 
     return act
 
@@ -231,11 +232,12 @@ class ResidualActions(gym.Wrapper):
     env's (HER relabels through it); the observation is the env's unchanged.
     """
 
-    def __init__(self, env: ResidualEnv, base: str, scale: float) -> None:
+    def __init__(self, env: ResidualEnv, base: str, scale: float, gripper: str = "target") -> None:
         super().__init__(env)
         self.residual_env = env
         self.controller = base_controller(base)
         self.scale = scale
+        self.gripper = gripper
         self._obs: dict[str, np.ndarray] | None = None
 
     def reset(self, **kwargs: Any) -> tuple[dict[str, np.ndarray], dict]:
@@ -246,7 +248,7 @@ class ResidualActions(gym.Wrapper):
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
         if self._obs is None:
             raise RuntimeError("ResidualActions.step before reset")
-        composed_action = composed_action_for(self.controller, self.scale, self._obs, action)
+        composed_action = composed_action_for(self.controller, self.scale, self._obs, action, self.gripper)
         obs, reward, terminated, truncated, info = self.residual_env.step(composed_action)
         self._obs = obs
         return obs, reward, terminated, truncated, info
@@ -256,9 +258,12 @@ class ResidualActions(gym.Wrapper):
         return self.residual_env.compute_reward(achieved_goal, desired_goal, info)
 
 
-def composed_action_for(controller: Act | None, scale: float, obs: dict[str, np.ndarray], residual: Any) -> np.ndarray:
+def composed_action_for(
+    controller: Act | None, scale: float, obs: dict[str, np.ndarray], residual: Any, gripper: str = "target"
+) -> np.ndarray:
     """One composed action: the base's for ``obs`` plus ``scale`` x ``residual``, clipped to the box;
-    where the base opens its hand (approaching, letting go, backing off) the base acts alone.
+    where the base opens its hand (approaching, letting go, backing off) the base acts alone. With no
+    base, ``gripper`` says what the residual's finger entry means (``settings.GRIPPERS``).
 
     A residual longer than the base's four entries (``[residual] action = "position_yaw"``) turns the
     wrist with its fifth, whole and everywhere: no base turns the wrist, so there is nothing to stay
@@ -267,9 +272,14 @@ def composed_action_for(controller: Act | None, scale: float, obs: dict[str, np.
     action = scale * residual[:BASE_ENTRIES]
     if controller is None:
         if action.shape == (BASE_ENTRIES,):  # an action of invman's layouts (make_learner takes any env)
-            # no base: ``scale`` is the reach of one step of the TCP; the gripper's entry is an absolute
-            # finger target, and scaling it would only narrow the fingers around half closed
-            action[3] = float(residual[3])
+            # no base: ``scale`` is the reach of one step of the TCP. As a target the finger entry is
+            # whole (scaling it would only narrow the fingers around half shut); as a move, ``scale`` is
+            # its reach too, from the target the fingers' width is now
+            if gripper == "target":
+                action[3] = float(residual[3])
+            else:
+                width = ObservationLayout.gripper_width(obs) * ObservationLayout.WIDTH_SCALE
+                action[3] = finger_entry(width) + scale * float(residual[3])
     else:
         base = controller(obs)
         action = base if base[3] > 0 else action + base

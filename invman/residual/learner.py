@@ -3,9 +3,9 @@ holding the handoff still with the fingers open).
 
 Four changes to stable-baselines3's SAC, each because the residual starts from a base that already
 restores the object and random residuals only undo that:
-- the actor's mean starts at the hold-still action (its last layer zeroed; with no base the gripper's
-  entry open, the handoff's gripper_open() fence) and its spread at ``initial_std``: the first policy
-  is the base plus noise, not the base plus a random function;
+- the actor's mean starts at the hold-still action (its last layer zeroed; with no base and the finger
+  entry a target, that entry open, the handoff's gripper_open() fence) and its spread at
+  ``initial_std``: the first policy is the base plus noise, not the base plus a random function;
 - the policy acts from the first step (SAC's uniform warm-up actions are residuals of the full box);
 - for the first ``critic_warmup`` gradient steps only the critic trains (the entropy coefficient
   held): an actor step on an untrained critic moves the residual away from 0, and the base with it
@@ -22,8 +22,8 @@ penalty's batch is the replay buffer's last sample (``her.LastSample``); ``train
 calls SB3's. The critic's weights take no gradient from the actor's loss (frozen between the critic's
 step and the actor's), which SB3 would compute and discard. ``TESTED_SB3`` is the release line this
 was checked against: a test fails outside it, since a hook SB3 moves would change training silently.
-``base``, ``residual_scale``, ``task``, ``reward`` and the observation shapes are saved with the model,
-so a policy file says how it acts and for what (``policy.RECORD``, ``policy.acting``).
+``base``, ``residual_scale``, ``gripper``, ``task``, ``reward`` and the observation shapes are saved with
+the model, so a policy file says how it acts and for what (``policy.RECORD``, ``policy.acting``).
 """
 
 from __future__ import annotations
@@ -77,6 +77,7 @@ class ResidualSAC(SAC):
         *args: Any,
         base: str = _SHIPPED.base,
         residual_scale: float = _SHIPPED.residual_scale,
+        gripper: str = "target",  # a file from before the record moved its fingers so
         initial_std: float = _SHIPPED.initial_std,
         critic_warmup: int = _SHIPPED.critic_warmup,
         residual_penalty: float = _SHIPPED.residual_penalty,
@@ -97,12 +98,15 @@ class ResidualSAC(SAC):
         self.observation_shapes = {key: list(box.shape) for key, box in spaces.items()}
         self.base = base
         self.residual_scale = residual_scale
+        self.gripper = gripper
         self.critic_warmup = critic_warmup
         shape = getattr(getattr(self, "action_space", None), "shape", None)
         self.action_layout = next((name for name, entries in ACTIONS.items() if shape == (len(entries),)), None)
         if kwargs.get("_init_setup_model", True):  # SB3's load builds the model later, then loads its weights
             # the gripper is the 4th entry of every layout (ACTIONS)
-            self._start_at_hold(initial_std, open_fingers=base == "none" and self.action_layout is not None)
+            # the fingers' entry holds them open as a move's 0, as a target only near 1
+            open_fingers = base == "none" and gripper == "target" and self.action_layout is not None
+            self._start_at_hold(initial_std, open_fingers=open_fingers)
 
     def _setup_model(self) -> None:
         from gymnasium import spaces

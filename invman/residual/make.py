@@ -43,7 +43,8 @@ def residual_env(
     except BaseException:
         world.close()
         raise
-    return OwnWorldResidualActions(env, config.residual.base, config.residual.residual_scale)
+    settings = config.residual
+    return OwnWorldResidualActions(env, settings.base, settings.residual_scale, settings.gripper)
 
 
 def make_residual_env(

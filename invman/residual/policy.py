@@ -20,7 +20,16 @@ from invman.tasks.config import TaskConfig
 from invman.tasks.settings import ACTIONS
 
 # what a policy file says of itself (ResidualSAC's attributes, saved in its data as plain JSON)
-RECORD = ("task", "reward", "base", "residual_scale", "observation_shapes", "settings_digest", "action_layout")
+RECORD = (
+    "task",
+    "reward",
+    "base",
+    "residual_scale",
+    "gripper",
+    "observation_shapes",
+    "settings_digest",
+    "action_layout",
+)
 
 
 def _space_shapes(space: Any) -> Any:
@@ -142,10 +151,16 @@ def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> 
 def acting(model: Any) -> Act:
     """The arm's action of a loaded policy: its base controller's plus its deterministic residual.
 
-    The base and the residual's scale are the ones the policy was trained with (its file's record).
+    The base, the residual's scale and the finger entry's meaning are the ones the policy was trained
+    with (its file's record).
     """
     base, scale = model.base, float(model.residual_scale)
-    return composed(base, scale, lambda obs: model.predict(obs, deterministic=True)[0])
+    return composed(base, scale, lambda obs: model.predict(obs, deterministic=True)[0], gripper_of(model))
+
+
+def gripper_of(model: Any) -> str:
+    """What a policy's finger entry means (``settings.GRIPPERS``); a file from before the record: target."""
+    return str(getattr(model, "gripper", "target"))
 
 
 def rollout(env: ResidualEnv, obs: Observation, act: Act, steps: int | None = None) -> tuple[dict[str, Any], int]:

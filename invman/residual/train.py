@@ -95,6 +95,7 @@ def build_model(settings: ResidualSettings, env: ResidualActions, seed: int, ten
         verbose=0,
         base=settings.base,
         residual_scale=settings.residual_scale,
+        gripper=settings.gripper,
         initial_std=settings.initial_std,
         critic_warmup=settings.critic_warmup,
         residual_penalty=settings.residual_penalty,
@@ -112,11 +113,12 @@ def load_model(settings: ResidualSettings, acting_env: ResidualActions, folder: 
 
     # its task and reward were checked against the call's before the pool (``_check_resumable``)
     model = load_checkpoint_model(ResidualSAC, folder, acting_env, _learner_objects(settings, acting_env))
-    if (model.base, model.residual_scale) != (settings.base, settings.residual_scale):
+    acts = (model.base, model.residual_scale, model.gripper)
+    if acts != (settings.base, settings.residual_scale, settings.gripper):
         raise PolicyError(
             f"--resume: the checkpoint in {folder} acts over base {model.base!r} with residual_scale "
-            f"{model.residual_scale}, the settings give {settings.base!r} and {settings.residual_scale}; "
-            "resume with the settings it was started with"
+            f"{model.residual_scale} and gripper {model.gripper!r}, the settings give {settings.base!r}, "
+            f"{settings.residual_scale} and {settings.gripper!r}; resume with the settings it was started with"
         )
     return model
 

@@ -23,6 +23,17 @@ from invman.tasks.settings import PrimitiveSettings
 POSE_MODE = "pd_ee_delta_pose"
 OPEN, CLOSED = 1.0, -1.0
 _DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # wxyz: gripper pointing straight down
+# each finger's joint target at CLOSED and at OPEN: ManiSkill's Panda gripper (pd_joint_pos, its lower
+# and upper; a sim test reads them off the live controller), between them linear in the entry
+FINGER_TARGETS = (-0.01, 0.04)
+
+
+def finger_entry(width: float) -> float:
+    """The gripper entry whose target is ``width`` between the pads (both fingers' joints summed), as
+    ManiSkill's pd_joint_pos maps an entry in [-1, 1] onto [lower, upper]; outside [-1, 1] where the
+    width is beyond either end."""
+    lower, upper = FINGER_TARGETS
+    return 2.0 * (width / 2.0 - lower) / (upper - lower) - 1.0
 
 
 def _rotation(quat_wxyz: np.ndarray) -> Any:

@@ -146,6 +146,9 @@ class ResidualSettings:
     yaw_perturbation: float = 0.0  # +- this turn about z (rad), uniform, at the handoff (TurnCube: 10 degrees)
     # what the residual's action moves (ACTIONS): the TCP and the fingers, or the wrist's turn about z as well
     action: str = "position"
+    # with no base, how the action's finger entry moves the fingers (GRIPPERS); with a base, the base's
+    # open or shut decides, and the residual's tenth of it never turns it round
+    gripper: str = "target"
     relabel_goals: int = 4  # hindsight goals per real transition (HER "future"); 0 turns relabelling off
     base: str = "restore"  # the base controller the learned residual is added to; "none": the reward alone
     residual_scale: float = 0.1  # the residual's reach: 0.1 = 1 cm of TCP target per step, 0.1 of the gripper
@@ -178,6 +181,10 @@ class ResidualSettings:
             if f.name == "action":
                 if value not in ACTIONS:
                     raise ConfigError(f"[residual] action must be one of {sorted(ACTIONS)}, got {value!r}")
+                continue
+            if f.name == "gripper":
+                if value not in GRIPPERS:
+                    raise ConfigError(f"[residual] gripper must be one of {sorted(GRIPPERS)}, got {value!r}")
                 continue
             if f.name == "sac":
                 if not isinstance(value, SacSettings):
@@ -214,6 +221,14 @@ ACTIONS: dict[str, tuple[str, ...]] = {
 }
 # the entries every layout starts with, the ones a base controller sets (the rest are the residual's whole)
 BASE_ENTRIES = len(ACTIONS["position"])
+
+# what the finger entry of an action with no base means. target: the fingers' target opening, as
+# ManiSkill's pd_joint_pos gripper takes it (-1 shut, 1 open). delta: a move of that target from where
+# the fingers are, residual_scale x the entry in the same units, so 0 holds them as the arm's 0 holds
+# the TCP. SAC's entropy draws a mean the critic cannot tell apart toward the centre of the squashed
+# box: as a target that is the fingers half shut, below gripper_open()'s w_min, which the policy ends
+# short of where it holds still (results/NOTES.md); as a move it is the fingers left as they are.
+GRIPPERS = ("target", "delta")
 
 
 class _ForwardSettings:

@@ -23,6 +23,7 @@ from invman.residual.base_controller import (
 from invman.residual.env import ResidualEnv
 from invman.residual.observation import ObservationLayout
 from invman.residual.train import replay_buffer
+from invman.sim.arm import finger_entry
 
 GOAL_SCALE, TIME_LEFT, TOOL_SCALE = (
     ObservationLayout.GOAL_SCALE,
@@ -128,6 +129,33 @@ def test_the_residual_is_added_to_the_base_and_clipped_where_the_base_closes_the
     # with no base the scale is the TCP's reach; the gripper's absolute target is not narrowed by it
     reached = composed("none", 0.25, lambda _: np.array([1.0, -0.4, 0.2, 0.9]))(above)
     np.testing.assert_allclose(reached, [0.25, -0.1, 0.05, 0.9], atol=1e-6)
+
+
+@pytest.mark.parametrize("width", [1.0, 0.74, 0.3])
+def test_a_delta_gripper_moves_the_fingers_target_from_their_width_and_a_base_decides_as_before(width):
+    above = _obs((0.0, 0.0, 0.05), width, (0.02, 0.0, 0.02))
+    here = finger_entry(width * ObservationLayout.WIDTH_SCALE)
+    for entry in (0.8, 0.0, -0.5):
+        residual = np.array([1.0, -0.4, 0.2, entry])
+        moved = composed("none", 0.25, lambda _, r=residual: r, "delta")(above)
+        np.testing.assert_allclose(moved, [0.25, -0.1, 0.05, min(1.0, here + 0.25 * entry)], atol=1e-6)
+    assert composed("none", 0.25, lambda _: np.array([1.0, -0.4, 0.2, 0.3]))(above)[3] == np.float32(0.3)
+    carrying = _obs((0.0, 0.0, 0.0), 0.5, (0.02, 0.0, 0.02))
+    residual = np.array([1.0, -0.4, 0.2, -0.7])
+    for obs in (above, carrying):  # over a base the setting changes nothing
+        np.testing.assert_array_equal(
+            composed("restore", 0.1, lambda _: residual, "delta")(obs),
+            composed("restore", 0.1, lambda _: residual)(obs),
+        )
+
+
+def test_the_finger_entry_of_a_width_is_maniskills_linear_map():
+    assert finger_entry(0.08) == pytest.approx(1.0)  # fully open: both fingers at upper
+    assert finger_entry(-0.02) == pytest.approx(-1.0)  # both at lower
+    assert finger_entry(0.0591) == pytest.approx(0.582)  # StackCube seed 96's end: its entry was 0.58
+
+
+def test_unknown_base_controller_is_refused():
     with pytest.raises(
         ConfigError, match=r"unknown base controller 'scripted'; valid are \['none', 'restore', 'restore_hold'\]"
     ):

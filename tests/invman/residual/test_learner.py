@@ -69,11 +69,21 @@ def test_it_starts_at_a_zero_residual_with_a_small_spread_and_acts_from_the_firs
     assert np.abs(actions).max() < 0.3 and 0.02 < actions.std() < 0.1
 
 
-def test_a_saved_policy_knows_its_base_and_scale(tmp_path):
-    model = _model(base="none", residual_scale=0.5)
+def test_a_saved_policy_knows_its_base_scale_and_gripper(tmp_path):
+    model = _model(base="none", residual_scale=0.5, gripper="delta")
     model.save(tmp_path / "policy.zip")
     loaded = SAC.load(tmp_path / "policy.zip", device="cpu")
-    assert (loaded.base, loaded.residual_scale) == ("none", 0.5)
+    assert (loaded.base, loaded.residual_scale, loaded.gripper) == ("none", 0.5, "delta")
+    # a file from before the gripper was recorded moved its fingers to the entry's target
+    older = _model(base="none", residual_scale=0.5)
+    del older.gripper
+    older.save(tmp_path / "older.zip")
+    older_loaded = SAC.load(tmp_path / "older.zip", device="cpu")
+    assert not hasattr(older_loaded, "gripper")
+    with th.no_grad():
+        older_loaded.actor.mu.bias.fill_(float(np.arctanh(0.25)))
+    np.testing.assert_allclose(acting(older_loaded)(np.zeros(3, dtype=np.float32)), [0.25], atol=1e-4)
+    loaded = SAC.load(tmp_path / "policy.zip", device="cpu")
     with th.no_grad():
         loaded.actor.mu.bias.fill_(float(np.arctanh(0.5)))  # a residual of 1.0 in Pendulum's [-2, 2] box
     np.testing.assert_allclose(acting(loaded)(np.zeros(3, dtype=np.float32)), [0.5], atol=1e-4)
