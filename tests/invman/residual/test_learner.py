@@ -6,7 +6,7 @@ import numpy as np
 import torch as th
 from stable_baselines3 import SAC
 
-from invman.residual.learner import ResidualSAC
+from invman.residual.learner import OPEN_FINGERS, ResidualSAC
 from invman.residual.policy import acting
 
 
@@ -67,6 +67,26 @@ def test_it_starts_at_a_zero_residual_with_a_small_spread_and_acts_from_the_firs
     model.learn(40)  # before learning_starts SAC would act uniformly in [-1, 1]
     actions = model.replay_buffer.actions[:40].reshape(-1)
     assert np.abs(actions).max() < 0.3 and 0.02 < actions.std() < 0.1
+
+
+class _FourEntries(gym.Env):
+    """An env with invman's action layout (dx, dy, dz, gripper), for the learner's first mean."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (3,), np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        return np.zeros(3, np.float32), {}
+
+    def step(self, action):
+        return np.zeros(3, np.float32), 0.0, False, False, {}
+
+
+def test_with_no_base_the_first_mean_holds_the_arm_and_the_fingers_open():
+    obs = np.random.default_rng(0).uniform(-1, 1, (8, 3)).astype(np.float32)
+    for gripper, fingers in (("target", OPEN_FINGERS), ("delta", 0.0)):  # a move's 0 leaves them open
+        model = ResidualSAC("MlpPolicy", _FourEntries(), seed=0, device="cpu", base="none", gripper=gripper)
+        np.testing.assert_allclose(model.predict(obs, deterministic=True)[0], [[0.0, 0.0, 0.0, fingers]] * 8, atol=1e-6)
 
 
 def test_a_saved_policy_knows_its_base_scale_and_gripper(tmp_path):
