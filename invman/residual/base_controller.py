@@ -27,7 +27,7 @@ from invman.errors import ConfigError
 from invman.residual.env import ResidualEnv
 from invman.residual.observation import ObservationLayout
 from invman.sim.arm import finger_entry
-from invman.tasks.settings import BASE_ENTRIES
+from invman.tasks.settings import BASE_ENTRIES, ResidualSettings
 
 GAIN = 30.0  # action per metre of TCP error (1.0 = a 10 cm target step)
 # the carried object is this close to the goal pose in xy: let go (closer than this, the carry's last
@@ -214,7 +214,7 @@ def left_to_the_residual(base: str, env: ResidualEnv) -> dict[str, int]:
     return counts
 
 
-def composed(base: str, scale: float, residual: Act, gripper: str = "target") -> Act:
+def composed(base: str, scale: float, residual: Act, gripper: str = ResidualSettings.gripper) -> Act:
     """The arm's action: ``clip(base(obs) + scale * residual(obs), -1, 1)``, the base's alone where it
     opens the hand (``composed_action_for``)."""
     controller = base_controller(base)
@@ -232,7 +232,7 @@ class ResidualActions(gym.Wrapper):
     env's (HER relabels through it); the observation is the env's unchanged.
     """
 
-    def __init__(self, env: ResidualEnv, base: str, scale: float, gripper: str = "target") -> None:
+    def __init__(self, env: ResidualEnv, base: str, scale: float, gripper: str = ResidualSettings.gripper) -> None:
         super().__init__(env)
         self.residual_env = env
         self.controller = base_controller(base)
@@ -259,7 +259,11 @@ class ResidualActions(gym.Wrapper):
 
 
 def composed_action_for(
-    controller: Act | None, scale: float, obs: dict[str, np.ndarray], residual: Any, gripper: str = "target"
+    controller: Act | None,
+    scale: float,
+    obs: dict[str, np.ndarray],
+    residual: Any,
+    gripper: str = ResidualSettings.gripper,
 ) -> np.ndarray:
     """One composed action: the base's for ``obs`` plus ``scale`` x ``residual``, clipped to the box;
     where the base opens its hand (approaching, letting go, backing off) the base acts alone. With no

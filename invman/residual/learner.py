@@ -77,7 +77,7 @@ class ResidualSAC(SAC):
         *args: Any,
         base: str = _SHIPPED.base,
         residual_scale: float = _SHIPPED.residual_scale,
-        gripper: str = "target",  # a file from before the record moved its fingers so
+        gripper: str = _SHIPPED.gripper,  # a file from before the record moved its fingers so
         initial_std: float = _SHIPPED.initial_std,
         critic_warmup: int = _SHIPPED.critic_warmup,
         residual_penalty: float = _SHIPPED.residual_penalty,

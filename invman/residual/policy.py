@@ -17,7 +17,7 @@ from invman.residual.env import ResidualEnv
 from invman.residual.observation import observation_space_for
 from invman.symbolic.structs import InverseTarget
 from invman.tasks.config import TaskConfig
-from invman.tasks.settings import ACTIONS
+from invman.tasks.settings import ACTIONS, ResidualSettings
 
 # what a policy file says of itself (ResidualSAC's attributes, saved in its data as plain JSON)
 RECORD = (
@@ -160,7 +160,7 @@ def acting(model: Any) -> Act:
 
 def gripper_of(model: Any) -> str:
     """What a policy's finger entry means (``settings.GRIPPERS``); a file from before the record: target."""
-    return str(getattr(model, "gripper", "target"))
+    return str(getattr(model, "gripper", ResidualSettings.gripper))
 
 
 def rollout(env: ResidualEnv, obs: Observation, act: Act, steps: int | None = None) -> tuple[dict[str, Any], int]:
