@@ -79,3 +79,28 @@ def test_the_first_policy_without_spread_holds_the_handoff_still(pushcube):
     # the hold-still action with the fingers open touches nothing; the hand's start is the handoff's
     assert report["cube"]["moved"] == 0.0 and report["cube"]["nearer"] == 0.0
     assert report["cube"]["start_mm"][0] == pytest.approx(hand_mm, abs=1e-6)
+
+
+@pytest.mark.sim
+def test_failures_are_split_by_the_nearest_other_object_at_reset():
+    from failures_by_neighbour import neighbour_distance, split
+
+    from invman.sim.world import World
+    from invman.tasks.config import load_task
+
+    config = load_task("stackcube")
+    world = World(config)
+    try:
+        distances = {seed: neighbour_distance(world, config, seed) for seed in (0, 1)}
+        world.reset(1)
+        by_hand = float(np.linalg.norm(world.position("cubeB")[:2] - np.asarray(world.pose_positions["srcA"])[:2]))
+    finally:
+        world.close()
+    assert distances[1] == pytest.approx(by_hand)
+    episodes = [
+        {"seed": 0, "success": True, "fence_violations": 1},  # a fence violated is a failure too
+        {"seed": 1, "success": True, "fence_violations": 0},
+    ]
+    near = max(distances.values())  # both scenes near
+    assert split(episodes, distances, near) == {"near": (2, 1), "far": (0, 0)}
+    assert split(episodes, distances, min(distances.values()) / 2) == {"near": (0, 0), "far": (2, 1)}
