@@ -116,40 +116,11 @@ def post_forward_state(
     return snapshot(world, episode_target(target, start, config.predicates))
 
 
-def hand_over_the_others(
-    config: TaskConfig, world: World, seed: int, extraction: Extraction | None = None
-) -> list[HandoffSnapshot]:
-    """``seed``'s valid handoff once for each restored object but the first, the hand settled over that
-    one instead (``[residual] hand_starts = "each"``); none where the seed has no valid handoff.
-
-    The scene is the handoff's each time, restored before the hand moves, so the snapshots differ from
-    it in the arm alone.
-    """
-    extraction = extraction or forward_operator(config)
-    objects = [obj for obj, _ in restored_placements(target_for(config, extraction))]
-    first = valid_handoff(config, world, seed, extraction)
-    if first is None:
-        return []
-    snaps = []
-    for i in range(1, len(objects)):
-        restore(world, first, config.control_mode)
-        settle_posture(world, config.residual.handoff_height, objects[i:] + objects[:i])
-        snaps.append(HandoffSnapshot(first.seed, world.state(), first.pose_positions, first.waived, first.pose_yaws))
-    return snaps
-
-
-def _one(
-    make: Callable[[TaskConfig, World, int, Extraction], HandoffSnapshot | None],
-) -> Callable[..., list[HandoffSnapshot]]:
-    return lambda *args: [snap] if (snap := make(*args)) is not None else []
-
-
-# How a pool's snapshots of a seed are made from (config, world, seed, extraction); by name, so that a
-# worker process can be told.
-MAKERS: dict[str, Callable[[TaskConfig, World, int, Extraction], list[HandoffSnapshot]]] = {
-    "handoff": _one(valid_handoff),
-    "post_forward": _one(post_forward_state),
-    "hand_over_the_others": hand_over_the_others,
+# How a pool's snapshot is made from (config, world, seed, extraction); by name, so that a worker process
+# can be told.
+MAKERS: dict[str, Callable[[TaskConfig, World, int, Extraction], HandoffSnapshot | None]] = {
+    "handoff": valid_handoff,
+    "post_forward": post_forward_state,
 }
 
 _worker: dict[str, Any] = {}  # a pool worker process's config, world, operator and maker, set once when it starts
@@ -162,15 +133,14 @@ def _start_worker(config: TaskConfig, kind: str) -> None:
     _worker.update(config=config, world=World(config), extraction=forward_operator(config), make=MAKERS[kind])
 
 
-def _worker_snapshots(seed: int) -> list[HandoffSnapshot]:
+def _worker_snapshot(seed: int) -> HandoffSnapshot | None:
     return _worker["make"](_worker["config"], _worker["world"], seed, _worker["extraction"])
 
 
 def make_pool(
     config: TaskConfig, kind: str, seeds: Iterable[int], workers: int = 1, progress: bool = True
 ) -> list[HandoffSnapshot]:
-    """The snapshots of ``kind`` for ``seeds``, in seed order (a seed's several in their own), made in
-    worlds of their own.
+    """The snapshots of ``kind`` for ``seeds``, in seed order, made in worlds of their own.
 
     Never in the caller's world: restores depend on what a scene simulated before (results/NOTES.md),
     so a world that trains or validates on the pool starts fresh whether the pool was made now or read
@@ -186,10 +156,12 @@ def make_pool(
             snaps = _made_here(config, kind, seeds, bar.update)
         else:
             snaps = _made_by_workers(config, kind, seeds, min(workers, len(seeds)), bar.update)
-    return [snap for made in snaps for snap in made]
+    return [snap for snap in snaps if snap is not None]
 
 
-def _made_here(config: TaskConfig, kind: str, seeds: list[int], done: Callable[[], Any]) -> list[list[HandoffSnapshot]]:
+def _made_here(
+    config: TaskConfig, kind: str, seeds: list[int], done: Callable[[], Any]
+) -> list[HandoffSnapshot | None]:
     make, extraction = MAKERS[kind], forward_operator(config)
     world = World(config)
     try:
@@ -204,14 +176,14 @@ def _made_here(config: TaskConfig, kind: str, seeds: list[int], done: Callable[[
 
 def _made_by_workers(
     config: TaskConfig, kind: str, seeds: list[int], workers: int, done: Callable[[], Any]
-) -> list[list[HandoffSnapshot]]:
+) -> list[HandoffSnapshot | None]:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     # spawn: a fork would copy this process's simulator and tensor threads into the workers
     pool = ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"), _start_worker, (config, kind))
     try:
-        futures = [pool.submit(_worker_snapshots, seed) for seed in seeds]
+        futures = [pool.submit(_worker_snapshot, seed) for seed in seeds]
         for future in futures:
             future.add_done_callback(lambda _: done())
         return [future.result() for future in futures]

@@ -3,8 +3,6 @@
 Run folder layout:
   handoffs.pt          the training handoff snapshots (made once; post_forward.pt for rl_only); a copy
                        in a new run folder is used as is, and trains as the run that made it would
-  hand_over_the_others.pt   with hand_starts = "each": the same handoffs, the hand over each other
-                       restored object (training starts only)
   checkpoint/          model.zip + replay_buffer.npz + state.json (``checkpoint.py``; nothing pickled)
   tb/                  TensorBoard logs
   curve.json           periodic evaluation: steps, success rate, mean distance
@@ -52,7 +50,6 @@ from invman.residual.periodic import Evaluator, evaluator
 from invman.residual.reward import REWARDS, reward_variant
 from invman.residual.selection import rank_key, validate_on
 from invman.runtime.atomic import check_folder, run_lock, write_bytes_via, write_json
-from invman.symbolic.inverse import restored_placements
 from invman.tasks.config import TaskConfig
 from invman.tasks.settings import ResidualSettings
 
@@ -376,24 +373,6 @@ def _check_arguments(config: TaskConfig, steps: int, reward: str) -> None:
     base_controller(config.residual.base)  # an unknown name fails before any simulation
 
 
-def _check_hand_starts(config: TaskConfig, prefix: bool) -> None:
-    """``hand_starts = "each"`` moves the hand after the plan to another restored object: refused where
-    there is no plan (rl_only) or no other object."""
-    if config.residual.hand_starts == "first":
-        return
-    if not prefix:
-        raise ConfigError(
-            f"[residual] hand_starts {config.residual.hand_starts!r} settles the hand after the plan, and rl_only "
-            "runs none; use hand_starts='first' there"
-        )
-    restored = [obj for obj, _ in restored_placements(target_for(config, forward_operator(config)))]
-    if len(restored) < 2:
-        raise ConfigError(
-            f"[residual] hand_starts {config.residual.hand_starts!r} needs several restored objects; task "
-            f"{config.name} restores {restored}; use hand_starts='first'"
-        )
-
-
 def settings_notices(settings: ResidualSettings) -> list[str]:
     """What ``invman train`` says at its start about settings that train something other than they seem."""
     notices = []
@@ -435,7 +414,6 @@ def train(
     saves a checkpoint that ``resume_run`` continues from.
     """
     _check_arguments(config, steps, reward)
-    _check_hand_starts(config, prefix)
     reward = reward_variant(reward)
     for notice in settings_notices(config.residual):
         print(f"invman train: {notice}", file=sys.stderr)
@@ -488,19 +466,13 @@ def _train_here(
     started = time.monotonic()
     kind = "handoff" if prefix else "post_forward"
     handoffs = training_pool(config, kind, cache, progress, workers=threads)  # a process per core the learner gets
-    # the acting env's starts: the handoffs, and where the hand starts over each object, those too;
-    # the periodic evaluation and the choice of policy judge from the handoffs alone, as evaluations do
-    starts = handoffs
-    if prefix and config.residual.hand_starts == "each":
-        others = out_dir / "hand_over_the_others.pt"
-        starts = handoffs + training_pool(config, "hand_over_the_others", others, progress, workers=threads)
     handoffs_s = time.monotonic() - started
     with contextlib.ExitStack() as envs:
         # what SAC acts in, made as gymnasium.make makes it, and the periodic evaluation's own world
         target = target_for(config, forward_operator(config))  # I(o), derived once for both envs
         # the evaluator first: a worker makes its world while this process makes the acting env
         evaluations = envs.enter_context(contextlib.closing(evaluator(config, handoffs, reward, target, threads)))
-        acting_env = envs.enter_context(contextlib.closing(residual_env(config, starts, reward, target)))
+        acting_env = envs.enter_context(contextlib.closing(residual_env(config, handoffs, reward, target)))
         torch.set_num_threads(acting_threads(threads))
         for literal, count in evaluations.left.items():
             print(

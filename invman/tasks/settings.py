@@ -149,10 +149,6 @@ class ResidualSettings:
     # with no base, how the action's finger entry moves the fingers (GRIPPERS); with a base, the base's
     # open or shut decides, and the residual's tenth of it never turns it round
     gripper: str = "target"
-    # where a training episode starts the hand (HAND_STARTS): over the first restored object, as every
-    # evaluation does, or over each restored object in turn, so that with no base the learner also sees
-    # the objects its first policy never reaches from the first; evaluations keep the first
-    hand_starts: str = "first"
     relabel_goals: int = 4  # hindsight goals per real transition (HER "future"); 0 turns relabelling off
     base: str = "restore"  # the base controller the learned residual is added to; "none": the reward alone
     residual_scale: float = 0.1  # the residual's reach: 0.1 = 1 cm of TCP target per step, 0.1 of the gripper
@@ -189,10 +185,6 @@ class ResidualSettings:
             if f.name == "gripper":
                 if value not in GRIPPERS:
                     raise ConfigError(f"[residual] gripper must be one of {sorted(GRIPPERS)}, got {value!r}")
-                continue
-            if f.name == "hand_starts":
-                if value not in HAND_STARTS:
-                    raise ConfigError(f"[residual] hand_starts must be one of {sorted(HAND_STARTS)}, got {value!r}")
                 continue
             if f.name == "sac":
                 if not isinstance(value, SacSettings):
@@ -237,7 +229,6 @@ BASE_ENTRIES = len(ACTIONS["position"])
 # box: as a target that is the fingers half shut, below gripper_open()'s w_min, which the policy ends
 # short of where it holds still (results/NOTES.md); as a move it is the fingers left as they are.
 GRIPPERS = ("target", "delta")
-HAND_STARTS = ("first", "each")
 
 
 class _ForwardSettings:

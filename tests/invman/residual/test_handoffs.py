@@ -111,23 +111,3 @@ def test_a_pool_is_made_once_for_every_run_and_env_of_the_same_settings(pushcube
     other = dataclasses.replace(config, residual=dataclasses.replace(config.residual, handoff_pool=3))
     with pytest.raises(AssertionError, match="made again"):  # other settings: another pool, made
         handoffs.training_pool(other, "handoff", tmp_path / "three" / "handoffs.pt", progress=False)
-
-
-@pytest.mark.sim
-def test_a_start_over_each_other_object_moves_the_hand_and_nothing_else(stackpyramid_env):
-    """hand_starts = "each": StackPyramid's handoff again, the hand over cubeC, every cube where it was."""
-    from invman.residual.handoffs import hand_over_the_others
-
-    env = stackpyramid_env
-    config, world, handoff = env.config, env.world, env.handoffs[0]
-    (other,) = hand_over_the_others(config, world, handoff.seed)  # one for each restored object but cubeA
-    assert (other.seed, other.pose_positions, other.waived) == (handoff.seed, handoff.pose_positions, handoff.waived)
-    cubes = ("cubeA", "cubeB", "cubeC")
-    restore(world, handoff, config.control_mode)
-    before = {cube: world.position(cube).copy() for cube in cubes}
-    restore(world, other, config.control_mode)
-    for cube in cubes:
-        assert np.allclose(world.position(cube), before[cube], atol=1e-4)
-    tcp = world.unwrapped.agent.tcp.pose.p[0].numpy()
-    over = before["cubeC"] + [0.0, 0.0, config.residual.handoff_height]
-    assert np.linalg.norm(tcp - over) < 0.005

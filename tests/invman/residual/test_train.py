@@ -287,17 +287,3 @@ def test_a_resumed_run_asks_again_for_the_evaluations_under_way_at_its_checkpoin
     (point,) = run.state["curve"]
     assert point["steps"] == 100 and point["success"] == 1.0  # the shipped policy over its base
     assert run.state["best"] == point and run.best_file(100).is_file() and not run.asked
-
-
-def test_starting_the_hand_over_each_object_is_refused_where_there_is_one_or_no_plan(pushcube, tmp_path):
-    import dataclasses
-
-    from invman.errors import ConfigError
-    from invman.residual.train import train
-
-    each = dataclasses.replace(pushcube, residual=dataclasses.replace(pushcube.residual, hand_starts="each"))
-    with pytest.raises(ConfigError, match=r"needs several restored objects; task pushcube restores \['cube'\]"):
-        train(each, 100, 0, tmp_path / "run")
-    with pytest.raises(ConfigError, match="rl_only runs none"):
-        train(each, 100, 0, tmp_path / "run", prefix=False)
-    assert not (tmp_path / "run").exists()  # refused before the run folder is made
