@@ -24,10 +24,9 @@ from invman.symbolic.inverse import restored_placements
 from invman.tasks.config import TaskConfig, load_task
 
 
-def neighbour_distance(world: World, config: TaskConfig, seed: int) -> float:
+def neighbour_distance(world: World, config: TaskConfig, placements: list[tuple[str, str]], seed: int) -> float:
     """Seed ``seed``'s smallest xy distance (m) from a restored pose to another object, at reset; inf
-    where the task has no other object."""
-    placements = restored_placements(target_for(config, forward_operator(config)))
+    where the task has no other object. ``placements``: the (object, pose) pairs the residual restores."""
     world.reset(seed)
     nearest = np.inf
     for obj, pose in placements:
@@ -52,6 +51,17 @@ def split(episodes: list[dict], distances: dict[int, float], near: float) -> dic
     return {name: (n, f) for name, (n, f) in counts.items()}
 
 
+def _episodes(path: Path) -> list[dict]:
+    """The episodes of an evaluation file; a file of another kind stops the script, naming it."""
+    try:
+        episodes = json.loads(path.read_text())["episodes"]
+        if all({"seed", "success", "fence_violations"} <= set(e) for e in episodes):
+            return episodes
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    raise SystemExit(f"{path}: not an evaluation file (invman eval --out writes one, with its episodes)")
+
+
 def _rate(n: int, f: int) -> str:
     return f"{f}/{n} ({100.0 * f / n:.1f} %)" if n else "0/0"
 
@@ -63,14 +73,17 @@ def main() -> None:
     parser.add_argument("--handoffs", type=Path, help="a training run's handoffs.pt: its scenes' share near")
     parser.add_argument("evaluations", nargs="+", type=Path, help="invman eval's JSON files")
     args = parser.parse_args()
+    if not args.near > 0:
+        parser.error(f"--near must be a distance > 0 (m), got {args.near}")
     config = load_task(args.task)
-    files = {path: json.loads(path.read_text())["episodes"] for path in args.evaluations}
+    files = {path: _episodes(path) for path in args.evaluations}
+    placements = restored_placements(target_for(config, forward_operator(config)))
     world = World(config)
     try:
         seeds = sorted({e["seed"] for episodes in files.values() for e in episodes})
-        distances = {seed: neighbour_distance(world, config, seed) for seed in seeds}
+        distances = {seed: neighbour_distance(world, config, placements, seed) for seed in seeds}
         pool = [s.seed for s in training_handoffs(config, args.handoffs, progress=False)] if args.handoffs else []
-        pool_distances = [neighbour_distance(world, config, seed) for seed in pool]
+        pool_distances = [neighbour_distance(world, config, placements, seed) for seed in pool]
     finally:
         world.close()
     near_seeds = sum(d <= args.near for d in distances.values())

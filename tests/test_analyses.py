@@ -91,7 +91,7 @@ def test_failures_are_split_by_the_nearest_other_object_at_reset():
     config = load_task("stackcube")
     world = World(config)
     try:
-        distances = {seed: neighbour_distance(world, config, seed) for seed in (0, 1)}
+        distances = {seed: neighbour_distance(world, config, [("cubeA", "srcA")], seed) for seed in (0, 1)}
         world.reset(1)
         by_hand = float(np.linalg.norm(world.position("cubeB")[:2] - np.asarray(world.pose_positions["srcA"])[:2]))
     finally:
