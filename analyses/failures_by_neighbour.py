@@ -92,14 +92,10 @@ def main() -> None:
     )
     if pool:
         print(f"  training pool {args.handoffs}: {sum(d <= args.near for d in pool_distances)} of {len(pool)} scenes")
-    total = {"near": [0, 0], "far": [0, 0]}
-    for path, episodes in files.items():
+    every = [e for episodes in files.values() for e in episodes]
+    for name, episodes in [*files.items(), ("all files", every)]:
         counts = split(episodes, distances, args.near)
-        for name, (n, f) in counts.items():
-            total[name][0] += n
-            total[name][1] += f
-        print(f"  {path}: failed near {_rate(*counts['near'])}, far {_rate(*counts['far'])}")
-    print(f"  all files: failed near {_rate(*total['near'])}, far {_rate(*total['far'])}")
+        print(f"  {name}: failed near {_rate(*counts['near'])}, far {_rate(*counts['far'])}")
 
 
 if __name__ == "__main__":
