@@ -53,6 +53,8 @@ class ObservationLayout:
                      then           sin and cos of each orientation literal's signed error, as a share
                                     of its symmetry's full turn: which way to turn, which the literal's
                                     term (how far only) does not say
+                     then           (x_tcp - x_obj) / TOOL_SCALE of each other object, in the task's
+                                    order, with ``[residual] observed_objects = "all"``
     ``achieved_goal``  (x_obj_i - x_pose0_i) / GOAL_SCALE, object after object: what the at_pose
                        literals compare ...
     ``desired_goal``   (x_pose_i - x_pose0_i) / GOAL_SCALE ... with this (x_pose0_i: pose i at the
@@ -67,15 +69,16 @@ class ObservationLayout:
     WIDTH_SCALE = 0.08
     VELOCITY_SCALE = 0.1
 
-    def __init__(self, literal_count: int, objects: int = 1, turns: int = 0) -> None:
+    def __init__(self, literal_count: int, objects: int = 1, turns: int = 0, others: int = 0) -> None:
         self.literal_count = literal_count
         self.objects = objects
         self.turns = turns
+        self.others = others
 
     @property
     def size(self) -> int:
         """Length of the ``observation`` vector."""
-        return self.literals_at(self.objects) + self.literal_count + 2 * self.turns
+        return self.literals_at(self.objects) + self.literal_count + 2 * self.turns + 3 * self.others
 
     @staticmethod
     def width_at(objects: int) -> int:
@@ -114,6 +117,7 @@ class ObservationLayout:
         goals: np.ndarray,
         frame: np.ndarray,
         turns: Sequence[float] = (),
+        others_relative: np.ndarray | None = None,
     ) -> dict[str, np.ndarray]:
         """Lay the quantities out as the observation dict (positions (k, 3) in metres, world frame;
         ``turns``: each orientation literal's signed error as an angle of a full turn, rad)."""
@@ -124,6 +128,7 @@ class ObservationLayout:
             [time_left],
             literal_terms,
             *([np.sin(angle), np.cos(angle)] for angle in turns),
+            [] if others_relative is None else np.reshape(others_relative, -1) / self.TOOL_SCALE,
         ]
         return {
             "observation": np.concatenate(parts).astype(np.float32),
@@ -166,6 +171,15 @@ class ObservationLayout:
 def observation_space_for(config: TaskConfig, target: InverseTarget) -> gym.spaces.Dict:
     """The observation space a residual env of ``target`` has, without a simulator (to check policies early)."""
     recomputed = sum(recomputed_from_goals(target))
+    restored = len(restored_placements(target))
     return ObservationLayout(
-        len(target.literals) - recomputed, len(restored_placements(target)), turn_count(target)
+        len(target.literals) - recomputed, restored, turn_count(target), len(other_objects(config, target))
     ).space()
+
+
+def other_objects(config: TaskConfig, target: InverseTarget) -> list[str]:
+    """The objects the observation places relative to the hand beside the restored ones, in the task's order."""
+    if config.residual.observed_objects == "restored":
+        return []
+    restored = {obj for obj, _ in restored_placements(target)}
+    return [o.name for o in config.objects if o.name not in restored]
