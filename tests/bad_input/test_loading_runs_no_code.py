@@ -130,3 +130,40 @@ def test_a_policy_trained_with_other_settings_loads_and_says_so(setup, tmp_path,
     )
     load_policy(same, config, target)
     assert capsys.readouterr().err == ""
+
+
+def test_a_policy_observing_other_objects_than_the_env_is_refused_naming_the_setting(tmp_path):
+    from invman.api.episodes import observing_as_trained
+
+    stack = load_task("stackcube")
+    target = target_for(stack, forward_operator(stack))
+    shipped = stack.directory / "policy_reward_alone.zip"
+    every = _rewritten(shipped, tmp_path / "every.zip", lambda d: {**d, "observed_objects": "all"})
+    with pytest.raises(PolicyError, match=r"observes objects 'all', task stackcube's env 'restored' \(\[residual\]"):
+        load_policy(every, stack, target)
+    # the env evaluations build for it observes as it was trained; two policies that disagree are refused
+    assert observing_as_trained(stack, [every]).residual.observed_objects == "all"
+    assert observing_as_trained(stack, [shipped]) is stack
+    with pytest.raises(PolicyError, match=r"policy .*every.zip observes objects 'all', policy .*alone.zip 'restored'"):
+        observing_as_trained(
+            stack, [every, _rewritten(shipped, tmp_path / "alone.zip", lambda d: {**d, "observed_objects": "restored"})]
+        )
+
+    def wider(data):  # a file from before the record, trained observing every object: its shapes only
+        shapes = data["observation_shapes"]
+        return {**data, "observation_shapes": {**shapes, "observation": [shapes["observation"][0] + 3]}}
+
+    with pytest.raises(PolicyError, match="it was trained with --set observed_objects=all"):
+        load_policy(_rewritten(shipped, tmp_path / "wider.zip", wider), stack, target)
+
+
+def test_settings_that_ask_a_policy_to_observe_otherwise_are_refused(refused, tmp_path):
+    stack = load_task("stackcube")
+    every = _rewritten(
+        stack.directory / "policy_reward_alone.zip", tmp_path / "every.zip", lambda d: {**d, "observed_objects": "all"}
+    )
+    argv = ["eval", "--task", "stackcube", "--method", "policy", "--seeds", "0:1", "--policy", every]
+    refused(
+        [*argv, "--set", "observed_objects=restored"],
+        "acts with observed_objects 'all', the settings ask for 'restored'",
+    )
