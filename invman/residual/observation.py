@@ -53,8 +53,9 @@ class ObservationLayout:
                      then           sin and cos of each orientation literal's signed error, as a share
                                     of its symmetry's full turn: which way to turn, which the literal's
                                     term (how far only) does not say
-                     then           (x_tcp - x_obj) / TOOL_SCALE of each other object, in the task's
-                                    order, with ``[residual] observed_objects = "all"``
+                     then           tanh((x_tcp - x_obj) / NEIGHBOUR_SCALE) of each other object, in
+                                    the task's order, with ``[residual] observed_objects = "all"``:
+                                    fine within a hand's reach, bounded where it is far
     ``achieved_goal``  (x_obj_i - x_pose0_i) / GOAL_SCALE, object after object: what the at_pose
                        literals compare ...
     ``desired_goal``   (x_pose_i - x_pose0_i) / GOAL_SCALE ... with this (x_pose0_i: pose i at the
@@ -68,6 +69,7 @@ class ObservationLayout:
     TOOL_SCALE = 0.02
     WIDTH_SCALE = 0.08
     VELOCITY_SCALE = 0.1
+    NEIGHBOUR_SCALE = 0.1
 
     def __init__(self, literal_count: int, objects: int = 1, turns: int = 0, others: int = 0) -> None:
         self.literal_count = literal_count
@@ -128,7 +130,7 @@ class ObservationLayout:
             [time_left],
             literal_terms,
             *([np.sin(angle), np.cos(angle)] for angle in turns),
-            [] if others_relative is None else np.reshape(others_relative, -1) / self.TOOL_SCALE,
+            [] if others_relative is None else np.tanh(np.reshape(others_relative, -1) / self.NEIGHBOUR_SCALE),
         ]
         return {
             "observation": np.concatenate(parts).astype(np.float32),
