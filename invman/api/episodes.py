@@ -231,7 +231,6 @@ def select(
     inputs = [*(("a policy", p) for p in policies), ("the handoffs", handoffs)]
     check_task_outputs(task, [Output("--copy-to", copy_to)] if copy_to is not None else [], *inputs)
     policies_act_as_set(task, policies)
-    task = observing_as_trained(task, policies)
     if copy_to is not None:
         check_writable(copy_to)
     ranked = validate(task, policies, episodes, handoffs=handoffs, workers=workers or learner_threads())
@@ -265,13 +264,12 @@ def _ready(task: TaskConfig, outputs: Sequence[Output], policy: str | Path | Non
     check_task_outputs(task, outputs, ("the policy", policy))
     if policy is not None:
         policies_act_as_set(task, [policy])
-        task = observing_as_trained(task, [policy])
     return with_fitted_predicates(task)
 
 
 def policies_act_as_set(task: TaskConfig, policies: Sequence[str | Path]) -> None:
-    """A policy acts as its file records (base, scale, gripper, the objects it observes): where the task's
-    overlay asks for another, refuse naming both, rather than silently overrule it."""
+    """A policy acts as its file records (base, scale, gripper): where the task's overlay asks for another base
+    or scale, refuse naming both, rather than silently overrule it."""
     from invman.errors import PolicyError
     from invman.residual.policy import stored_data
 
@@ -280,40 +278,12 @@ def policies_act_as_set(task: TaskConfig, policies: Sequence[str | Path]) -> Non
         if not Path(path).is_file():
             continue  # named by the loader
         record = stored_data(Path(path))
-        for key in ("base", "residual_scale", "gripper", "observed_objects"):
+        for key in ("base", "residual_scale", "gripper"):
             if key in asked and key in record and asked[key] != record[key]:
                 raise PolicyError(
                     f"policy {path} acts with {key} {record[key]!r}, the settings ask for {asked[key]!r}; "
                     f"drop the --set (a policy acts as it was trained) or give a policy trained so"
                 )
-
-
-def observing_as_trained(task: TaskConfig, policies: Sequence[str | Path]) -> TaskConfig:
-    """``task`` with the ``[residual] observed_objects`` its policies record (the env must give the
-    observation they were trained on); policies that record different ones are refused, naming both."""
-    from invman.errors import PolicyError
-    from invman.residual.policy import stored_data
-    from invman.tasks.config import load_task as load
-    from invman.tasks.overrides import merge_overlay
-
-    recorded: dict[str, str] = {}
-    for path in policies:
-        if Path(path).is_file():  # else named by the loader
-            observed = stored_data(Path(path)).get("observed_objects")
-            if isinstance(observed, str):
-                recorded[str(path)] = observed
-    observed = next(iter(recorded.values()), task.residual.observed_objects)
-    other = next((path for path, seen in recorded.items() if seen != observed), None)
-    if other is not None:
-        first = next(iter(recorded))
-        raise PolicyError(
-            f"policy {first} observes objects {observed!r}, policy {other} {recorded[other]!r}: judge them apart"
-        )
-    if observed == task.residual.observed_objects:
-        return task
-    overlay_file = next((path for what, path in task.sources if what == "the --config-overlay"), None)
-    overlay = merge_overlay(dict(task.overlay), {"residual": {"observed_objects": observed}})
-    return load(task.directory, task.domains, overlay, overlay_file=overlay_file)
 
 
 def make_learner(env: Any, seed: int = 0, tensorboard_log: str | Path | None = None) -> Any:

@@ -21,7 +21,7 @@ from grounding.predicates import SceneArrays, sigmoid
 from grounding.repertoire import READS_YAW, signed_yaw_error, yaw_error
 from invman.errors import ConfigError
 from invman.residual.handoffs import HandoffSnapshot, perturb, restore, settle_posture, snapshot
-from invman.residual.observation import ObservationLayout, other_objects, recomputed_from_goals
+from invman.residual.observation import ObservationLayout, recomputed_from_goals
 from invman.residual.reward import ResidualReward, reward_variant
 from invman.sim.world import World
 from invman.symbolic.inverse import InverseTarget, restatements, restored_placements
@@ -90,10 +90,7 @@ class ResidualEnv(gym.Env):
             for t in target.literals
             if t.literal.atom.predicate in READS_YAW
         ]
-        self.others = other_objects(config, target)
-        self.layout = ObservationLayout(
-            int((~self._goal_terms).sum()), len(self.objects), len(self._turns), len(self.others)
-        )
+        self.layout = ObservationLayout(int((~self._goal_terms).sum()), len(self.objects), len(self._turns))
         self.observation_space = self.layout.space()
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(self.settings.action_size,), dtype=np.float32)
         self._pose_yaws = self.settings.action != "position" or bool(self._turns)
@@ -137,7 +134,6 @@ class ResidualEnv(gym.Env):
             objects=objects,
             goals=self._positions(arrays, self.poses),
             frame=self._frame,
-            others_relative=arrays.tcp_position - self._positions(arrays, self.others) if self.others else None,
         )
 
     def _goal_margins(self, objects: np.ndarray, poses: np.ndarray) -> np.ndarray:

@@ -22,7 +22,7 @@ penalty's batch is the replay buffer's last sample (``her.LastSample``); ``train
 calls SB3's. The critic's weights take no gradient from the actor's loss (frozen between the critic's
 step and the actor's), which SB3 would compute and discard. ``TESTED_SB3`` is the release line this
 was checked against: a test fails outside it, since a hook SB3 moves would change training silently.
-``base``, ``residual_scale``, ``gripper``, ``observed_objects``, ``task``, ``reward`` and the observation shapes are saved with
+``base``, ``residual_scale``, ``gripper``, ``task``, ``reward`` and the observation shapes are saved with
 the model, so a policy file says how it acts and for what (``policy.RECORD``, ``policy.acting``).
 """
 
@@ -78,7 +78,6 @@ class ResidualSAC(SAC):
         base: str = _SHIPPED.base,
         residual_scale: float = _SHIPPED.residual_scale,
         gripper: str = _SHIPPED.gripper,  # a file from before the record moved its fingers so
-        observed_objects: str = _SHIPPED.observed_objects,  # and observed the restored objects only
         initial_std: float = _SHIPPED.initial_std,
         critic_warmup: int = _SHIPPED.critic_warmup,
         residual_penalty: float = _SHIPPED.residual_penalty,
@@ -100,7 +99,6 @@ class ResidualSAC(SAC):
         self.base = base
         self.residual_scale = residual_scale
         self.gripper = gripper
-        self.observed_objects = observed_objects
         self.critic_warmup = critic_warmup
         shape = getattr(getattr(self, "action_space", None), "shape", None)
         self.action_layout = next((name for name, entries in ACTIONS.items() if shape == (len(entries),)), None)

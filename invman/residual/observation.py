@@ -53,9 +53,6 @@ class ObservationLayout:
                      then           sin and cos of each orientation literal's signed error, as a share
                                     of its symmetry's full turn: which way to turn, which the literal's
                                     term (how far only) does not say
-                     then           tanh((x_tcp - x_obj) / NEIGHBOUR_SCALE) of each other object, in
-                                    the task's order, with ``[residual] observed_objects = "all"``:
-                                    fine within a hand's reach, bounded where it is far
     ``achieved_goal``  (x_obj_i - x_pose0_i) / GOAL_SCALE, object after object: what the at_pose
                        literals compare ...
     ``desired_goal``   (x_pose_i - x_pose0_i) / GOAL_SCALE ... with this (x_pose0_i: pose i at the
@@ -69,18 +66,16 @@ class ObservationLayout:
     TOOL_SCALE = 0.02
     WIDTH_SCALE = 0.08
     VELOCITY_SCALE = 0.1
-    NEIGHBOUR_SCALE = 0.1
 
-    def __init__(self, literal_count: int, objects: int = 1, turns: int = 0, others: int = 0) -> None:
+    def __init__(self, literal_count: int, objects: int = 1, turns: int = 0) -> None:
         self.literal_count = literal_count
         self.objects = objects
         self.turns = turns
-        self.others = others
 
     @property
     def size(self) -> int:
         """Length of the ``observation`` vector."""
-        return self.literals_at(self.objects) + self.literal_count + 2 * self.turns + 3 * self.others
+        return self.literals_at(self.objects) + self.literal_count + 2 * self.turns
 
     @staticmethod
     def width_at(objects: int) -> int:
@@ -119,7 +114,6 @@ class ObservationLayout:
         goals: np.ndarray,
         frame: np.ndarray,
         turns: Sequence[float] = (),
-        others_relative: np.ndarray | None = None,
     ) -> dict[str, np.ndarray]:
         """Lay the quantities out as the observation dict (positions (k, 3) in metres, world frame;
         ``turns``: each orientation literal's signed error as an angle of a full turn, rad)."""
@@ -130,7 +124,6 @@ class ObservationLayout:
             [time_left],
             literal_terms,
             *([np.sin(angle), np.cos(angle)] for angle in turns),
-            [] if others_relative is None else np.tanh(np.reshape(others_relative, -1) / self.NEIGHBOUR_SCALE),
         ]
         return {
             "observation": np.concatenate(parts).astype(np.float32),
@@ -173,15 +166,6 @@ class ObservationLayout:
 def observation_space_for(config: TaskConfig, target: InverseTarget) -> gym.spaces.Dict:
     """The observation space a residual env of ``target`` has, without a simulator (to check policies early)."""
     recomputed = sum(recomputed_from_goals(target))
-    restored = len(restored_placements(target))
     return ObservationLayout(
-        len(target.literals) - recomputed, restored, turn_count(target), len(other_objects(config, target))
+        len(target.literals) - recomputed, len(restored_placements(target)), turn_count(target)
     ).space()
-
-
-def other_objects(config: TaskConfig, target: InverseTarget) -> list[str]:
-    """The objects the observation places relative to the hand beside the restored ones, in the task's order."""
-    if config.residual.observed_objects == "restored":
-        return []
-    restored = {obj for obj, _ in restored_placements(target)}
-    return [o.name for o in config.objects if o.name not in restored]

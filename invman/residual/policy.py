@@ -17,7 +17,7 @@ from invman.residual.env import ResidualEnv
 from invman.residual.observation import observation_space_for
 from invman.symbolic.structs import InverseTarget
 from invman.tasks.config import TaskConfig
-from invman.tasks.settings import ACTIONS, OBSERVED, ResidualSettings
+from invman.tasks.settings import ACTIONS, ResidualSettings
 
 # what a policy file says of itself (ResidualSAC's attributes, saved in its data as plain JSON)
 RECORD = (
@@ -26,7 +26,6 @@ RECORD = (
     "base",
     "residual_scale",
     "gripper",
-    "observed_objects",
     "observation_shapes",
     "settings_digest",
     "action_layout",
@@ -88,19 +87,6 @@ def _replacements(data: dict[str, Any], observation_space: gym.Space, action_sha
     return unpickled_free(data, known)
 
 
-def _observed_hint(config: TaskConfig, target: InverseTarget, shapes: Any) -> str:
-    """Where another ``[residual] observed_objects`` gives the policy's shapes (a file from before the
-    record says only its shapes), the setting that would."""
-    from dataclasses import replace
-
-    for observed in OBSERVED:
-        other = replace(config, residual=replace(config.residual, observed_objects=observed))
-        fits = {key: list(shape) for key, shape in _space_shapes(observation_space_for(other, target)).items()}
-        if observed != config.residual.observed_objects and fits == shapes:
-            return f"; it was trained with --set observed_objects={observed}"
-    return ""
-
-
 def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> Any:
     """Load a SAC policy for ``config``'s residual env of ``target``, unpickling nothing, and check it fits.
 
@@ -131,16 +117,9 @@ def load_policy(path: str | Path, config: TaskConfig, target: InverseTarget) -> 
             f"task {config.name}'s env takes {layout!r} ({', '.join(ACTIONS[layout])}); train one for it, or set "
             "[residual] action to the policy's"
         )
-    observed = config.residual.observed_objects
-    if recorded.get("observed_objects") not in (None, observed):
-        raise PolicyError(
-            f"policy {path} observes objects {recorded['observed_objects']!r}, task {config.name}'s env "
-            f"{observed!r} ([residual] observed_objects, one of {sorted(OBSERVED)}); set it to the policy's"
-        )
     if recorded.get("observation_shapes") not in (None, shapes):
         raise PolicyError(
-            f"policy {path} expects observations {recorded['observation_shapes']}, task {config.name}'s env gives "
-            f"{shapes}{_observed_hint(config, target, recorded['observation_shapes'])}"
+            f"policy {path} expects observations {recorded['observation_shapes']}, task {config.name}'s env gives {shapes}"
         )
     missing = [key for key in ("base", "residual_scale") if key not in data]
     if missing:

@@ -96,7 +96,6 @@ def build_model(settings: ResidualSettings, env: ResidualActions, seed: int, ten
         base=settings.base,
         residual_scale=settings.residual_scale,
         gripper=settings.gripper,
-        observed_objects=settings.observed_objects,
         initial_std=settings.initial_std,
         critic_warmup=settings.critic_warmup,
         residual_penalty=settings.residual_penalty,

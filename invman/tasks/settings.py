@@ -149,9 +149,6 @@ class ResidualSettings:
     # with no base, how the action's finger entry moves the fingers (GRIPPERS); with a base, the base's
     # open or shut decides, and the residual's tenth of it never turns it round
     gripper: str = "target"
-    # which objects' positions the observation gives relative to the hand (OBSERVED): only those the
-    # residual restores, or every object of the task, the ones the fences guard as well
-    observed_objects: str = "restored"
     relabel_goals: int = 4  # hindsight goals per real transition (HER "future"); 0 turns relabelling off
     base: str = "restore"  # the base controller the learned residual is added to; "none": the reward alone
     residual_scale: float = 0.1  # the residual's reach: 0.1 = 1 cm of TCP target per step, 0.1 of the gripper
@@ -188,10 +185,6 @@ class ResidualSettings:
             if f.name == "gripper":
                 if value not in GRIPPERS:
                     raise ConfigError(f"[residual] gripper must be one of {sorted(GRIPPERS)}, got {value!r}")
-                continue
-            if f.name == "observed_objects":
-                if value not in OBSERVED:
-                    raise ConfigError(f"[residual] observed_objects must be one of {sorted(OBSERVED)}, got {value!r}")
                 continue
             if f.name == "sac":
                 if not isinstance(value, SacSettings):
@@ -236,11 +229,6 @@ BASE_ENTRIES = len(ACTIONS["position"])
 # box: as a target that is the fingers half shut, below gripper_open()'s w_min, which the policy ends
 # short of where it holds still (results/NOTES.md); as a move it is the fingers left as they are.
 GRIPPERS = ("target", "delta")
-
-# which objects the residual's observation places relative to the hand. restored: the objects its at_pose
-# literals restore. all: every object of the task after them, in the task's order, so a policy can see
-# where a fence's object stands before it touches it (a fence's literal term moves only once it has)
-OBSERVED = ("restored", "all")
 
 
 class _ForwardSettings:

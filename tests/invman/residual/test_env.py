@@ -98,22 +98,3 @@ def test_a_symmetric_fence_is_paid_once(stackpyramid_env):
     assert broken == pytest.approx(kept + np.tanh(-0.01 / scale), abs=1e-5)
     status = env._info(touching, env._arrays())
     assert status["fence_violations"] == info["fence_violations"] + 1 and not status["success"]
-
-
-def test_observing_every_object_adds_the_others_from_the_hand_after_the_rest(stackpyramid_env):
-    from dataclasses import replace
-
-    from grounding.maniskill import scene_arrays
-
-    config = stackpyramid_env.config
-    every = replace(config, residual=replace(config.residual, observed_objects="all"))
-    env = ResidualEnv(every, stackpyramid_env.world, stackpyramid_env.handoffs, stackpyramid_env.target)
-    assert env.others == ["cubeB"]  # cubeA and cubeC are restored, cubeB is a fence's
-    assert env.observation_space == observation_space_for(every, env.target)
-    options = {"handoff": 0, "offset": [[0.01, 0.0], [0.0, -0.01]]}
-    obs, _ = env.reset(options=options)
-    arrays = scene_arrays(env.world.env, config.objects, env.world.pose_positions, env._pose_radii)
-    hand_to_b = (arrays.tcp_position - np.asarray(arrays.positions["cubeB"])) / ObservationLayout.TOOL_SCALE
-    np.testing.assert_allclose(obs["observation"][-3:], hand_to_b, atol=1e-5)
-    restored_only, _ = stackpyramid_env.reset(options=options)
-    np.testing.assert_allclose(obs["observation"][:-3], restored_only["observation"], atol=1e-5)

@@ -89,12 +89,11 @@ def test_with_no_base_the_first_mean_holds_the_arm_and_the_fingers_open():
         np.testing.assert_allclose(model.predict(obs, deterministic=True)[0], [[0.0, 0.0, 0.0, fingers]] * 8, atol=1e-6)
 
 
-def test_a_saved_policy_knows_its_base_scale_gripper_and_what_it_observes(tmp_path):
-    model = _model(base="none", residual_scale=0.5, gripper="delta", observed_objects="all")
+def test_a_saved_policy_knows_its_base_scale_and_gripper(tmp_path):
+    model = _model(base="none", residual_scale=0.5, gripper="delta")
     model.save(tmp_path / "policy.zip")
     loaded = SAC.load(tmp_path / "policy.zip", device="cpu")
     assert (loaded.base, loaded.residual_scale, loaded.gripper) == ("none", 0.5, "delta")
-    assert loaded.observed_objects == "all"
     # a file from before the gripper was recorded moved its fingers to the entry's target
     older = _model(base="none", residual_scale=0.5)
     del older.gripper

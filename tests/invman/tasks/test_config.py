@@ -65,7 +65,6 @@ def test_unknown_residual_setting(tmp_path, pushcube):
         ("perturbation = 50.0", "at most 0.2"),
         ("base = 1", "base must be the name of a base controller"),
         ('gripper = "open"', r"gripper must be one of \['delta', 'target'\], got 'open'"),
-        ('observed_objects = "near"', r"observed_objects must be one of \['all', 'restored'\], got 'near'"),
         ("episode_steps = 2.5", "episode_steps must be a whole number"),
     ],
 )
