@@ -12,11 +12,12 @@ near split: a split the pool lacks is told from one it holds and still fails on.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
+from invman.errors import ConfigError
+from invman.evaluation.run_files import read_json
 from invman.pipeline import forward_operator, target_for
 from invman.residual.handoffs import training_handoffs
 from invman.sim.world import World
@@ -54,11 +55,13 @@ def split(episodes: list[dict], distances: dict[int, float], near: float) -> dic
 def _episodes(path: Path) -> list[dict]:
     """The episodes of an evaluation file; a file of another kind stops the script, naming it."""
     try:
-        episodes = json.loads(path.read_text())["episodes"]
-        if all({"seed", "success", "fence_violations"} <= set(e) for e in episodes):
-            return episodes
-    except (OSError, ValueError, KeyError, TypeError):
-        pass
+        episodes = read_json(path, dict, "an evaluation (invman eval --out)").get("episodes")
+    except (OSError, ConfigError):
+        episodes = None
+    if isinstance(episodes, list) and all(
+        isinstance(e, dict) and {"seed", "success", "fence_violations"} <= set(e) for e in episodes
+    ):
+        return episodes
     raise SystemExit(f"{path}: not an evaluation file (invman eval --out writes one, with its episodes)")
 
 
